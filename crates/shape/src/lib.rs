@@ -1,0 +1,42 @@
+//! 3D shape interpolation between polyhedra (Parent, *Computer Animation*, §4.4).
+//!
+//! The crate solves the two sub-problems of §4.4 — *correspondence* (give both objects one
+//! vertex–edge topology) and *interpolation* (make the in-between shapes):
+//!
+//! | § | Technique | Module item |
+//! |---|---|---|
+//! | 4.4.1 | matching topology: vertex-by-vertex interpolation over two or more keys | [`KeyShapes`] |
+//! | 4.4.1 | rotation-aware, as-rigid-as-possible interpolation (Alexa et al. 2000) | [`ArapInterpolator`] |
+//! | 4.4.2 | star-shaped polyhedra: kernel point by LP, rays, hits | [`kernel_point`], [`StarSampling`] |
+//! | 4.4.4 | map to sphere (certified) and merged topology (Kent et al. 1992) | [`SphereMap`] |
+//!
+//! Terms used throughout: the *kernel* of a polyhedron is the set of points from which the whole
+//! boundary is visible; a *kernel point* is one of them. A *sphere point* is a non-zero `f64`
+//! vector standing for the ray (direction) it spans; every exact decision on the sphere is the
+//! sign of `det[a, b, c]` of three sphere points, computed exactly with
+//! [`geom::predicates::orient3d`] against the origin.
+//!
+//! Conventions: `f64` positions, outward counter-clockwise triangles, interpolation parameter
+//! `t ∈ [0, 1]` between two keys or a key time in frames for multi-key shapes. Every method
+//! reproduces its input keys bitwise at the key times.
+
+mod arap;
+mod input;
+mod kernel;
+mod matching;
+// mod merge;
+mod polar;
+mod sos;
+mod sparse;
+mod sphere;
+mod star;
+
+pub use arap::{ArapError, ArapInterpolator};
+pub use input::{InputError, check_closed_genus0};
+pub use kernel::{Kernel, KernelError, kernel_point};
+pub use matching::{Interpolation, KeyShapes, MatchingError};
+// pub use merge::{MergeError, MergedMesh, Provenance, merge};
+pub use polar::polar_decomposition;
+pub use sos::{SphereSide, det3_sign, side_of_arc_sos};
+pub use sphere::{SphereMap, SphereMapError, SphereMapOptions, certify_embedding};
+pub use star::{StarError, StarOptions, StarSampling};
