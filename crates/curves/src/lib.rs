@@ -1,0 +1,42 @@
+//! Key-frame channels and the interpolation machinery under them (Parent §4.1).
+//!
+//! An **avar** (articulation variable) is a scalar that varies over time; a [`Channel`] holds
+//! it as [`Key`]s and fills in every frame in between. Time is in frames (`f64`), values in
+//! the channel's own units.
+//!
+//! - [`kernels`]: the formulas on any [`Vector`] — linear, step, step-next, Hermite, Bezier
+//!   (with a robust monotone `x(s) = t` solve), Catmull-Rom (uniform, centripetal, chordal),
+//!   cardinal, Kochanek–Bartels, uniform and non-uniform cubic B-splines, Fritsch–Carlson.
+//! - [`easing`]: Penner's families exactly as Blender evaluates them, Parent's sine and
+//!   parabolic ease-in/ease-out, smoothstep, CSS `cubic-bezier()` and `steps()`.
+//! - [`Key`], [`Channel`]: per-segment [`Interpolation`], [`HandleType`]s (Blender's five, the
+//!   Maya tangent types, TCB, monotone) recalculated as Blender's `fcurve.update()` does,
+//!   [`AntiRegression`], [`Extrapolation`] (constant, linear, sloped, cycle, cycle-with-offset,
+//!   oscillate, finite counts), Blender's [`Modifier`]s, dual-valued keys; value and
+//!   derivative, a [`Cursor`] for sequential sampling and batch evaluation.
+//! - [`Compat`]: exact f64 evaluation (default) or Blender's float32 behaviour.
+//! - [`format`](mod@format): the Blender-compatible curve JSON (`blender_eval.py`'s schema, extended).
+//!
+//! # Accuracy
+//! In [`Compat::Exact`] every segment is evaluated in f64; the Bezier root is found to a few
+//! ulps. [`Compat::Blender`] reproduces Blender 4.2 within 1e-4·max(1, |v|) (1e-5 on 99.9 % of
+//! random samples, checked against committed bpy goldens).
+
+mod channel;
+mod compat;
+mod dual;
+pub mod easing;
+pub mod format;
+mod handles;
+pub mod kernels;
+mod key;
+mod modifier;
+
+pub use channel::{
+    AntiRegression, AutoSmoothing, Channel, ChannelError, ChannelOptions, Compat, Cursor,
+    Extrapolation,
+};
+pub use easing::{Ease, EaseMode, PennerFamily, PennerParams};
+pub use kernels::{CatmullRomKind, Vector, catmull_rom};
+pub use key::{HandleType, Interpolation, Key, Tcb};
+pub use modifier::{CycleMode, GeneratorFn, Modifier};
