@@ -1,0 +1,33 @@
+//! 2D image morphing (Parent, *Computer Animation*, §4.5).
+//!
+//! - [`FieldWarp`]: the Beier–Neely feature-line warp (Eq. 4.10), with per-line weights, a
+//!   cut-off distance, bilinear or bicubic sampling, supersampling and the pixel-corner
+//!   footprint filter.
+//! - [`FeatureMorph`]: line interpolation, two warps and a cross-dissolve.
+//!
+//! # Coordinates
+//! Image coordinates as everywhere in inbetween: x right, **y down**, pixel `(x, y)` covers
+//! `[x, x + 1] × [y, y + 1]` and has its centre at `(x + ½, y + ½)`. The JSON project format
+//! and the reference scripts use *centre coordinates* (pixel centre at `(x, y)`); the loaders
+//! convert (see [`project`]).
+
+#![allow(clippy::needless_range_loop, reason = "per-channel loops index several arrays at once")]
+
+mod dissolve;
+mod field;
+mod line;
+mod morph;
+pub mod project;
+mod sample;
+mod sequence;
+
+pub use dissolve::{BlendSpace, Curve, CurveError, Dissolve, DissolveError, DissolveMap};
+pub use morph::{FeatureMorph, MorphError, MorphFrame};
+
+pub use field::{Antialias, FieldError, FieldOptions, FieldWarp};
+pub use line::{
+    FeatureLine, LineError, LineInterpolation, LineIssue, LinePair, LineWeights, check_pairs,
+    interpolate_line, interpolate_pairs, segments_cross,
+};
+pub use sample::{Border, Sampling};
+pub use sequence::{KeyError, Keys, LineKeys};
