@@ -1,0 +1,1050 @@
+//! Free-form deformation (Sederberg & Parry 1986; §4.3.2): bind once, apply per frame.
+//!
+//! A vertex `P` is registered in the rest lattice by its local coordinates `(s, t, u)`
+//! (Eqs. 4.3–4.5, [`Parallelepiped::to_local`]); the posed lattice then moves it to
+//! ```text
+//! P' = P + strength · w_P · Σ_ijk W_i(s) W_j(t) W_k(u) (P_ijk − P_ijk^rest)
+//! ```
+//! where `W` is the basis of each axis ([`Basis`]). This *displacement form* is what Blender's
+//! lattice modifier and `PyGeM`'s FFD compute. For the Bernstein basis it equals the chapter's
+//! Eq. 4.8, `P(s,t,u) = Σ_ijk C(l,i)C(m,j)C(n,k) (1−s)^(l−i) s^i (1−t)^(m−j) t^j (1−u)^(n−k) u^k P_ijk`,
+//! **with the factor `P_ijk` that the printed Eq. 4.8 omits (erratum)**, because the
+//! Bernstein basis has linear precision; it also stays well defined on an axis with a single
+//! control point (degree 0), where the position form would collapse the box.
+
+use std::fmt;
+
+use geom::{DMat3, DVec3};
+use rayon::prelude::*;
+
+use crate::basis::{Basis, bernstein_into, binomials, cubic_weight_derivs, cubic_weights};
+use crate::lattice::{Lattice, LatticeError};
+
+/// Tolerance on the `[0, 1]` membership test of [`OutsidePolicy::Untouched`]: points within
+/// 4 ulp of a box face count as inside, so points exactly on a face do deform (`PyGeM` #272).
+pub const MEMBERSHIP_EPS: f64 = 4.0 * f64::EPSILON;
+
+/// What happens to points outside the rest box (`(s, t, u) ∉ [0, 1]³`).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum OutsidePolicy {
+    /// Outside points are not moved (`PyGeM`; the chapter's default). The result jumps at the
+    /// box faces when boundary control points move.
+    Untouched,
+    /// Blender's clamped extension: local bases clamp their tap indices to the lattice; the
+    /// Bernstein basis is evaluated at the clamped coordinates. Continuous everywhere.
+    #[default]
+    Extend,
+    /// The boundary cell's polynomial is evaluated outside the box (`MeshLib` for Bernstein).
+    Extrapolate,
+    /// Maya-style falloff: the displacement of the nearest box point (clamped coordinates),
+    /// scaled by Blender's smooth falloff `3x² − 2x³`, `x = 1 − d/distance`, of the world
+    /// distance `d` from that point. Zero beyond `distance`.
+    Falloff {
+        /// World distance at which the influence reaches zero (> 0).
+        distance: f64,
+    },
+}
+
+/// Options of an FFD: one basis per axis, the outside policy and the strength.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FfdOptions {
+    /// Basis of the s, t and u axes.
+    pub basis: [Basis; 3],
+    /// Points outside the box.
+    pub outside: OutsidePolicy,
+    /// Scales every displacement (Blender's modifier strength); 1 by default.
+    pub strength: f64,
+}
+
+impl FfdOptions {
+    /// Blender's lattice defaults: B-spline on every axis, clamped extension, strength 1.
+    pub const DEFAULT: FfdOptions =
+        FfdOptions { basis: [Basis::BSpline; 3], outside: OutsidePolicy::Extend, strength: 1.0 };
+    /// `PyGeM`'s FFD: Bernstein on every axis, outside points untouched.
+    pub const BERNSTEIN: FfdOptions = FfdOptions {
+        basis: [Basis::Bernstein; 3],
+        outside: OutsidePolicy::Untouched,
+        strength: 1.0,
+    };
+
+    /// The same basis on every axis.
+    pub const fn with_basis(mut self, basis: Basis) -> Self {
+        self.basis = [basis; 3];
+        self
+    }
+    /// One basis per axis.
+    pub const fn with_bases(mut self, basis: [Basis; 3]) -> Self {
+        self.basis = basis;
+        self
+    }
+    /// The outside policy.
+    pub const fn with_outside(mut self, outside: OutsidePolicy) -> Self {
+        self.outside = outside;
+        self
+    }
+    /// The strength.
+    pub const fn with_strength(mut self, strength: f64) -> Self {
+        self.strength = strength;
+        self
+    }
+}
+
+impl Default for FfdOptions {
+    fn default() -> Self {
+        FfdOptions::DEFAULT
+    }
+}
+
+/// Errors of FFD binding and application.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FfdError {
+    /// The lattice is invalid.
+    Lattice(LatticeError),
+    /// The posed lattice's resolution differs from the rest lattice's.
+    ResolutionMismatch {
+        /// Rest resolution.
+        rest: [usize; 3],
+        /// Posed resolution.
+        posed: [usize; 3],
+    },
+    /// The output buffer length differs from the number of bound vertices.
+    OutputLength {
+        /// Bound vertices.
+        expected: usize,
+        /// Given buffer length.
+        got: usize,
+    },
+    /// A rest vertex is NaN or infinite.
+    NonFiniteVertex {
+        /// Its index.
+        index: usize,
+    },
+    /// A posed control point is NaN or infinite.
+    NonFiniteControlPoint {
+        /// Its `(i, j, k)`.
+        index: [usize; 3],
+    },
+    /// The strength is NaN or infinite.
+    NonFiniteStrength,
+    /// `OutsidePolicy::Falloff` with a distance that is not positive and finite.
+    BadFalloffDistance {
+        /// The distance given.
+        distance: f64,
+    },
+    /// The per-vertex weights have the wrong length or a non-finite entry.
+    BadWeights {
+        /// Bound vertices.
+        expected: usize,
+        /// Weights given.
+        got: usize,
+    },
+}
+
+impl fmt::Display for FfdError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            FfdError::Lattice(e) => e.fmt(f),
+            FfdError::ResolutionMismatch { rest: r, posed: p } => write!(
+                f,
+                "posed lattice is {}×{}×{} but the binding's rest lattice is {}×{}×{}",
+                p[0], p[1], p[2], r[0], r[1], r[2]
+            ),
+            FfdError::OutputLength { expected, got } => {
+                write!(f, "output buffer has {got} positions, the binding has {expected} vertices")
+            }
+            FfdError::NonFiniteVertex { index } => write!(f, "vertex {index} is not finite"),
+            FfdError::NonFiniteControlPoint { index: [i, j, k] } => {
+                write!(f, "posed control point [{i}, {j}, {k}] is not finite (NaN displacement?)")
+            }
+            FfdError::NonFiniteStrength => write!(f, "strength is not finite"),
+            FfdError::BadFalloffDistance { distance } => {
+                write!(f, "outside falloff distance must be positive and finite, got {distance}")
+            }
+            FfdError::BadWeights { expected, got } => write!(
+                f,
+                "vertex weights: need {expected} finite values, got {got} (or a non-finite one)"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for FfdError {}
+
+impl From<LatticeError> for FfdError {
+    fn from(e: LatticeError) -> Self {
+        FfdError::Lattice(e)
+    }
+}
+
+/// A mesh (or point set) bound to a rest lattice: bind once, [`apply`](FfdBinding::apply)
+/// every frame with a posed copy of the lattice.
+///
+/// ```
+/// use deform::{FfdBinding, FfdOptions, Lattice, Parallelepiped};
+/// use geom::DVec3;
+/// let rest = Lattice::new(Parallelepiped::axis_aligned(DVec3::ZERO, DVec3::ONE).unwrap(), [3, 3, 3]).unwrap();
+/// let verts = vec![DVec3::new(0.5, 0.5, 0.5), DVec3::new(0.1, 0.9, 0.3)];
+/// let bound = FfdBinding::with_options(&verts, &rest, FfdOptions::BERNSTEIN).unwrap();
+/// let mut posed = rest.clone();
+/// posed.set_point(1, 1, 1, DVec3::new(0.5, 0.5, 1.0)); // pull the centre up by 0.5
+/// let mut out = vec![DVec3::ZERO; 2];
+/// bound.apply(&posed, &mut out).unwrap();
+/// // B₁²(½)³ = ⅛ of the centre's displacement
+/// assert!((out[0] - DVec3::new(0.5, 0.5, 0.5625)).length() < 1e-15);
+/// ```
+#[derive(Clone, Debug)]
+pub struct FfdBinding {
+    rest: Vec<DVec3>,
+    lattice: Lattice,
+    rest_points: Vec<DVec3>,
+    options: FfdOptions,
+    weights: Option<Vec<f64>>,
+}
+
+impl FfdBinding {
+    /// Binds with [`FfdOptions::DEFAULT`] (Blender's lattice).
+    pub fn new(rest: &[DVec3], lattice: &Lattice) -> Result<Self, FfdError> {
+        FfdBinding::with_options(rest, lattice, FfdOptions::DEFAULT)
+    }
+
+    /// Binds with explicit options.
+    pub fn with_options(
+        rest: &[DVec3],
+        lattice: &Lattice,
+        options: FfdOptions,
+    ) -> Result<Self, FfdError> {
+        if let Some(index) = rest.iter().position(|p| !p.is_finite()) {
+            return Err(FfdError::NonFiniteVertex { index });
+        }
+        check_options(&options)?;
+        Ok(FfdBinding {
+            rest: rest.to_vec(),
+            lattice: lattice.clone(),
+            rest_points: lattice.rest_points(),
+            options,
+            weights: None,
+        })
+    }
+
+    /// Restricts the deformation by per-vertex weights in `[0, 1]` (a vertex group or a region
+    /// mask): `P' = P + w_P · (FFD(P) − P)`.
+    pub fn with_weights(mut self, weights: Vec<f64>) -> Result<Self, FfdError> {
+        if weights.len() != self.rest.len() || weights.iter().any(|w| !w.is_finite()) {
+            return Err(FfdError::BadWeights { expected: self.rest.len(), got: weights.len() });
+        }
+        self.weights = Some(weights);
+        Ok(self)
+    }
+
+    /// The bound rest positions.
+    pub fn rest(&self) -> &[DVec3] {
+        &self.rest
+    }
+
+    /// The rest lattice.
+    pub fn lattice(&self) -> &Lattice {
+        &self.lattice
+    }
+
+    /// The options.
+    pub fn options(&self) -> &FfdOptions {
+        &self.options
+    }
+
+    /// Writes the deformed positions for the posed lattice into `out` (one per bound vertex, in
+    /// the bound order). Runs in parallel; the bytes do not depend on the thread count.
+    pub fn apply(&self, posed: &Lattice, out: &mut [DVec3]) -> Result<(), FfdError> {
+        if out.len() != self.rest.len() {
+            return Err(FfdError::OutputLength { expected: self.rest.len(), got: out.len() });
+        }
+        let kernel = Kernel::new(&self.lattice, &self.rest_points, posed, &self.options)?;
+        let weights = self.weights.as_deref();
+        const CHUNK: usize = 4096;
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+            let start = c * CHUNK;
+            let rest = &self.rest[start..start + chunk.len()];
+            let w = weights.map(|w| &w[start..start + chunk.len()]);
+            run_chunk(&kernel, rest, w, chunk);
+        });
+        Ok(())
+    }
+
+    /// The deformed positions as a new vector.
+    pub fn deformed(&self, posed: &Lattice) -> Result<Vec<DVec3>, FfdError> {
+        let mut out = vec![DVec3::ZERO; self.rest.len()];
+        self.apply(posed, &mut out)?;
+        Ok(out)
+    }
+
+    /// The control-point weights of bound vertex `v`: pairs `(flat control index, weight)`
+    /// with `P'_v = P_v + Σ weight · ΔP_index` (strength and vertex weight included). Empty for
+    /// an untouched outside point. Used by the inverse FFD.
+    pub fn control_weights(&self, v: usize) -> Vec<(usize, f64)> {
+        let p = self.rest[v];
+        let stu = self.lattice.frame().to_local(p);
+        let Some((taps, scale)) = axis_taps(&self.lattice, &self.options, p, stu) else {
+            return Vec::new();
+        };
+        let s = scale * self.options.strength * self.weights.as_ref().map_or(1.0, |w| w[v]);
+        let mut out = Vec::new();
+        let [nu, nv, _] = self.lattice.resolution();
+        for &(k, wk) in &taps[2] {
+            for &(j, wj) in &taps[1] {
+                for &(i, wi) in &taps[0] {
+                    let w = wi * wj * wk * s;
+                    if w != 0.0 {
+                        out.push((i + nu * (j + nv * k), w));
+                    }
+                }
+            }
+        }
+        // Merge duplicate indices (clamped taps).
+        out.sort_by_key(|e| e.0);
+        let mut merged: Vec<(usize, f64)> = Vec::with_capacity(out.len());
+        for (i, w) in out {
+            match merged.last_mut() {
+                Some(last) if last.0 == i => last.1 += w,
+                _ => merged.push((i, w)),
+            }
+        }
+        merged
+    }
+}
+
+fn check_options(o: &FfdOptions) -> Result<(), FfdError> {
+    if !o.strength.is_finite() {
+        return Err(FfdError::NonFiniteStrength);
+    }
+    if let OutsidePolicy::Falloff { distance } = o.outside {
+        if !(distance > 0.0 && distance.is_finite()) {
+            return Err(FfdError::BadFalloffDistance { distance });
+        }
+    }
+    Ok(())
+}
+
+/// Deforms one point (no binding): the same map as [`FfdBinding::apply`].
+pub fn ffd_point(
+    rest: &Lattice,
+    posed: &Lattice,
+    options: &FfdOptions,
+    p: DVec3,
+) -> Result<DVec3, FfdError> {
+    check_options(options)?;
+    let rp = rest.rest_points();
+    let k = Kernel::new(rest, &rp, posed, options)?;
+    let mut out = [DVec3::ZERO];
+    run_chunk(&k, &[p], None, &mut out);
+    Ok(out[0])
+}
+
+/// The Jacobian `∂P'/∂(s, t, u)` of the deformation at local coordinates `stu` (columns are
+/// the derivatives along s, t, u), for the displacement form with clamped coordinates and
+/// taps as in [`FfdBinding::apply`]. Divide its determinant by the rest frame's
+/// [`volume`](crate::Parallelepiped::volume) for the local volume ratio.
+pub fn ffd_jacobian(
+    rest: &Lattice,
+    posed: &Lattice,
+    options: &FfdOptions,
+    stu: DVec3,
+) -> Result<DMat3, FfdError> {
+    check_options(options)?;
+    check_posed(rest, posed)?;
+    let rp = rest.rest_points();
+    let res = rest.resolution();
+    let mut wts: [Vec<(usize, f64, f64)>; 3] = Default::default();
+    for a in 0..3 {
+        wts[a] = axis_weights_with_derivs(options.basis[a], res[a], stu[a], options.outside);
+    }
+    let mut j = rest.frame().axes();
+    let [nu, nv, _] = res;
+    let mut cols = [DVec3::ZERO; 3];
+    for &(k, wk, dk) in &wts[2] {
+        for &(jj, wj, dj) in &wts[1] {
+            for &(i, wi, di) in &wts[0] {
+                let idx = i + nu * (jj + nv * k);
+                let d = (posed.points()[idx] - rp[idx]) * options.strength;
+                cols[0] += d * (di * wj * wk);
+                cols[1] += d * (wi * dj * wk);
+                cols[2] += d * (wi * wj * dk);
+            }
+        }
+    }
+    j.x_axis += cols[0];
+    j.y_axis += cols[1];
+    j.z_axis += cols[2];
+    Ok(j)
+}
+
+fn axis_weights_with_derivs(
+    basis: Basis,
+    n: usize,
+    x: f64,
+    outside: OutsidePolicy,
+) -> Vec<(usize, f64, f64)> {
+    if n == 1 {
+        return vec![(0, 1.0, 0.0)];
+    }
+    let clamp = !matches!(outside, OutsidePolicy::Extrapolate);
+    if basis == Basis::Bernstein {
+        let x = if clamp { x.clamp(0.0, 1.0) } else { x };
+        let c = binomials(n - 1);
+        let mut b = vec![0.0; n];
+        bernstein_into(&c, x, &mut b);
+        let d = crate::basis::bernstein_derivs(n - 1, x);
+        return (0..n).map(|i| (i, b[i], d[i])).collect();
+    }
+    let (base, t) = local_cell(n, x * (n - 1) as f64, !clamp);
+    let w = cubic_weights(basis, t);
+    let d = cubic_weight_derivs(basis, t);
+    let scale = (n - 1) as f64;
+    (0..4)
+        .map(|a| {
+            let i = (base + a as i64 - 1).clamp(0, n as i64 - 1) as usize;
+            (i, w[a], d[a] * scale)
+        })
+        .collect()
+}
+
+/// Cell index and fraction of lattice coordinate `u` on an axis of `n ≥ 2` points. With
+/// `extrapolate`, the cell is clamped to the boundary cells and `t` may leave `[0, 1)`.
+#[inline(always)]
+fn local_cell(n: usize, u: f64, extrapolate: bool) -> (i64, f64) {
+    let f = u.floor();
+    if extrapolate {
+        let c = f.clamp(0.0, (n - 2) as f64);
+        (c as i64, u - c)
+    } else {
+        // Beyond [-2, n] every tap clamps to the same index; keep the cast in range.
+        let c = f.clamp(-2.0, n as f64);
+        (c as i64, u - f)
+    }
+}
+
+/// `(index, weight)` taps of each axis.
+type AxisTaps = [Vec<(usize, f64)>; 3];
+
+/// Per-axis `(index, weight)` taps of a point and the outside scale (None: untouched).
+fn axis_taps(lattice: &Lattice, o: &FfdOptions, p: DVec3, stu: DVec3) -> Option<(AxisTaps, f64)> {
+    let (stu, scale) = outside_adjust(lattice, o.outside, p, stu)?;
+    let res = lattice.resolution();
+    let mut taps: AxisTaps = Default::default();
+    for a in 0..3 {
+        taps[a] = axis_weights_with_derivs(o.basis[a], res[a], stu[a], o.outside)
+            .into_iter()
+            .map(|(i, w, _)| (i, w))
+            .collect();
+    }
+    Some((taps, scale))
+}
+
+/// Applies the outside policy to local coordinates: `None` = leave the point untouched,
+/// otherwise the coordinates to evaluate at and a scale for the displacement.
+#[inline(always)]
+fn outside_adjust(
+    lattice: &Lattice,
+    policy: OutsidePolicy,
+    p: DVec3,
+    stu: DVec3,
+) -> Option<(DVec3, f64)> {
+    match policy {
+        OutsidePolicy::Extend | OutsidePolicy::Extrapolate => Some((stu, 1.0)),
+        OutsidePolicy::Untouched => {
+            let inside = stu.cmpge(DVec3::splat(-MEMBERSHIP_EPS)).all()
+                && stu.cmple(DVec3::splat(1.0 + MEMBERSHIP_EPS)).all();
+            inside.then_some((stu, 1.0))
+        }
+        OutsidePolicy::Falloff { distance } => {
+            let c = stu.clamp(DVec3::ZERO, DVec3::ONE);
+            if c == stu {
+                return Some((stu, 1.0));
+            }
+            let d = (lattice.frame().to_world(c) - p).length();
+            if d >= distance {
+                return None;
+            }
+            let x = 1.0 - d / distance;
+            Some((c, x * x * (3.0 - 2.0 * x)))
+        }
+    }
+}
+
+fn check_posed(rest: &Lattice, posed: &Lattice) -> Result<(), FfdError> {
+    if rest.resolution() != posed.resolution() {
+        return Err(FfdError::ResolutionMismatch {
+            rest: rest.resolution(),
+            posed: posed.resolution(),
+        });
+    }
+    if let Some(i) = posed.points().iter().position(|p| !p.is_finite()) {
+        return Err(FfdError::NonFiniteControlPoint { index: posed.ijk(i) });
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Kernels
+// ---------------------------------------------------------------------------------------------
+
+/// The per-apply evaluation data: displacements in structure-of-arrays layout.
+enum KernelData {
+    /// Every axis Bernstein: displacements `i` fastest, binomials per axis.
+    Bernstein { binom: [Vec<f64>; 3], d: [Vec<f64>; 3] },
+    /// Every axis local: displacements padded by 3 clamped ghost layers on each side, so the
+    /// 4×4×4 taps of any cell are in range without per-tap clamping.
+    Local { padded: [usize; 3], d: [Vec<f64>; 3] },
+    /// Mixed Bernstein/local axes: generic tap lists (slower).
+    Mixed { d: Vec<DVec3> },
+}
+
+struct Kernel<'a> {
+    lattice: &'a Lattice,
+    opts: FfdOptions,
+    data: KernelData,
+}
+
+impl<'a> Kernel<'a> {
+    fn new(
+        rest: &'a Lattice,
+        rest_points: &[DVec3],
+        posed: &Lattice,
+        opts: &FfdOptions,
+    ) -> Result<Self, FfdError> {
+        check_posed(rest, posed)?;
+        let res = rest.resolution();
+        let disp: Vec<DVec3> = posed
+            .points()
+            .iter()
+            .zip(rest_points)
+            .map(|(p, r)| (*p - *r) * opts.strength)
+            .collect();
+        let data = if opts.basis.iter().all(|b| *b == Basis::Bernstein) {
+            let soa = |c: usize| disp.iter().map(|d| d[c]).collect::<Vec<f64>>();
+            KernelData::Bernstein {
+                binom: [binomials(res[0] - 1), binomials(res[1] - 1), binomials(res[2] - 1)],
+                d: [soa(0), soa(1), soa(2)],
+            }
+        } else if opts.basis.iter().all(|b| b.is_local()) {
+            let padded = [res[0] + 6, res[1] + 6, res[2] + 6];
+            let total = padded[0] * padded[1] * padded[2];
+            let mut d = [vec![0.0; total], vec![0.0; total], vec![0.0; total]];
+            let clampi = |p: usize, n: usize| (p as i64 - 3).clamp(0, n as i64 - 1) as usize;
+            let mut o = 0;
+            for pw in 0..padded[2] {
+                let k = clampi(pw, res[2]);
+                for pv in 0..padded[1] {
+                    let j = clampi(pv, res[1]);
+                    for pu in 0..padded[0] {
+                        let i = clampi(pu, res[0]);
+                        let v = disp[i + res[0] * (j + res[1] * k)];
+                        d[0][o] = v.x;
+                        d[1][o] = v.y;
+                        d[2][o] = v.z;
+                        o += 1;
+                    }
+                }
+            }
+            KernelData::Local { padded, d }
+        } else {
+            KernelData::Mixed { d: disp }
+        };
+        Ok(Kernel { lattice: rest, opts: *opts, data })
+    }
+}
+
+/// Evaluates one chunk, dispatching to an AVX2+FMA build of the same code when available.
+fn run_chunk(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            unsafe { run_chunk_avx2(k, rest, w, out) };
+            return;
+        }
+    }
+    run_chunk_generic(k, rest, w, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn run_chunk_avx2(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
+    run_chunk_generic(k, rest, w, out)
+}
+
+#[inline(always)]
+fn run_chunk_generic(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
+    match &k.data {
+        KernelData::Bernstein { binom, d } => match binom[0].len() {
+            1 => bern_chunk::<1>(k, binom, d, rest, w, out),
+            2 => bern_chunk::<2>(k, binom, d, rest, w, out),
+            3 => bern_chunk::<3>(k, binom, d, rest, w, out),
+            4 => bern_chunk::<4>(k, binom, d, rest, w, out),
+            5 => bern_chunk::<5>(k, binom, d, rest, w, out),
+            6 => bern_chunk::<6>(k, binom, d, rest, w, out),
+            7 => bern_chunk::<7>(k, binom, d, rest, w, out),
+            8 => bern_chunk::<8>(k, binom, d, rest, w, out),
+            _ => bern_chunk_dyn(k, binom, d, rest, w, out),
+        },
+        KernelData::Local { padded, d } => local_chunk(k, *padded, d, rest, w, out),
+        KernelData::Mixed { d } => mixed_chunk(k, d, rest, w, out),
+    }
+}
+
+#[inline(always)]
+fn finish(p: DVec3, disp: DVec3, scale: f64, w: Option<&[f64]>, i: usize) -> DVec3 {
+    let s = match w {
+        Some(w) => scale * w[i],
+        None => scale,
+    };
+    if s == 1.0 { p + disp } else { p + disp * s }
+}
+
+/// Bernstein FFD with a compile-time number `L` of points along s: the s-axis sums vectorise.
+#[inline(always)]
+fn bern_chunk<const L: usize>(
+    k: &Kernel<'_>,
+    binom: &[Vec<f64>; 3],
+    d: &[Vec<f64>; 3],
+    rest: &[DVec3],
+    w: Option<&[f64]>,
+    out: &mut [DVec3],
+) {
+    let [_, m, n] = k.lattice.resolution();
+    let frame = *k.lattice.frame();
+    let (cs, ct, cu) = (&binom[0], &binom[1], &binom[2]);
+    let mut bt = vec![0.0; m];
+    let mut bu = vec![0.0; n];
+    let (dx, dy, dz) = (&d[0][..], &d[1][..], &d[2][..]);
+    for (i, (p, o)) in rest.iter().zip(out.iter_mut()).enumerate() {
+        let stu = frame.to_local(*p);
+        let Some((q, scale)) = outside_adjust(k.lattice, k.opts.outside, *p, stu) else {
+            *o = *p;
+            continue;
+        };
+        let q = if matches!(k.opts.outside, OutsidePolicy::Extend) {
+            q.clamp(DVec3::ZERO, DVec3::ONE)
+        } else {
+            q
+        };
+        let mut bs = [0.0; L];
+        bernstein_into(cs, q.x, &mut bs);
+        bernstein_into(ct, q.y, &mut bt);
+        bernstein_into(cu, q.z, &mut bu);
+        let mut ax = [0.0; L];
+        let mut ay = [0.0; L];
+        let mut az = [0.0; L];
+        let mut row = 0;
+        for &wk in &bu {
+            for &wj in &bt {
+                let wjk = wj * wk;
+                let rx: &[f64; L] = dx[row..row + L].try_into().expect("row");
+                let ry: &[f64; L] = dy[row..row + L].try_into().expect("row");
+                let rz: &[f64; L] = dz[row..row + L].try_into().expect("row");
+                for a in 0..L {
+                    ax[a] = rx[a].mul_add(wjk, ax[a]);
+                    ay[a] = ry[a].mul_add(wjk, ay[a]);
+                    az[a] = rz[a].mul_add(wjk, az[a]);
+                }
+                row += L;
+            }
+        }
+        let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
+        for a in 0..L {
+            x = ax[a].mul_add(bs[a], x);
+            y = ay[a].mul_add(bs[a], y);
+            z = az[a].mul_add(bs[a], z);
+        }
+        *o = finish(*p, DVec3::new(x, y, z), scale, w, i);
+    }
+}
+
+#[inline(always)]
+fn bern_chunk_dyn(
+    k: &Kernel<'_>,
+    binom: &[Vec<f64>; 3],
+    d: &[Vec<f64>; 3],
+    rest: &[DVec3],
+    w: Option<&[f64]>,
+    out: &mut [DVec3],
+) {
+    let [l, m, n] = k.lattice.resolution();
+    let frame = *k.lattice.frame();
+    let mut bs = vec![0.0; l];
+    let mut bt = vec![0.0; m];
+    let mut bu = vec![0.0; n];
+    let mut acc = vec![0.0; 3 * l];
+    for (i, (p, o)) in rest.iter().zip(out.iter_mut()).enumerate() {
+        let stu = frame.to_local(*p);
+        let Some((q, scale)) = outside_adjust(k.lattice, k.opts.outside, *p, stu) else {
+            *o = *p;
+            continue;
+        };
+        let q = if matches!(k.opts.outside, OutsidePolicy::Extend) {
+            q.clamp(DVec3::ZERO, DVec3::ONE)
+        } else {
+            q
+        };
+        bernstein_into(&binom[0], q.x, &mut bs);
+        bernstein_into(&binom[1], q.y, &mut bt);
+        bernstein_into(&binom[2], q.z, &mut bu);
+        acc.iter_mut().for_each(|a| *a = 0.0);
+        let (ax, rest_acc) = acc.split_at_mut(l);
+        let (ay, az) = rest_acc.split_at_mut(l);
+        let mut row = 0;
+        for &wk in &bu {
+            for &wj in &bt {
+                let wjk = wj * wk;
+                for a in 0..l {
+                    ax[a] = d[0][row + a].mul_add(wjk, ax[a]);
+                    ay[a] = d[1][row + a].mul_add(wjk, ay[a]);
+                    az[a] = d[2][row + a].mul_add(wjk, az[a]);
+                }
+                row += l;
+            }
+        }
+        let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
+        for a in 0..l {
+            x = ax[a].mul_add(bs[a], x);
+            y = ay[a].mul_add(bs[a], y);
+            z = az[a].mul_add(bs[a], z);
+        }
+        *o = finish(*p, DVec3::new(x, y, z), scale, w, i);
+    }
+}
+
+/// Per-axis 4-tap weights and padded base index of a local basis.
+#[inline(always)]
+fn local_axis(basis: Basis, n: usize, x: f64, extrapolate: bool) -> ([f64; 4], usize) {
+    if n == 1 {
+        return ([0.0, 1.0, 0.0, 0.0], 2);
+    }
+    let (c, t) = local_cell(n, x * (n - 1) as f64, extrapolate);
+    // taps c-1..c+2 → padded c+2..c+5
+    (cubic_weights(basis, t), (c + 2) as usize)
+}
+
+#[inline(always)]
+fn local_chunk(
+    k: &Kernel<'_>,
+    padded: [usize; 3],
+    d: &[Vec<f64>; 3],
+    rest: &[DVec3],
+    w: Option<&[f64]>,
+    out: &mut [DVec3],
+) {
+    let res = k.lattice.resolution();
+    let frame = *k.lattice.frame();
+    let b = k.opts.basis;
+    let extrapolate = matches!(k.opts.outside, OutsidePolicy::Extrapolate);
+    let (su, sw) = (padded[0], padded[0] * padded[1]);
+    let (dx, dy, dz) = (&d[0][..], &d[1][..], &d[2][..]);
+    for (i, (p, o)) in rest.iter().zip(out.iter_mut()).enumerate() {
+        let stu = frame.to_local(*p);
+        let Some((q, scale)) = outside_adjust(k.lattice, k.opts.outside, *p, stu) else {
+            *o = *p;
+            continue;
+        };
+        let (wu, bu) = local_axis(b[0], res[0], q.x, extrapolate);
+        let (wv, bv) = local_axis(b[1], res[1], q.y, extrapolate);
+        let (ww, bw) = local_axis(b[2], res[2], q.z, extrapolate);
+        let base = bu + su * bv + sw * bw;
+        let mut ax = [0.0f64; 4];
+        let mut ay = [0.0f64; 4];
+        let mut az = [0.0f64; 4];
+        for (c, &wc) in ww.iter().enumerate() {
+            for (bb, &wb) in wv.iter().enumerate() {
+                let wbc = wb * wc;
+                let o = base + bb * su + c * sw;
+                let rx: &[f64; 4] = dx[o..o + 4].try_into().expect("tap");
+                let ry: &[f64; 4] = dy[o..o + 4].try_into().expect("tap");
+                let rz: &[f64; 4] = dz[o..o + 4].try_into().expect("tap");
+                for a in 0..4 {
+                    ax[a] = rx[a].mul_add(wbc, ax[a]);
+                    ay[a] = ry[a].mul_add(wbc, ay[a]);
+                    az[a] = rz[a].mul_add(wbc, az[a]);
+                }
+            }
+        }
+        let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
+        for a in 0..4 {
+            x = ax[a].mul_add(wu[a], x);
+            y = ay[a].mul_add(wu[a], y);
+            z = az[a].mul_add(wu[a], z);
+        }
+        *o = finish(*p, DVec3::new(x, y, z), scale, w, i);
+    }
+}
+
+fn mixed_chunk(k: &Kernel<'_>, d: &[DVec3], rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
+    let [nu, nv, _] = k.lattice.resolution();
+    for (i, (p, o)) in rest.iter().zip(out.iter_mut()).enumerate() {
+        let stu = k.lattice.frame().to_local(*p);
+        let Some((taps, scale)) = axis_taps(k.lattice, &k.opts, *p, stu) else {
+            *o = *p;
+            continue;
+        };
+        let mut acc = DVec3::ZERO;
+        for &(kk, wk) in &taps[2] {
+            for &(j, wj) in &taps[1] {
+                for &(ii, wi) in &taps[0] {
+                    acc += d[ii + nu * (j + nv * kk)] * (wi * wj * wk);
+                }
+            }
+        }
+        *o = finish(*p, acc, scale, w, i);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lattice::Parallelepiped;
+    use test_support::assert_close;
+
+    fn sheared() -> Lattice {
+        let f = Parallelepiped::new(
+            DVec3::new(-1.0, -0.5, -0.2),
+            DVec3::new(2.0, 0.2, 0.0),
+            DVec3::new(0.3, 1.5, 0.1),
+            DVec3::new(-0.2, 0.1, 1.2),
+        )
+        .unwrap();
+        Lattice::new(f, [4, 3, 5]).unwrap()
+    }
+
+    fn cloud(n: usize) -> Vec<DVec3> {
+        // deterministic points in and around the box
+        (0..n)
+            .map(|i| {
+                let h = |k: u64| ((i as u64 * 2654435761 + k * 40503) % 10007) as f64 / 10007.0;
+                DVec3::new(h(1) * 3.0 - 1.3, h(2) * 2.4 - 0.8, h(3) * 1.8 - 0.4)
+            })
+            .collect()
+    }
+
+    /// A slow, obviously-correct evaluation for mixed/any bases (independent reference).
+    fn reference(rest: &Lattice, posed: &Lattice, o: &FfdOptions, p: DVec3) -> DVec3 {
+        let stu = rest.frame().to_local(p);
+        let Some((taps, scale)) = axis_taps(rest, o, p, stu) else { return p };
+        let rp = rest.rest_points();
+        let mut acc = DVec3::ZERO;
+        for &(k, wk) in &taps[2] {
+            for &(j, wj) in &taps[1] {
+                for &(i, wi) in &taps[0] {
+                    let idx = rest.index(i, j, k);
+                    acc += (posed.points()[idx] - rp[idx]) * (wi * wj * wk);
+                }
+            }
+        }
+        p + acc * scale * o.strength
+    }
+
+    fn posed(rest: &Lattice, amp: f64) -> Lattice {
+        let mut p = rest.clone();
+        for (n, q) in p.points_mut().iter_mut().enumerate() {
+            let h = |k: u64| (((n as u64 + 3) * 7919 * (k + 1)) % 101) as f64 / 101.0 - 0.5;
+            *q += DVec3::new(h(1), h(2), h(3)) * amp;
+        }
+        p
+    }
+
+    #[test]
+    fn ffd_identity_lattice_is_identity() {
+        let rest = sheared();
+        let pts = cloud(500);
+        for b in Basis::ALL {
+            for outside in
+                [OutsidePolicy::Untouched, OutsidePolicy::Extend, OutsidePolicy::Extrapolate]
+            {
+                let o = FfdOptions::DEFAULT.with_basis(b).with_outside(outside);
+                let out =
+                    FfdBinding::with_options(&pts, &rest, o).unwrap().deformed(&rest).unwrap();
+                for (a, e) in out.iter().zip(&pts) {
+                    assert_close!(a.to_array(), e.to_array(), 1e-14);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ffd_fast_kernels_match_reference() {
+        let rest = sheared();
+        let pts = cloud(800);
+        let pz = posed(&rest, 0.3);
+        let mixes = [
+            [Basis::Bernstein; 3],
+            [Basis::BSpline; 3],
+            [Basis::Linear, Basis::Cardinal, Basis::CatmullRom],
+            [Basis::Bernstein, Basis::BSpline, Basis::Linear],
+        ];
+        for bases in mixes {
+            for outside in [
+                OutsidePolicy::Untouched,
+                OutsidePolicy::Extend,
+                OutsidePolicy::Extrapolate,
+                OutsidePolicy::Falloff { distance: 0.4 },
+            ] {
+                let o =
+                    FfdOptions::DEFAULT.with_bases(bases).with_outside(outside).with_strength(0.7);
+                let out = FfdBinding::with_options(&pts, &rest, o).unwrap().deformed(&pz).unwrap();
+                for (a, p) in out.iter().zip(&pts) {
+                    let e = reference(&rest, &pz, &o, *p);
+                    assert_close!(a.to_array(), e.to_array(), 1e-13, "{bases:?} {outside:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ffd_high_degree_bernstein_uses_dynamic_kernel() {
+        let f = Parallelepiped::axis_aligned(DVec3::ZERO, DVec3::ONE).unwrap();
+        let rest = Lattice::new(f, [11, 2, 3]).unwrap();
+        let pz = posed(&rest, 0.1);
+        let pts: Vec<DVec3> = cloud(200).iter().map(|p| p.abs().fract()).collect();
+        let o = FfdOptions::BERNSTEIN;
+        let out = FfdBinding::with_options(&pts, &rest, o).unwrap().deformed(&pz).unwrap();
+        for (a, p) in out.iter().zip(&pts) {
+            assert_close!(a.to_array(), reference(&rest, &pz, &o, *p).to_array(), 1e-13);
+        }
+    }
+
+    #[test]
+    fn ffd_affine_lattice_reproduces_affine_map() {
+        // Moving every control point by one affine map moves every inside point by that map,
+        // for every basis with linear precision (Bernstein, linear, Catmull-Rom, cardinal, and
+        // B-spline away from the boundary cells).
+        let rest = sheared();
+        let m = geom::DAffine3::from_mat3_translation(
+            DMat3::from_cols(
+                DVec3::new(1.1, 0.2, 0.0),
+                DVec3::new(-0.1, 0.9, 0.3),
+                DVec3::new(0.0, 0.1, 1.3),
+            ),
+            DVec3::new(0.2, -0.3, 0.5),
+        );
+        let pz = rest.map_points(|p| m.transform_point3(p));
+        let inside: Vec<DVec3> = cloud(400)
+            .into_iter()
+            .map(|p| rest.frame().to_world(rest.frame().to_local(p).abs().fract()))
+            .collect();
+        for b in [Basis::Bernstein, Basis::Linear] {
+            let o = FfdOptions::DEFAULT.with_basis(b);
+            let out = FfdBinding::with_options(&inside, &rest, o).unwrap().deformed(&pz).unwrap();
+            for (a, p) in out.iter().zip(&inside) {
+                assert_close!(a.to_array(), m.transform_point3(*p).to_array(), 1e-12, "{b}");
+            }
+        }
+    }
+
+    #[test]
+    fn ffd_local_bases_are_c0_and_c1_across_cells() {
+        let f = Parallelepiped::axis_aligned(DVec3::ZERO, DVec3::new(3.0, 2.0, 2.0)).unwrap();
+        let rest = Lattice::new(f, [7, 5, 5]).unwrap();
+        let pz = posed(&rest, 0.2);
+        for b in [Basis::BSpline, Basis::CatmullRom, Basis::Cardinal, Basis::Linear] {
+            let o = FfdOptions::DEFAULT.with_basis(b);
+            // s = 0.5 is the knot between cells 2 and 3 along x (l = 6 → knots at i/6).
+            let knot = DVec3::new(0.5 * 3.0, 1.13, 0.77);
+            let h = 1e-7;
+            let e = |p: DVec3| ffd_point(&rest, &pz, &o, p).unwrap();
+            let (l, c, r) = (e(knot - DVec3::X * h), e(knot), e(knot + DVec3::X * h));
+            assert_close!(l.to_array(), c.to_array(), 1e-6, "{b} C0");
+            assert_close!(r.to_array(), c.to_array(), 1e-6, "{b} C0");
+            if b != Basis::Linear {
+                // one-sided derivatives agree
+                let (l2, r2) = (e(knot - DVec3::X * 1e-4), e(knot + DVec3::X * 1e-4));
+                let dl = (c - l2) / 1e-4;
+                let dr = (r2 - c) / 1e-4;
+                assert_close!(dl.to_array(), dr.to_array(), 1e-3, "{b} C1");
+            }
+        }
+    }
+
+    #[test]
+    fn ffd_jacobian_matches_finite_differences() {
+        let rest = sheared();
+        let pz = posed(&rest, 0.2);
+        for b in [Basis::Bernstein, Basis::BSpline, Basis::CatmullRom] {
+            let o = FfdOptions::DEFAULT.with_basis(b).with_outside(OutsidePolicy::Extend);
+            let stu = DVec3::new(0.37, 0.61, 0.29);
+            let j = ffd_jacobian(&rest, &pz, &o, stu).unwrap();
+            let h = 1e-6;
+            for a in 0..3 {
+                let mut e = DVec3::ZERO;
+                e[a] = h;
+                let f = |q: DVec3| ffd_point(&rest, &pz, &o, rest.frame().to_world(q)).unwrap();
+                let fd = (f(stu + e) - f(stu - e)) / (2.0 * h);
+                assert_close!(j.col(a).to_array(), fd.to_array(), 1e-6, "{b} axis {a}");
+            }
+        }
+    }
+
+    #[test]
+    fn ffd_untouched_moves_points_on_faces() {
+        let f = Parallelepiped::axis_aligned(DVec3::ZERO, DVec3::ONE).unwrap();
+        let rest = Lattice::new(f, [2, 2, 2]).unwrap();
+        let pz = rest.map_points(|p| p + DVec3::Z);
+        let pts = vec![DVec3::new(1.0, 0.3, 0.0), DVec3::new(1.0 + 1e-9, 0.3, 0.0)];
+        let out = FfdBinding::with_options(&pts, &rest, FfdOptions::BERNSTEIN)
+            .unwrap()
+            .deformed(&pz)
+            .unwrap();
+        assert_close!(out[0].z, 1.0, 1e-15);
+        assert_eq!(out[1], pts[1]);
+    }
+
+    #[test]
+    fn ffd_weights_and_errors() {
+        let rest = sheared();
+        let pts = cloud(10);
+        let b = FfdBinding::new(&pts, &rest).unwrap();
+        assert!(matches!(b.clone().with_weights(vec![1.0; 3]), Err(FfdError::BadWeights { .. })));
+        let half = b.clone().with_weights(vec![0.5; 10]).unwrap();
+        let pz = posed(&rest, 0.3);
+        let full = b.deformed(&pz).unwrap();
+        let h = half.deformed(&pz).unwrap();
+        for i in 0..10 {
+            assert_close!(h[i].to_array(), ((full[i] + pts[i]) * 0.5).to_array(), 1e-14);
+        }
+        let mut nan = pz.clone();
+        nan.points_mut()[5] = DVec3::NAN;
+        let e = b.deformed(&nan).unwrap_err();
+        assert_eq!(e, FfdError::NonFiniteControlPoint { index: rest.ijk(5) });
+        let small = Lattice::new(*rest.frame(), [2, 2, 2]).unwrap();
+        assert!(matches!(b.deformed(&small), Err(FfdError::ResolutionMismatch { .. })));
+        let mut out = vec![DVec3::ZERO; 3];
+        assert!(matches!(
+            b.apply(&pz, &mut out),
+            Err(FfdError::OutputLength { expected: 10, got: 3 })
+        ));
+        assert!(
+            FfdBinding::with_options(
+                &pts,
+                &rest,
+                FfdOptions::DEFAULT.with_outside(OutsidePolicy::Falloff { distance: 0.0 })
+            )
+            .is_err()
+        );
+    }
+
+    #[test]
+    fn ffd_control_weights_reproduce_apply() {
+        let rest = sheared();
+        let pts = cloud(50);
+        let pz = posed(&rest, 0.2);
+        let rp = rest.rest_points();
+        for bases in [[Basis::Bernstein; 3], [Basis::BSpline; 3]] {
+            let b = FfdBinding::with_options(&pts, &rest, FfdOptions::DEFAULT.with_bases(bases))
+                .unwrap();
+            let out = b.deformed(&pz).unwrap();
+            for v in 0..pts.len() {
+                let mut p = pts[v];
+                for (i, w) in b.control_weights(v) {
+                    p += (pz.points()[i] - rp[i]) * w;
+                }
+                assert_close!(p.to_array(), out[v].to_array(), 1e-13);
+            }
+        }
+    }
+}

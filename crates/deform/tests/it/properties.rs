@@ -1,0 +1,1 @@
+//! End-to-end properties of the spec pipeline.
