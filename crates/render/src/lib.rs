@@ -45,7 +45,7 @@ mod sheet;
 pub use camera::Camera;
 pub use font::{CELL_H, CELL_W, draw_text, text_width};
 pub use overlay::{Cap, Join, Path2, PathCmd, Shape2, draw_shapes};
-pub use pipeline::{BAND_ROWS, render};
+pub use pipeline::{BAND_ROWS, Renderer, render};
 pub use scene::{
     DrawList, Light, LightSpace, Lights, Line3, Line3Style, Material, MeshItem, Point3,
     RenderSettings, Shading, Wireframe, lattice_lines,

@@ -33,8 +33,48 @@ const GUARD: f64 = 2.0;
 /// Renders `list` seen by `camera` into an sRGB [`Raster`] of `settings.width × height`.
 ///
 /// Errors name what was wrong: camera fields, image size, supersampling factor, a non-finite
-/// vertex (mesh and vertex index) or transform.
+/// vertex (mesh and vertex index) or transform. For sequences, [`Renderer::render`] keeps its
+/// buffers from frame to frame and is faster; the result is the same.
 pub fn render(
+    list: &DrawList<'_>,
+    camera: &Camera,
+    settings: &RenderSettings,
+) -> Result<Raster, RenderError> {
+    Renderer::new().render(list, camera, settings)
+}
+
+/// A renderer that keeps its sample buffers between frames (same output as [`render`]).
+#[derive(Default)]
+pub struct Renderer {
+    gbuf: Vec<GSample>,
+    color: Vec<[f32; 4]>,
+}
+
+impl std::fmt::Debug for Renderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Renderer").field("samples", &self.color.len()).finish()
+    }
+}
+
+impl Renderer {
+    /// A renderer with empty buffers.
+    pub fn new() -> Renderer {
+        Renderer::default()
+    }
+
+    /// Renders one image; see [`render`].
+    pub fn render(
+        &mut self,
+        list: &DrawList<'_>,
+        camera: &Camera,
+        settings: &RenderSettings,
+    ) -> Result<Raster, RenderError> {
+        render_with(self, list, camera, settings)
+    }
+}
+
+fn render_with(
+    buffers: &mut Renderer,
     list: &DrawList<'_>,
     camera: &Camera,
     settings: &RenderSettings,
@@ -134,6 +174,21 @@ pub fn render(
     let clip = ClipPlanes { near: camera.near, ta: proj.ta * GUARD, t: proj.t * GUARD };
     let inv_far = (1.0 / camera.far) as f32;
     let mut stris: Vec<ScreenTri> = Vec::with_capacity(geo.tris.len());
+    // Vertices inside every clip plane are projected and snapped once.
+    let snapped: Vec<Option<(i64, i64, f32)>> = geo
+        .pos
+        .par_iter()
+        .map(|&q| {
+            clip.inside_all(q).then(|| {
+                let s = proj.screen(q);
+                (
+                    (s.x * SUB as f64).round() as i64,
+                    (s.y * SUB as f64).round() as i64,
+                    (1.0 / -q.z) as f32,
+                )
+            })
+        })
+        .collect();
     for (ti, tri) in geo.tris.iter().enumerate() {
         let p = tri.v.map(|i| geo.pos[i as usize]);
         let facing = (p[1] - p[0]).cross(p[2] - p[0]).dot(-p[0]) >= 0.0;
@@ -144,8 +199,11 @@ pub fn render(
             continue;
         }
         let bary = [DVec3::X, DVec3::Y, DVec3::Z];
-        if p.iter().all(|q| clip.inside_all(*q)) {
-            setup_triangle(&mut stris, &proj, [p[0], p[1], p[2]], bary, ti as u32, facing, sw, sh);
+        if let [Some(a), Some(b), Some(c)] = tri.v.map(|i| snapped[i as usize]) {
+            let x = [a.0, b.0, c.0];
+            let y = [a.1, b.1, c.1];
+            let iw = [a.2, b.2, c.2];
+            setup_snapped(&mut stris, x, y, iw, bary, ti as u32, facing, sw, sh);
         } else {
             let poly = clip.clip_polygon(&p, &bary);
             for k in 1..poly.len().saturating_sub(1) {
@@ -237,53 +295,61 @@ pub fn render(
     let bias = 1.0 + settings.line_depth_bias;
 
     // --- per band: rasterize, shade, lines/points -----------------------------------------
-    let mut color = vec![[0f32; 4]; sw * sh];
-    color.par_chunks_mut(BAND_ROWS * sw).enumerate().for_each(|(band, out)| {
-        let y_start = band * BAND_ROWS;
-        let rows = out.len() / sw;
-        let mut g = vec![GSample::EMPTY; out.len()];
-        for &ti in &bins[band] {
-            raster_triangle(&stris[ti as usize], ti, &mut g, sw, y_start, rows, inv_far);
-        }
-        for (o, s) in out.iter_mut().zip(&g) {
-            *o = if s.id == u32::MAX {
-                bg_premul
-            } else {
-                let st = &stris[s.id as usize];
-                let c = shade.color(st, s, &geo);
-                [c[0], c[1], c[2], 1.0]
-            };
-        }
-        for &pi in &pbins[band] {
-            raster_prim(&prims[pi as usize], out, &g, sw, y_start, rows, bias, inv_far);
-        }
-    });
+    let Renderer { gbuf, color } = buffers;
+    color.resize(sw * sh, [0.0; 4]);
+    gbuf.resize(sw * sh, GSample::EMPTY);
+    let color = &mut color[..sw * sh];
+    let gbuf = &mut gbuf[..sw * sh];
+    let chunk = BAND_ROWS * sw;
+    color.par_chunks_mut(chunk).zip(gbuf.par_chunks_mut(chunk)).enumerate().for_each(
+        |(band, (out, g))| {
+            let y_start = band * BAND_ROWS;
+            let rows = out.len() / sw;
+            g.fill(GSample::EMPTY);
+            for &ti in &bins[band] {
+                raster_triangle(&stris[ti as usize], ti, g, sw, y_start, rows, inv_far);
+            }
+            for (o, s) in out.iter_mut().zip(g.iter()) {
+                *o = if s.id == u32::MAX {
+                    bg_premul
+                } else {
+                    let st = &stris[s.id as usize];
+                    let c = shade.color(st, s, &geo);
+                    [c[0], c[1], c[2], 1.0]
+                };
+            }
+            for &pi in &pbins[band] {
+                raster_prim(&prims[pi as usize], out, g, sw, y_start, rows, bias, inv_far);
+            }
+        },
+    );
 
     // --- downsample, encode ----------------------------------------------------------------
     let (w, h) = (w as usize, h as usize);
     let ssu = ss as usize;
     let norm = 1.0 / (ssu * ssu) as f32;
+    let lut = srgb_lut();
     let mut pixels = vec![[0f32; 4]; w * h];
     pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
         for (x, px) in row.iter_mut().enumerate() {
             let mut acc = [0f32; 4];
+            let mut all_bg = true;
             for sy in 0..ssu {
                 let base = (y * ssu + sy) * sw + x * ssu;
                 for s in &color[base..base + ssu] {
+                    all_bg &= *s == bg_premul;
                     for c in 0..4 {
                         acc[c] += s[c];
                     }
                 }
             }
             let a = acc[3] * norm;
-            *px = if a > 0.0 {
+            *px = if all_bg {
+                // Untouched pixels are exactly the background as given.
+                bg
+            } else if a > 0.0 {
                 let k = norm / a;
-                [
-                    linear_to_srgb((acc[0] * k).clamp(0.0, 1.0)),
-                    linear_to_srgb((acc[1] * k).clamp(0.0, 1.0)),
-                    linear_to_srgb((acc[2] * k).clamp(0.0, 1.0)),
-                    a,
-                ]
+                [lut.encode(acc[0] * k), lut.encode(acc[1] * k), lut.encode(acc[2] * k), a]
             } else {
                 [bg[0], bg[1], bg[2], 0.0]
             };
@@ -440,10 +506,24 @@ fn setup_triangle(
     sh: usize,
 ) {
     let s = p.map(|q| proj.screen(q));
-    let mut x = s.map(|v| (v.x * SUB as f64).round() as i64);
-    let mut y = s.map(|v| (v.y * SUB as f64).round() as i64);
-    let mut iw = p.map(|q| (1.0 / -q.z) as f32);
-    let mut bary = bary;
+    let x = s.map(|v| (v.x * SUB as f64).round() as i64);
+    let y = s.map(|v| (v.y * SUB as f64).round() as i64);
+    let iw = p.map(|q| (1.0 / -q.z) as f32);
+    setup_snapped(out, x, y, iw, bary, tri, facing, sw, sh);
+}
+
+#[expect(clippy::too_many_arguments, reason = "internal setup step with plain inputs")]
+fn setup_snapped(
+    out: &mut Vec<ScreenTri>,
+    mut x: [i64; 3],
+    mut y: [i64; 3],
+    mut iw: [f32; 3],
+    mut bary: [DVec3; 3],
+    tri: u32,
+    facing: bool,
+    sw: usize,
+    sh: usize,
+) {
     let area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
     if area == 0 {
         return;
@@ -454,13 +534,14 @@ fn setup_triangle(
         iw.swap(1, 2);
         bary.swap(1, 2);
     }
-    // Sample (i, j) has its centre at ((i + ½)·SUB, (j + ½)·SUB).
-    let first = |lo: i64| ((lo - SUB / 2) as f64 / SUB as f64).ceil().max(0.0) as i64;
-    let last = |hi: i64| ((hi - SUB / 2) as f64 / SUB as f64).floor() as i64;
-    let x0 = first(*x.iter().min().unwrap_or(&0));
-    let x1 = last(*x.iter().max().unwrap_or(&0)).min(sw as i64 - 1);
-    let y0 = first(*y.iter().min().unwrap_or(&0));
-    let y1 = last(*y.iter().max().unwrap_or(&0)).min(sh as i64 - 1);
+    // Sample (i, j) has its centre at ((i + ½)·SUB, (j + ½)·SUB): the first centre at or after
+    // `lo` and the last at or before `hi`.
+    let first = |lo: i64| (lo - SUB / 2 + SUB - 1).div_euclid(SUB).max(0);
+    let last = |hi: i64| (hi - SUB / 2).div_euclid(SUB);
+    let x0 = first(x[0].min(x[1]).min(x[2]));
+    let x1 = last(x[0].max(x[1]).max(x[2])).min(sw as i64 - 1);
+    let y0 = first(y[0].min(y[1]).min(y[2]));
+    let y1 = last(y[0].max(y[1]).max(y[2])).min(sh as i64 - 1);
     if x1 < x0 || y1 < y0 {
         return;
     }
@@ -612,6 +693,96 @@ fn raster_prim(
                 continue;
             }
             out[i] = [p.color[0], p.color[1], p.color[2], 1.0];
+        }
+    }
+}
+
+/// Linear → sRGB by table lookup with linear interpolation (4097 knots; error below 2·10⁻⁵,
+/// i.e. under 0.005 of an 8-bit step).
+pub(crate) struct SrgbLut {
+    table: Vec<f32>,
+}
+
+const LUT_N: usize = 4096;
+
+impl SrgbLut {
+    pub(crate) fn encode(&self, v: f32) -> f32 {
+        let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+        let x = v * LUT_N as f32;
+        let i = (x as usize).min(LUT_N - 1);
+        let f = x - i as f32;
+        self.table[i] + (self.table[i + 1] - self.table[i]) * f
+    }
+}
+
+pub(crate) fn srgb_lut() -> &'static SrgbLut {
+    static LUT: std::sync::OnceLock<SrgbLut> = std::sync::OnceLock::new();
+    LUT.get_or_init(|| SrgbLut {
+        table: (0..=LUT_N).map(|i| linear_to_srgb(i as f32 / LUT_N as f32)).collect(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rasterizes snapped triangles one by one and counts how often each sample is covered.
+    fn hits(tris: &[[(i64, i64); 3]], w: usize, h: usize) -> Vec<u32> {
+        let mut count = vec![0u32; w * h];
+        for t in tris {
+            let mut st = Vec::new();
+            let x = t.map(|p| p.0);
+            let y = t.map(|p| p.1);
+            let bary = [DVec3::X, DVec3::Y, DVec3::Z];
+            setup_snapped(&mut st, x, y, [1.0; 3], bary, 0, true, w, h);
+            for s in &st {
+                let mut g = vec![GSample::EMPTY; w * h];
+                raster_triangle(s, 0, &mut g, w, 0, h, 0.0);
+                for (c, s) in count.iter_mut().zip(&g) {
+                    *c += u32::from(s.id == 0);
+                }
+            }
+        }
+        count
+    }
+
+    #[test]
+    fn shared_edges_cover_each_sample_exactly_once() {
+        // A fan around a centre that sits exactly on sample centres, plus edges through
+        // sample centres (the tie cases of the fill rule); the fan covers the square
+        // [2, 14]² of samples, every sample once.
+        let c = |x: f64, y: f64| ((x * SUB as f64) as i64, (y * SUB as f64) as i64);
+        let ring = [
+            c(2.0, 2.0),
+            c(8.5, 2.0),
+            c(14.0, 2.0),
+            c(14.0, 8.5),
+            c(14.0, 14.0),
+            c(8.5, 14.0),
+            c(2.0, 14.0),
+            c(2.0, 8.5),
+        ];
+        let centre = c(8.5, 8.5);
+        let tris: Vec<[(i64, i64); 3]> =
+            (0..ring.len()).map(|i| [centre, ring[i], ring[(i + 1) % ring.len()]]).collect();
+        let count = hits(&tris, 16, 16);
+        for y in 0..16 {
+            for x in 0..16 {
+                let expected = u32::from((2..14).contains(&x) && (2..14).contains(&y));
+                assert_eq!(count[y * 16 + x], expected, "sample ({x}, {y})");
+            }
+        }
+        // Reversed winding gives the same coverage.
+        let rev: Vec<[(i64, i64); 3]> = tris.iter().map(|t| [t[0], t[2], t[1]]).collect();
+        assert_eq!(hits(&rev, 16, 16), count);
+    }
+
+    #[test]
+    fn srgb_table_matches_the_formula() {
+        let lut = srgb_lut();
+        for i in 0..=10_000 {
+            let v = i as f32 / 10_000.0;
+            assert!((lut.encode(v) - linear_to_srgb(v)).abs() < 2e-5, "{v}");
         }
     }
 }
