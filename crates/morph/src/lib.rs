@@ -15,6 +15,7 @@
 
 mod dissolve;
 mod field;
+mod grid;
 mod line;
 mod morph;
 pub mod project;
@@ -25,6 +26,10 @@ pub use dissolve::{BlendSpace, Curve, CurveError, Dissolve, DissolveError, Disso
 pub use morph::{FeatureMorph, MorphError, MorphFrame};
 
 pub use field::{Antialias, FieldError, FieldOptions, FieldWarp};
+pub use grid::{
+    CoverageFilter, Grid, GridError, GridFrame, GridIssue, GridKeys, GridMorph, GridOptions,
+    GridSpline, GridWarp,
+};
 pub use line::{
     FeatureLine, LineError, LineInterpolation, LineIssue, LinePair, LineWeights, check_pairs,
     interpolate_line, interpolate_pairs, segments_cross,

@@ -16,6 +16,7 @@ use rayon::prelude::*;
 
 use crate::dissolve::{Curve, Dissolve, DissolveError, blend_px};
 use crate::field::{FieldError, FieldOptions, FieldWarp, RowScratch};
+use crate::grid::GridError;
 use crate::line::{LineInterpolation, LineIssue, LinePair, check_pairs, interpolate_pairs};
 use crate::sample::Texture;
 
@@ -38,6 +39,10 @@ pub enum MorphError {
     Field(FieldError),
     /// The dissolve map does not fit.
     Dissolve(DissolveError),
+    /// A grid problem (mesh morph).
+    Grid(GridError),
+    /// A mesh morph was asked of a project that has line pairs.
+    NoMesh,
 }
 
 impl fmt::Display for MorphError {
@@ -51,6 +56,8 @@ impl fmt::Display for MorphError {
             MorphError::BadTime { t } => write!(f, "time t = {t} is not finite"),
             MorphError::Field(e) => e.fmt(f),
             MorphError::Dissolve(e) => e.fmt(f),
+            MorphError::Grid(e) => e.fmt(f),
+            MorphError::NoMesh => write!(f, "the project has line pairs, not a mesh"),
         }
     }
 }
@@ -163,7 +170,6 @@ fn blend_warps(
 }
 
 /// Blends two already warped images with a dissolve at time `t`.
-#[cfg_attr(not(test), expect(dead_code, reason = "used by the mesh morph"))]
 pub(crate) fn blend_images(wa: &Raster, wb: &Raster, d: &Dissolve, t: f64) -> Raster {
     let w = wa.width() as usize;
     let mut out = wa.clone();

@@ -22,7 +22,7 @@
 //!   "antialias": "none" | "supersample" | "footprint", "supersample": S,
 //!   "border": "clamp" | "constant", "bg": [r, g, b] (0–255), "perp_scale": bool,
 //!   "dissolve_map": "map.png", "max_delay": 0.5, "blend": "srgb" | "linear",
-//!   "fit": "error" | "stretch" | "crop" | "letterbox", "monotone": bool
+//!   "fit": "error" | "stretch" | "crop" | "letterbox", "spline": "catmull-rom" | "monotone"
 //! }
 //! ```
 //! Unknown fields (`name`, `note`, `convention`, …) are ignored.
@@ -32,9 +32,13 @@ use std::fmt;
 use geom::DVec2;
 use serde::Deserialize;
 
-use crate::dissolve::{BlendSpace, Curve, CurveError};
+use geom::Raster;
+
+use crate::dissolve::{BlendSpace, Curve, CurveError, Dissolve};
 use crate::field::{Antialias, FieldOptions};
+use crate::grid::{CoverageFilter, Grid, GridKeys, GridMorph, GridOptions, GridSpline};
 use crate::line::{FeatureLine, LineInterpolation, LinePair, LineWeights};
+use crate::morph::{FeatureMorph, MorphError};
 use crate::sample::{Border, Sampling};
 use crate::sequence::{KeyError, LineKeys};
 
@@ -131,7 +135,7 @@ struct ProjectJson {
     max_delay: Option<f64>,
     blend: Option<String>,
     fit: Option<String>,
-    monotone: Option<bool>,
+    spline: Option<String>,
 }
 
 /// A mesh given in the JSON: rows top to bottom, vertices left to right, image coordinates.
@@ -179,8 +183,9 @@ pub struct Project {
     pub blend: BlendSpace,
     /// Mesh warp filter: `true` for `box`, `false` for `linear` (Fant-like, default).
     pub box_filter: bool,
-    /// Mesh warp: force monotone splines (default true).
-    pub monotone: bool,
+    /// Mesh warp: Fritsch–Carlson monotone splines instead of Catmull-Rom (`"spline":
+    /// "monotone"`; default Catmull-Rom as the references).
+    pub monotone_spline: bool,
     /// Size-mismatch policy name (`error`, `stretch`, `crop`, `letterbox`).
     pub fit: Option<String>,
 }
@@ -352,7 +357,16 @@ impl Project {
             max_delay,
             blend,
             box_filter,
-            monotone: js.monotone.unwrap_or(true),
+            monotone_spline: match js.spline.as_deref() {
+                None | Some("catmull-rom") => false,
+                Some("monotone") => true,
+                Some(o) => {
+                    return Err(bad(
+                        "spline",
+                        format!("{o:?} is not \"catmull-rom\" or \"monotone\""),
+                    ));
+                }
+            },
             fit: js.fit,
         })
     }
@@ -360,6 +374,73 @@ impl Project {
     /// The time of frame `k` of `frames`: `k/(frames − 1)`, or `t` for a single frame.
     pub fn time_of(&self, k: u32) -> f64 {
         if self.frames <= 1 { self.t } else { k as f64 / (self.frames - 1) as f64 }
+    }
+}
+
+impl Project {
+    /// The feature morph of output frame `frame` (line keys are evaluated there), or `None`
+    /// for a mesh project. The dissolve map, if any, must be set by the caller.
+    pub fn feature_morph(&self, frame: f64) -> Option<FeatureMorph> {
+        let pairs = match &self.correspondence {
+            Correspondence::Lines(p) => p.clone(),
+            Correspondence::LineKeys(k) => k.at(frame),
+            _ => return None,
+        };
+        Some(FeatureMorph {
+            pairs,
+            field: self.field,
+            interpolation: self.interpolation,
+            warp_curve: self.warp_curve.clone(),
+            dissolve: Dissolve { curve: self.dissolve.clone(), map: None, space: self.blend },
+        })
+    }
+
+    /// The mesh morph of output frame `frame` (grid keys are evaluated there). A line
+    /// project gives [`MorphError::Grid`]. The dissolve map, if any, must be set by the caller.
+    pub fn grid_morph(&self, frame: f64) -> Result<GridMorph, MorphError> {
+        let (a, b) = match &self.correspondence {
+            Correspondence::Mesh(a, b) => (Grid::new(a), Grid::new(b)),
+            Correspondence::MeshKeys(k) => {
+                let ka: Result<Vec<_>, _> =
+                    k.iter().map(|(f, a, _)| Grid::new(a).map(|g| (*f, g))).collect();
+                let kb: Result<Vec<_>, _> =
+                    k.iter().map(|(f, _, b)| Grid::new(b).map(|g| (*f, g))).collect();
+                let ka = GridKeys::new(&ka.map_err(MorphError::Grid)?).map_err(MorphError::Grid)?;
+                let kb = GridKeys::new(&kb.map_err(MorphError::Grid)?).map_err(MorphError::Grid)?;
+                (Ok(ka.at(frame)), Ok(kb.at(frame)))
+            }
+            _ => return Err(MorphError::NoMesh),
+        };
+        let options = GridOptions {
+            filter: if self.box_filter { CoverageFilter::Box } else { CoverageFilter::Linear },
+            spline: if self.monotone_spline {
+                GridSpline::Monotone
+            } else {
+                GridSpline::CatmullRom
+            },
+            ..GridOptions::DEFAULT
+        };
+        Ok(GridMorph {
+            a: a.map_err(MorphError::Grid)?,
+            b: b.map_err(MorphError::Grid)?,
+            options,
+            warp_curve: self.warp_curve.clone(),
+            dissolve: Dissolve { curve: self.dissolve.clone(), map: None, space: self.blend },
+        })
+    }
+
+    /// Output frame `frame` (index into the sequence) at time `t`, lines or mesh.
+    pub fn morph_frame(
+        &self,
+        a: &Raster,
+        b: &Raster,
+        frame: u32,
+        t: f64,
+    ) -> Result<Raster, MorphError> {
+        match self.feature_morph(frame as f64) {
+            Some(m) => Ok(m.frame(a, b, t)?.image),
+            None => Ok(self.grid_morph(frame as f64)?.frame(a, b, t)?.image),
+        }
     }
 }
 

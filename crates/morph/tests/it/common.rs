@@ -45,6 +45,10 @@ pub(crate) fn compare(actual: &Raster, reference: &Raster) -> (f64, f64, u8) {
 pub(crate) fn assert_matches(actual: &Raster, reference_name: &str) -> f64 {
     let reference = load(reference_name);
     let (psnr, within, max) = compare(actual, &reference);
+    eprintln!(
+        "{reference_name}: PSNR {psnr:.2} dB, {:.4}% within ±1, max |Δ| {max}",
+        within * 100.0
+    );
     if psnr < MIN_PSNR || within < MIN_WITHIN_ONE {
         let out = data(&reference_name.replace(".png", ".actual.png"));
         let bytes = actual.to_rgba8();

@@ -6,3 +6,5 @@ extern crate inbetween_morph as morph;
 
 mod common;
 mod feature;
+mod mesh;
+mod sequence;
