@@ -32,8 +32,48 @@ fn read_obj(path: &str) -> Mesh {
     Mesh::from_triangles(v, &f).expect("valid mesh")
 }
 
+fn write_obj(path: &str, p: &[DVec3], t: &[[u32; 3]]) {
+    use std::fmt::Write;
+    let mut s = String::new();
+    for v in p {
+        writeln!(s, "v {:?} {:?} {:?}", v.x, v.y, v.z).unwrap();
+    }
+    for f in t {
+        writeln!(s, "f {} {} {}", f[0] + 1, f[1] + 1, f[2] + 1).unwrap();
+    }
+    std::fs::write(path, s).unwrap();
+}
+
 fn main() {
-    for path in std::env::args().skip(1) {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("merge") {
+        let (a, b) = (read_obj(&args[1]), read_obj(&args[2]));
+        let t = Instant::now();
+        let sa = SphereMap::new(&a, SphereMapOptions::DEFAULT).unwrap();
+        let sb = SphereMap::new(&b, SphereMapOptions::DEFAULT).unwrap();
+        let t1 = t.elapsed().as_secs_f64();
+        let m = shape::merge(&a, &sa, &b, &sb).unwrap();
+        let t2 = t.elapsed().as_secs_f64();
+        println!(
+            "maps {:?} {:?} {t1:.3}s; merge {:.3}s: V={} F={} crossings={}",
+            sa.method,
+            sb.method,
+            t2 - t1,
+            m.positions_a.len(),
+            m.triangles.len(),
+            m.crossings
+        );
+        if let Some(dir) = args.get(3) {
+            let frames: usize = args.get(4).map_or(11, |s| s.parse().unwrap());
+            std::fs::create_dir_all(dir).unwrap();
+            for i in 0..frames {
+                let t = i as f64 / (frames - 1) as f64;
+                write_obj(&format!("{dir}/frame_{:04}.obj", i + 1), &m.lerp(t), &m.triangles);
+            }
+        }
+        return;
+    }
+    for path in args {
         let m = read_obj(&path);
         let t = Instant::now();
         let r = SphereMap::new(&m, SphereMapOptions::DEFAULT.with_central(false));

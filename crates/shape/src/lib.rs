@@ -8,7 +8,7 @@
 //! | 4.4.1 | matching topology: vertex-by-vertex interpolation over two or more keys | [`KeyShapes`] |
 //! | 4.4.1 | rotation-aware, as-rigid-as-possible interpolation (Alexa et al. 2000) | [`ArapInterpolator`] |
 //! | 4.4.2 | star-shaped polyhedra: kernel point by LP, rays, hits | [`kernel_point`], [`StarSampling`] |
-//! | 4.4.4 | map to sphere (certified) and merged topology (Kent et al. 1992) | [`SphereMap`] |
+//! | 4.4.4 | map to sphere (certified) and merged topology (Kent et al. 1992) | [`SphereMap`], [`merge`] |
 //!
 //! Terms used throughout: the *kernel* of a polyhedron is the set of points from which the whole
 //! boundary is visible; a *kernel point* is one of them. A *sphere point* is a non-zero `f64`
@@ -24,7 +24,7 @@ mod arap;
 mod input;
 mod kernel;
 mod matching;
-// mod merge;
+mod merge;
 mod polar;
 mod sos;
 mod sparse;
@@ -35,7 +35,7 @@ pub use arap::{ArapError, ArapInterpolator};
 pub use input::{InputError, check_closed_genus0};
 pub use kernel::{Kernel, KernelError, kernel_point};
 pub use matching::{Interpolation, KeyShapes, MatchingError};
-// pub use merge::{MergeError, MergedMesh, Provenance, merge};
+pub use merge::{MergeError, MergedMesh, Provenance, merge};
 pub use polar::polar_decomposition;
 pub use sos::{SphereSide, det3_sign, side_of_arc_sos};
 pub use sphere::{SphereMap, SphereMapError, SphereMapOptions, certify_embedding};

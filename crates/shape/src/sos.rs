@@ -41,6 +41,41 @@ pub fn det3_sign(a: DVec3, b: DVec3, c: DVec3) -> i8 {
     }
 }
 
+/// `det[a, b, c]` to nearly full `f64` relative accuracy, and exactly `0.0` when the exact
+/// determinant is zero: the six triple products are accumulated in double-double arithmetic
+/// (error-free `two_prod` by fused multiply–add and `two_sum`), and the sign is taken from the
+/// exact predicate. Used for constructions (crossing parameters, barycentrics), never for
+/// decisions.
+pub(crate) fn det3_value(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let s = det3_sign(a, b, c);
+    if s == 0 {
+        return 0.0;
+    }
+    let terms = [
+        (a.x, b.y, c.z),
+        (a.y, b.z, c.x),
+        (a.z, b.x, c.y),
+        (-a.x, b.z, c.y),
+        (-a.y, b.x, c.z),
+        (-a.z, b.y, c.x),
+    ];
+    let (mut hi, mut lo) = (0.0f64, 0.0f64);
+    for (x, y, z) in terms {
+        let p = x * y;
+        let pe = x.mul_add(y, -p);
+        let q = p * z;
+        let qe = p.mul_add(z, -q);
+        // hi + lo += q; lo += qe + pe·z
+        let t = hi + q;
+        let bv = t - hi;
+        let err = (hi - (t - bv)) + (q - bv);
+        hi = t;
+        lo += err + qe + pe * z;
+    }
+    let v = hi + lo;
+    if (v > 0.0) == (s > 0) && v != 0.0 { v } else { f64::from(s) * f64::MIN_POSITIVE }
+}
+
 /// Which mesh of an overlay a sphere point belongs to (B is the symbolically rotated one).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SphereSide {
@@ -132,6 +167,18 @@ pub fn side_of_arc_sos(arc: SphereSide, p: DVec3, q: DVec3, r: DVec3) -> i8 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn det3_value_is_accurate_under_cancellation() {
+        let a = DVec3::new(1.0, 1e-9, 3.0);
+        let b = DVec3::new(2.0, 2e-9 + 1e-25, 6.0);
+        let c = DVec3::new(0.5, 7.0, 1.0);
+        // det = a·(b×c); exact value by expansion in rationals of the tiny difference.
+        let v = det3_value(a, b, c);
+        let expected = -1e-25 * (a.x * c.z - a.z * c.x);
+        assert!((v - expected).abs() < 1e-9 * expected.abs(), "{v} vs {expected}");
+        assert_eq!(det3_value(a, a * 2.0, c), 0.0);
+    }
 
     #[test]
     fn det3_sign_convention() {

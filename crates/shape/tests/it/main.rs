@@ -3,4 +3,5 @@
 //! `igl.decimate` to keep the repository small).
 
 mod data;
+mod merging;
 mod methods;

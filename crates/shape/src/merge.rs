@@ -1,0 +1,736 @@
+//! Merged topology of two sphere maps (§4.4.4, second half; Kent, Carlson & Parent 1992).
+//!
+//! Given certified sphere maps of A and B, the overlay of their edge sets is built and
+//! triangulated, and every vertex is mapped back onto both objects, giving one connectivity
+//! with two vertex arrays: `positions_a` reproduces A and `positions_b` reproduces B.
+//!
+//! Algorithm (hardened Kent merge, research note shape.md §4.4):
+//!
+//! 1. **Point location.** Every A vertex is located in a B face, and every B vertex in an A
+//!    face, by walks with exact signs.
+//! 2. **Edge tracing.** Every A edge is traced through B, face by face from the face holding
+//!    its first end: in the current face the arc leaves through the one edge it crosses (the
+//!    chapter's intersection-candidate list, reduced to the current face's edges); the walk
+//!    stops in the face holding its other end. Crossings come out ordered along the A edge.
+//!    Every B edge is traced through A the same way, which orders the crossings along B
+//!    edges (the chapter's face chaining) — and both passes must find the very same set of
+//!    crossings, which is asserted (an exhaustive self-check).
+//! 3. **Decisions are exact.** Every decision is the sign of `det[·,·,·]` of stored sphere
+//!    points, evaluated exactly, with ties (a vertex on an arc, coincident vertices,
+//!    overlapping arcs — e.g. cube × octahedron, A × A) broken by symbolic perturbation
+//!    ([`side_of_arc_sos`]). Constructed values (crossing parameters, barycentrics) are
+//!    `f64` and never used for a decision.
+//! 4. **Faces.** The overlay's rotation system is known combinatorially: around an A vertex
+//!    its A ring, around a B vertex its B ring, around a crossing the four directions in the
+//!    order given by one sign. Faces are the orbits of `next(u→v) = v→(neighbour before u)`,
+//!    and V − E + F = 2 is checked. Each face is a cell `A face ∩ B face`, convex in both
+//!    objects' chord planes (central projection maps arcs to segments), so it is fanned from
+//!    the corner that maximises the smallest triangle area on both objects.
+//! 5. **Map back** (gnomonic barycentrics `λ_a = det[p,b,c]/(det[p,b,c]+det[a,p,c]+det[a,b,p])`,
+//!    the chapter's barycentric coordinates, Appendix B.2.9): an A vertex keeps its A position
+//!    bitwise and gets its B position from the B face containing it (and vice versa); a
+//!    crossing gets chord parameters `t = s₃/(s₃−s₄)` and `u = s₁/(s₁−s₂)` from determinant
+//!    values, kept strictly monotone along each edge in the combinatorial order.
+//! 6. **Symbolic leftovers.** Ties resolved symbolically create vertices at zero distance
+//!    from each other on both objects (a crossing at an A vertex lying on a B edge; a B
+//!    vertex coinciding with an A vertex). Vertices joined by an overlay edge shorter than
+//!    `1e-13 × diagonal` on both objects are merged (an A vertex and a B vertex then become
+//!    one shared vertex that keeps both original positions bitwise), and faces that repeat a
+//!    vertex are dropped.
+//!
+//! Erratum/clarification of the chapter: it says the intersections along a B edge are
+//! ordered "using the faces associated with intersection points"; tracing the B edges
+//! through A gives the same order and also checks the A pass, so that is done instead.
+
+use std::collections::HashMap;
+use std::fmt;
+
+use geom::{DVec3, Mesh};
+
+use crate::input::check_closed_genus0;
+use crate::sos::{SphereSide, det3_value, side_of_arc_sos};
+use crate::sphere::SphereMap;
+
+/// Why two sphere maps could not be merged.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MergeError {
+    /// A sphere map does not belong to its mesh (different vertex or face counts).
+    MapMismatch {
+        /// `"A"` or `"B"`.
+        object: &'static str,
+    },
+    /// An internal invariant failed (a bug: please report the meshes).
+    Internal {
+        /// What failed.
+        what: String,
+    },
+}
+
+impl fmt::Display for MergeError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            MergeError::MapMismatch { object } => {
+                write!(f, "the sphere map of object {object} does not match its mesh")
+            }
+            MergeError::Internal { what } => {
+                write!(f, "internal error in the topology merge ({what}); please report the meshes")
+            }
+        }
+    }
+}
+
+impl std::error::Error for MergeError {}
+
+/// Where a merged vertex comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Provenance {
+    /// Vertex of A.
+    A(u32),
+    /// Vertex of B.
+    B(u32),
+    /// A vertex of A and a vertex of B at the same sphere point.
+    Both(u32, u32),
+    /// Crossing of edge `(a0, a1)` of A with edge `(b0, b1)` of B.
+    Crossing {
+        /// The A edge (lower index first).
+        edge_a: [u32; 2],
+        /// The B edge (lower index first).
+        edge_b: [u32; 2],
+    },
+}
+
+/// One connectivity with a position array for each object.
+#[derive(Clone, Debug)]
+pub struct MergedMesh {
+    /// Triangles (outward, counter-clockwise).
+    pub triangles: Vec<[u32; 3]>,
+    /// Positions on A (frame 0).
+    pub positions_a: Vec<DVec3>,
+    /// Positions on B (last frame).
+    pub positions_b: Vec<DVec3>,
+    /// Origin of each vertex.
+    pub provenance: Vec<Provenance>,
+    /// Edge crossings found.
+    pub crossings: usize,
+}
+
+impl MergedMesh {
+    /// The merged mesh placed on A.
+    pub fn mesh_a(&self) -> Mesh {
+        Mesh::from_triangles(self.positions_a.clone(), &self.triangles).expect("valid indices")
+    }
+
+    /// The merged mesh placed on B.
+    pub fn mesh_b(&self) -> Mesh {
+        Mesh::from_triangles(self.positions_b.clone(), &self.triangles).expect("valid indices")
+    }
+
+    /// Linear blend `(1 − t)·A + t·B`; `t = 0` and `t = 1` return the ends bitwise.
+    pub fn lerp(&self, t: f64) -> Vec<DVec3> {
+        if t == 0.0 {
+            return self.positions_a.clone();
+        }
+        if t == 1.0 {
+            return self.positions_b.clone();
+        }
+        self.positions_a.iter().zip(&self.positions_b).map(|(a, b)| a.lerp(*b, t)).collect()
+    }
+}
+
+/// Half-edge-free triangle mesh on the sphere with the lookups the merge needs.
+struct Side<'a> {
+    pts: &'a [DVec3],
+    tris: &'a [[u32; 3]],
+    /// Neighbour face across edge `e` of each face (edge e = corners e, e+1).
+    nbr: Vec<[u32; 3]>,
+    /// Sorted undirected edges and their ids.
+    edge_id: HashMap<(u32, u32), u32>,
+    edges: Vec<[u32; 2]>,
+    /// Counter-clockwise ring of each vertex.
+    rings: Vec<Vec<u32>>,
+    side: SphereSide,
+}
+
+impl<'a> Side<'a> {
+    fn new(pts: &'a [DVec3], tris: &'a [[u32; 3]], side: SphereSide) -> Side<'a> {
+        let mut by_dir: HashMap<(u32, u32), u32> = HashMap::with_capacity(tris.len() * 3);
+        for (f, t) in tris.iter().enumerate() {
+            for e in 0..3 {
+                by_dir.insert((t[e], t[(e + 1) % 3]), f as u32);
+            }
+        }
+        let nbr = tris
+            .iter()
+            .map(|t| {
+                let mut n = [u32::MAX; 3];
+                for e in 0..3 {
+                    n[e] = *by_dir.get(&(t[(e + 1) % 3], t[e])).unwrap_or(&u32::MAX);
+                }
+                n
+            })
+            .collect();
+        let mut edges: Vec<[u32; 2]> = Vec::with_capacity(tris.len() * 3 / 2);
+        for t in tris {
+            for e in 0..3 {
+                let (a, b) = (t[e], t[(e + 1) % 3]);
+                if a < b {
+                    edges.push([a, b]);
+                }
+            }
+        }
+        edges.sort_unstable();
+        let edge_id = edges.iter().enumerate().map(|(i, e)| ((e[0], e[1]), i as u32)).collect();
+        // Rings: wedge x → y for face (v, x, y).
+        let mut wedges: Vec<Vec<(u32, u32)>> = vec![Vec::new(); pts.len()];
+        for t in tris {
+            for k in 0..3 {
+                wedges[t[k] as usize].push((t[(k + 1) % 3], t[(k + 2) % 3]));
+            }
+        }
+        let rings = wedges
+            .iter()
+            .map(|w| {
+                let mut ring = Vec::with_capacity(w.len());
+                if let Some(&(first, _)) = w.first() {
+                    let mut cur = first;
+                    for _ in 0..w.len() {
+                        ring.push(cur);
+                        cur = w.iter().find(|x| x.0 == cur).map_or(first, |x| x.1);
+                    }
+                }
+                ring
+            })
+            .collect();
+        Side { pts, tris, nbr, edge_id, edges, rings, side }
+    }
+
+    /// Sign of point `p` (of the other object) relative to arc `u → v` of this object.
+    fn side_of(&self, u: u32, v: u32, p: DVec3) -> i8 {
+        side_of_arc_sos(self.side, self.pts[u as usize], self.pts[v as usize], p)
+    }
+
+    /// Whether other-object point `p` lies in face `f` (exact with perturbation); if not,
+    /// an edge with `p` on its right.
+    fn outside_edge(&self, f: usize, p: DVec3, rot: usize) -> Option<usize> {
+        let t = self.tris[f];
+        (0..3).map(|k| (k + rot) % 3).find(|&e| self.side_of(t[e], t[(e + 1) % 3], p) < 0)
+    }
+
+    fn locate(&self, start: usize, p: DVec3) -> Option<usize> {
+        let mut f = start;
+        let limit = 8 * (self.tris.len() as f64).sqrt() as usize + 64;
+        for step in 0..limit {
+            match self.outside_edge(f, p, step) {
+                None => return Some(f),
+                Some(e) => {
+                    let g = self.nbr[f][e];
+                    if g == u32::MAX {
+                        break;
+                    }
+                    f = g as usize;
+                }
+            }
+        }
+        (0..self.tris.len()).find(|&f| self.outside_edge(f, p, 0).is_none())
+    }
+
+    fn edge(&self, u: u32, v: u32) -> u32 {
+        self.edge_id[&(u.min(v), u.max(v))]
+    }
+}
+
+/// Exact crossing of arc `a0→a1` (object A) with arc `b0→b1` (object B), with perturbation.
+/// Returns `(s1, s2, s3, s4)` = sides of b0, b1 w.r.t. the A arc and of a0, a1 w.r.t. the B
+/// arc when they cross.
+fn crossing(a0: DVec3, a1: DVec3, b0: DVec3, b1: DVec3) -> Option<[i8; 4]> {
+    let s1 = side_of_arc_sos(SphereSide::A, a0, a1, b0);
+    let s2 = side_of_arc_sos(SphereSide::A, a0, a1, b1);
+    if s1 == s2 {
+        return None;
+    }
+    let s3 = side_of_arc_sos(SphereSide::B, b0, b1, a0);
+    let s4 = side_of_arc_sos(SphereSide::B, b0, b1, a1);
+    (s3 != s4 && s1 == s4).then_some([s1, s2, s3, s4])
+}
+
+/// Traces every edge of `walk_on`'s other object (`traced`) through `walk_on`. Returns, per
+/// traced edge (lower→higher vertex), the crossed edges of `walk_on` in order.
+fn trace_all(
+    traced: &Side<'_>,
+    walk_on: &Side<'_>,
+    loc: &[u32],
+) -> Result<Vec<Vec<u32>>, MergeError> {
+    let mut out = Vec::with_capacity(traced.edges.len());
+    let limit = walk_on.tris.len() + 8;
+    for &[u, v] in &traced.edges {
+        let (pu, pv) = (traced.pts[u as usize], traced.pts[v as usize]);
+        let mut f = loc[u as usize] as usize;
+        let mut entry = usize::MAX;
+        let mut list = Vec::new();
+        let mut steps = 0;
+        loop {
+            if walk_on.outside_edge(f, pv, 0).is_none() {
+                break;
+            }
+            let t = walk_on.tris[f];
+            let mut exit = None;
+            for e in 0..3 {
+                if e == entry {
+                    continue;
+                }
+                let (w0, w1) = (walk_on.pts[t[e] as usize], walk_on.pts[t[(e + 1) % 3] as usize]);
+                let hit = match traced.side {
+                    SphereSide::A => crossing(pu, pv, w0, w1),
+                    SphereSide::B => crossing(w0, w1, pu, pv),
+                };
+                if hit.is_some() {
+                    exit = Some(e);
+                    break;
+                }
+            }
+            let Some(e) = exit else {
+                return Err(MergeError::Internal {
+                    what: format!("edge ({u}, {v}) has no exit from face {f}"),
+                });
+            };
+            list.push(walk_on.edge(t[e], t[(e + 1) % 3]));
+            let g = walk_on.nbr[f][e] as usize;
+            let tg = walk_on.tris[g];
+            entry = (0..3).find(|&k| tg[k] == t[(e + 1) % 3]).unwrap_or(0);
+            f = g;
+            steps += 1;
+            if steps > limit {
+                return Err(MergeError::Internal {
+                    what: format!("edge ({u}, {v}) trace does not end"),
+                });
+            }
+        }
+        out.push(list);
+    }
+    Ok(out)
+}
+
+fn bary(pts: &[DVec3], t: [u32; 3], p: DVec3, pos: &[DVec3]) -> DVec3 {
+    let [a, b, c] = t.map(|i| pts[i as usize]);
+    let la = det3_value(p, b, c).max(0.0);
+    let lb = det3_value(a, p, c).max(0.0);
+    let lc = det3_value(a, b, p).max(0.0);
+    let s = la + lb + lc;
+    let (la, lb, lc) =
+        if s > 0.0 { (la / s, lb / s, lc / s) } else { (1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0) };
+    pos[t[0] as usize] * la + pos[t[1] as usize] * lb + pos[t[2] as usize] * lc
+}
+
+/// Chord parameter of the crossing point along `p0→p1`, from determinant values with the
+/// other arc `(q0, q1)`: `d(p0)/(d(p0) − d(p1))`, `d(x) = det[q0, q1, x]`. `NaN` when both
+/// values vanish (overlapping arcs: the crossing exists only symbolically).
+fn chord_param(q0: DVec3, q1: DVec3, p0: DVec3, p1: DVec3) -> f64 {
+    let d0 = det3_value(q0, q1, p0);
+    let d1 = det3_value(q0, q1, p1);
+    if d0 == d1 {
+        return if d0 == 0.0 { f64::NAN } else { 0.5 };
+    }
+    (d0 / (d0 - d1)).clamp(0.0, 1.0)
+}
+
+/// Makes `ts` non-decreasing in `[0, 1]` in the combinatorial order: undefined parameters
+/// (`NaN`, overlapping arcs) are placed halfway between their defined neighbours, and values
+/// that rounding put out of order are raised to their predecessor.
+fn monotone(ts: &mut [f64]) {
+    let n = ts.len();
+    let mut i = 0;
+    while i < n {
+        if ts[i].is_nan() {
+            let j = (i..n).find(|&j| !ts[j].is_nan()).unwrap_or(n);
+            let lo = if i == 0 { 0.0 } else { ts[i - 1] };
+            let hi = if j == n { 1.0 } else { ts[j].max(lo) };
+            for t in &mut ts[i..j] {
+                *t = 0.5 * (lo + hi);
+            }
+            i = j;
+        } else {
+            i += 1;
+        }
+    }
+    for i in 1..n {
+        if ts[i] < ts[i - 1] {
+            ts[i] = ts[i - 1];
+        }
+    }
+}
+
+/// Merges the topologies of `a` and `b` through their sphere maps (see the module docs).
+pub fn merge(
+    a: &Mesh,
+    map_a: &SphereMap,
+    b: &Mesh,
+    map_b: &SphereMap,
+) -> Result<MergedMesh, MergeError> {
+    if map_a.points.len() != a.vertex_count() || map_a.triangles.len() != a.face_count() {
+        return Err(MergeError::MapMismatch { object: "A" });
+    }
+    if map_b.points.len() != b.vertex_count() || map_b.triangles.len() != b.face_count() {
+        return Err(MergeError::MapMismatch { object: "B" });
+    }
+    let sa = Side::new(&map_a.points, &map_a.triangles, SphereSide::A);
+    let sb = Side::new(&map_b.points, &map_b.triangles, SphereSide::B);
+    let (na, nb) = (sa.pts.len(), sb.pts.len());
+    // 1. Point location (walk from the previous vertex's face).
+    let locate_all = |pts: &[DVec3], on: &Side<'_>| -> Result<Vec<u32>, MergeError> {
+        let mut loc = Vec::with_capacity(pts.len());
+        let mut f = 0usize;
+        for (i, &p) in pts.iter().enumerate() {
+            f = on
+                .locate(f, p)
+                .ok_or_else(|| MergeError::Internal { what: format!("vertex {i} not located") })?;
+            loc.push(f as u32);
+        }
+        Ok(loc)
+    };
+    let loc_a = locate_all(sa.pts, &sb)?;
+    let loc_b = locate_all(sb.pts, &sa)?;
+    // 2. Tracing both ways.
+    let cross_a = trace_all(&sa, &sb, &loc_a)?;
+    let cross_b = trace_all(&sb, &sa, &loc_b)?;
+    let mut xid: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut xs: Vec<(u32, u32)> = Vec::new();
+    for (ea, list) in cross_a.iter().enumerate() {
+        for &eb in list {
+            xid.insert((ea as u32, eb), xs.len() as u32);
+            xs.push((ea as u32, eb));
+        }
+    }
+    let count_b: usize = cross_b.iter().map(Vec::len).sum();
+    if count_b != xs.len() {
+        return Err(MergeError::Internal {
+            what: format!("A tracing found {} crossings, B tracing {count_b}", xs.len()),
+        });
+    }
+    let mut order_b: Vec<Vec<u32>> = Vec::with_capacity(cross_b.len());
+    for (eb, list) in cross_b.iter().enumerate() {
+        let mut ids = Vec::with_capacity(list.len());
+        for &ea in list {
+            match xid.get(&(ea, eb as u32)) {
+                Some(&x) => ids.push(x),
+                None => {
+                    return Err(MergeError::Internal {
+                        what: format!(
+                            "crossing of A edge {ea} and B edge {eb} found by one pass only"
+                        ),
+                    });
+                }
+            }
+        }
+        order_b.push(ids);
+    }
+    let order_a: Vec<Vec<u32>> = {
+        let mut o = Vec::with_capacity(cross_a.len());
+        let mut k = 0u32;
+        for list in &cross_a {
+            o.push((k..k + list.len() as u32).collect());
+            k += list.len() as u32;
+        }
+        o
+    };
+    let nx = xs.len();
+    let nv = na + nb + nx;
+    let xv = |x: u32| (na + nb) as u32 + x;
+    // Position of each crossing within its A and B edge lists.
+    let mut pos_in_a = vec![0u32; nx];
+    let mut pos_in_b = vec![0u32; nx];
+    let mut eb_of = vec![0u32; nx];
+    for list in &order_a {
+        for (k, &x) in list.iter().enumerate() {
+            pos_in_a[x as usize] = k as u32;
+        }
+    }
+    for (eb, list) in order_b.iter().enumerate() {
+        for (k, &x) in list.iter().enumerate() {
+            pos_in_b[x as usize] = k as u32;
+            eb_of[x as usize] = eb as u32;
+        }
+    }
+    // 3. Rotation system.
+    let first_along =
+        |order: &[Vec<u32>], edges: &[[u32; 2]], e: u32, from: u32, offset: u32| -> u32 {
+            let [lo, hi] = edges[e as usize];
+            let list = &order[e as usize];
+            if list.is_empty() {
+                return offset + if from == lo { hi } else { lo };
+            }
+            if from == lo { xv(list[0]) } else { xv(*list.last().expect("non-empty")) }
+        };
+    let mut rot: Vec<Vec<u32>> = Vec::with_capacity(nv);
+    for v in 0..na as u32 {
+        rot.push(
+            sa.rings[v as usize]
+                .iter()
+                .map(|&w| first_along(&order_a, &sa.edges, sa.edge(v, w), v, 0))
+                .collect(),
+        );
+    }
+    for v in 0..nb as u32 {
+        rot.push(
+            sb.rings[v as usize]
+                .iter()
+                .map(|&w| first_along(&order_b, &sb.edges, sb.edge(v, w), v, na as u32))
+                .collect(),
+        );
+    }
+    for x in 0..nx {
+        let (ea, _) = xs[x];
+        let eb = eb_of[x];
+        let [a0, a1] = sa.edges[ea as usize];
+        let [b0, b1] = sb.edges[eb as usize];
+        let la = &order_a[ea as usize];
+        let lb = &order_b[eb as usize];
+        let (ka, kb) = (pos_in_a[x] as usize, pos_in_b[x] as usize);
+        let prev_a = if ka == 0 { a0 } else { xv(la[ka - 1]) };
+        let next_a = if ka + 1 == la.len() { a1 } else { xv(la[ka + 1]) };
+        let prev_b = if kb == 0 { na as u32 + b0 } else { xv(lb[kb - 1]) };
+        let next_b = if kb + 1 == lb.len() { na as u32 + b1 } else { xv(lb[kb + 1]) };
+        let s = side_of_arc_sos(
+            SphereSide::A,
+            sa.pts[a0 as usize],
+            sa.pts[a1 as usize],
+            sb.pts[b0 as usize],
+        );
+        rot.push(if s < 0 {
+            vec![next_a, next_b, prev_a, prev_b]
+        } else {
+            vec![next_a, prev_b, prev_a, next_b]
+        });
+    }
+    // 4. Faces as orbits of next(u→v) = v→(neighbour of v before u).
+    let mut he_off = vec![0usize; nv + 1];
+    for v in 0..nv {
+        he_off[v + 1] = he_off[v] + rot[v].len();
+    }
+    let nhe = he_off[nv];
+    let mut visited = vec![false; nhe];
+    let mut cells: Vec<Vec<u32>> = Vec::new();
+    for v in 0..nv {
+        for k in 0..rot[v].len() {
+            let h0 = he_off[v] + k;
+            if visited[h0] {
+                continue;
+            }
+            let mut cell = Vec::new();
+            let (mut u, mut kk) = (v, k);
+            loop {
+                let h = he_off[u] + kk;
+                if visited[h] {
+                    break;
+                }
+                visited[h] = true;
+                cell.push(u as u32);
+                let w = rot[u][kk] as usize;
+                let Some(iu) = rot[w].iter().position(|&z| z as usize == u) else {
+                    return Err(MergeError::Internal {
+                        what: format!("rotation system not symmetric at {w}"),
+                    });
+                };
+                let d = rot[w].len();
+                kk = (iu + d - 1) % d;
+                u = w;
+                if cell.len() > nhe {
+                    return Err(MergeError::Internal { what: "face orbit does not close".into() });
+                }
+            }
+            cells.push(cell);
+        }
+    }
+    let euler = nv as i64 - (nhe / 2) as i64 + cells.len() as i64;
+    if euler != 2 {
+        return Err(MergeError::Internal { what: format!("overlay Euler characteristic {euler}") });
+    }
+    // 5. Map back.
+    let mut pa = vec![DVec3::ZERO; nv];
+    let mut pb = vec![DVec3::ZERO; nv];
+    let mut prov = Vec::with_capacity(nv);
+    for v in 0..na {
+        pa[v] = a.positions[v];
+        pb[v] = bary(sb.pts, sb.tris[loc_a[v] as usize], sa.pts[v], &b.positions);
+        prov.push(Provenance::A(v as u32));
+    }
+    for v in 0..nb {
+        pb[na + v] = b.positions[v];
+        pa[na + v] = bary(sa.pts, sa.tris[loc_b[v] as usize], sb.pts[v], &a.positions);
+        prov.push(Provenance::B(v as u32));
+    }
+    let mut t_of = vec![0.0f64; nx];
+    let mut u_of = vec![0.0f64; nx];
+    for (ea, list) in order_a.iter().enumerate() {
+        let [a0, a1] = sa.edges[ea];
+        let mut ts: Vec<f64> = list
+            .iter()
+            .map(|&x| {
+                let [b0, b1] = sb.edges[eb_of[x as usize] as usize];
+                chord_param(
+                    sb.pts[b0 as usize],
+                    sb.pts[b1 as usize],
+                    sa.pts[a0 as usize],
+                    sa.pts[a1 as usize],
+                )
+            })
+            .collect();
+        monotone(&mut ts);
+        for (k, &x) in list.iter().enumerate() {
+            t_of[x as usize] = ts[k];
+        }
+    }
+    for (eb, list) in order_b.iter().enumerate() {
+        let [b0, b1] = sb.edges[eb];
+        let mut us: Vec<f64> = list
+            .iter()
+            .map(|&x| {
+                let [a0, a1] = sa.edges[xs[x as usize].0 as usize];
+                chord_param(
+                    sa.pts[a0 as usize],
+                    sa.pts[a1 as usize],
+                    sb.pts[b0 as usize],
+                    sb.pts[b1 as usize],
+                )
+            })
+            .collect();
+        monotone(&mut us);
+        for (k, &x) in list.iter().enumerate() {
+            u_of[x as usize] = us[k];
+        }
+    }
+    for x in 0..nx {
+        let [a0, a1] = sa.edges[xs[x].0 as usize];
+        let [b0, b1] = sb.edges[eb_of[x] as usize];
+        let i = na + nb + x;
+        pa[i] = a.positions[a0 as usize].lerp(a.positions[a1 as usize], t_of[x]);
+        pb[i] = b.positions[b0 as usize].lerp(b.positions[b1 as usize], u_of[x]);
+        prov.push(Provenance::Crossing { edge_a: [a0, a1], edge_b: [b0, b1] });
+    }
+    // 6. Merge vertices at zero distance on both objects.
+    let diag = a.aabb().diagonal().max(b.aabb().diagonal());
+    let tol = 1e-13 * diag;
+    let mut parent: Vec<u32> = (0..nv as u32).collect();
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            p[x as usize] = p[p[x as usize] as usize];
+            x = p[x as usize];
+        }
+        x
+    }
+    // Group members: whether it holds an A / B original vertex.
+    let mut has_a: Vec<Option<u32>> = (0..nv).map(|v| (v < na).then_some(v as u32)).collect();
+    let mut has_b: Vec<Option<u32>> =
+        (0..nv).map(|v| (v >= na && v < na + nb).then(|| (v - na) as u32)).collect();
+    for v in 0..nv {
+        for &w in &rot[v] {
+            let w = w as usize;
+            if w <= v || pa[v].distance(pa[w]) > tol || pb[v].distance(pb[w]) > tol {
+                continue;
+            }
+            let (rv, rw) = (find(&mut parent, v as u32), find(&mut parent, w as u32));
+            if rv == rw {
+                continue;
+            }
+            let (ra, rb) = (rv as usize, rw as usize);
+            if (has_a[ra].is_some() && has_a[rb].is_some())
+                || (has_b[ra].is_some() && has_b[rb].is_some())
+            {
+                continue;
+            }
+            parent[rb] = rv;
+            has_a[ra] = has_a[ra].or(has_a[rb]);
+            has_b[ra] = has_b[ra].or(has_b[rb]);
+        }
+    }
+    // Representative positions: A's original A position and B's original B position.
+    let mut new_id = vec![u32::MAX; nv];
+    let mut out_pa = Vec::new();
+    let mut out_pb = Vec::new();
+    let mut out_prov = Vec::new();
+    for v in 0..nv {
+        let r = find(&mut parent, v as u32) as usize;
+        if r != v {
+            continue;
+        }
+        new_id[v] = out_pa.len() as u32;
+        let (qa, qb, pr) = match (has_a[r], has_b[r]) {
+            (Some(ia), Some(ib)) => {
+                (a.positions[ia as usize], b.positions[ib as usize], Provenance::Both(ia, ib))
+            }
+            (Some(ia), None) => (a.positions[ia as usize], pb[ia as usize], Provenance::A(ia)),
+            (None, Some(ib)) => (pa[na + ib as usize], b.positions[ib as usize], Provenance::B(ib)),
+            (None, None) => (pa[v], pb[v], prov[v]),
+        };
+        out_pa.push(qa);
+        out_pb.push(qb);
+        out_prov.push(pr);
+    }
+    for v in 0..nv {
+        let r = find(&mut parent, v as u32) as usize;
+        new_id[v] = new_id[r];
+    }
+    // 7. Triangulate the cells (after merging), fan from the best corner.
+    let mut tris = Vec::with_capacity(2 * nv);
+    for cell in &cells {
+        let mut c: Vec<u32> = cell.iter().map(|&v| new_id[v as usize]).collect();
+        c.dedup();
+        while c.len() > 1 && c.first() == c.last() {
+            c.pop();
+        }
+        if c.len() < 3 {
+            continue;
+        }
+        // Drop spikes (…, x, y, x, …) left by merged vertices.
+        let mut changed = true;
+        while changed && c.len() >= 3 {
+            changed = false;
+            let m = c.len();
+            for i in 0..m {
+                if c[i] == c[(i + 2) % m] {
+                    let j = (i + 1) % m;
+                    let k = (i + 2) % m;
+                    let (hi, lo) = (j.max(k), j.min(k));
+                    c.remove(hi);
+                    c.remove(lo);
+                    changed = true;
+                    break;
+                }
+            }
+        }
+        if c.len() < 3 {
+            continue;
+        }
+        let m = c.len();
+        let area = |p: &[DVec3], i: u32, j: u32, k: u32| {
+            (p[j as usize] - p[i as usize]).cross(p[k as usize] - p[i as usize]).length()
+        };
+        let mut best = (f64::NEG_INFINITY, 0usize);
+        for apex in 0..m {
+            let mut worst = f64::INFINITY;
+            for s in 1..m - 1 {
+                let (i, j, k) = (c[apex], c[(apex + s) % m], c[(apex + s + 1) % m]);
+                worst = worst.min(area(&out_pa, i, j, k)).min(area(&out_pb, i, j, k));
+            }
+            if worst > best.0 {
+                best = (worst, apex);
+            }
+            if m == 3 {
+                break;
+            }
+        }
+        let apex = best.1;
+        for s in 1..m - 1 {
+            tris.push([c[apex], c[(apex + s) % m], c[(apex + s + 1) % m]]);
+        }
+    }
+    let merged = MergedMesh {
+        triangles: tris,
+        positions_a: out_pa,
+        positions_b: out_pb,
+        provenance: out_prov,
+        crossings: nx,
+    };
+    check_closed_genus0(&merged.mesh_a())
+        .map_err(|e| MergeError::Internal { what: format!("merged mesh invalid: {e}") })?;
+    Ok(merged)
+}

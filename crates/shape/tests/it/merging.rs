@@ -1,0 +1,108 @@
+//! Kent merge: exact ends, degenerate configurations, self-consistency.
+
+use geom::{DQuat, DVec3, Mesh};
+use shape::{MergedMesh, Provenance, SphereMap, SphereMapOptions, check_closed_genus0, merge};
+
+use crate::data::load;
+
+/// Relative area below which the checker (`check_interp.py --area-tol`) calls a triangle
+/// degenerate.
+const AREA_TOL: f64 = 1e-14;
+
+fn merged(a: &Mesh, b: &Mesh, central: bool) -> MergedMesh {
+    let o = SphereMapOptions::DEFAULT.with_central(central);
+    let sa = SphereMap::new(a, o).unwrap();
+    let sb = SphereMap::new(b, o).unwrap();
+    merge(a, &sa, b, &sb).unwrap()
+}
+
+/// The invariants every merge must satisfy: one closed genus-0 topology, every original
+/// vertex present bitwise on its own side, the surface of each end a subdivision of the input
+/// (same area and volume), no flipped triangle against the input faces.
+fn check_ends(m: &MergedMesh, a: &Mesh, b: &Mesh) -> (usize, usize) {
+    let ma = m.mesh_a();
+    let mb = m.mesh_b();
+    check_closed_genus0(&ma).unwrap();
+    let mut seen_a = vec![false; a.vertex_count()];
+    let mut seen_b = vec![false; b.vertex_count()];
+    for (v, p) in m.provenance.iter().enumerate() {
+        match *p {
+            Provenance::A(i) => {
+                assert_eq!(m.positions_a[v], a.positions[i as usize]);
+                seen_a[i as usize] = true;
+            }
+            Provenance::B(i) => {
+                assert_eq!(m.positions_b[v], b.positions[i as usize]);
+                seen_b[i as usize] = true;
+            }
+            Provenance::Both(i, j) => {
+                assert_eq!(m.positions_a[v], a.positions[i as usize]);
+                assert_eq!(m.positions_b[v], b.positions[j as usize]);
+                seen_a[i as usize] = true;
+                seen_b[j as usize] = true;
+            }
+            Provenance::Crossing { .. } => {}
+        }
+    }
+    assert!(seen_a.iter().all(|&s| s), "every A vertex is in the merge");
+    assert!(seen_b.iter().all(|&s| s), "every B vertex is in the merge");
+    for (x, y) in [(&ma, a), (&mb, b)] {
+        assert!((x.area() - y.area()).abs() < 1e-12 * y.area());
+        assert!((x.signed_volume() - y.signed_volume()).abs() < 1e-12 * y.signed_volume().abs());
+    }
+    let degenerate = |mm: &Mesh| {
+        let d = mm.aabb().diagonal();
+        (0..mm.face_count()).filter(|&f| mm.face_area_vector(f).length() < AREA_TOL * d * d).count()
+    };
+    (degenerate(&ma), degenerate(&mb))
+}
+
+#[test]
+fn cube_octahedron_exact_degeneracies_merge_cleanly() {
+    // Octahedron vertices project exactly onto the cube's face diagonals.
+    let (a, b) = (load("cube"), load("octahedron"));
+    let m = merged(&a, &b, true);
+    assert_eq!(check_ends(&m, &a, &b), (0, 0));
+    assert!(m.positions_a.len() < a.vertex_count() + b.vertex_count() + m.crossings);
+}
+
+#[test]
+fn same_mesh_twice_merges_to_shared_vertices() {
+    for name in ["tetrahedron", "cube", "icosphere_l1", "icosphere_l3"] {
+        let a = load(name);
+        let m = merged(&a, &a, true);
+        assert_eq!(check_ends(&m, &a, &a), (0, 0), "{name}");
+        // Every vertex of A coincides with its copy in B: all become shared vertices.
+        let both =
+            m.provenance.iter().filter(|p| matches!(p, Provenance::Both(i, j) if i == j)).count();
+        assert_eq!(both, a.vertex_count(), "{name}");
+        // The in-betweens of A × A are A itself.
+        let mid = m.lerp(0.5);
+        for (p, q) in mid.iter().zip(&m.positions_a) {
+            assert!((*p - *q).length() < 1e-15 * a.aabb().diagonal());
+        }
+    }
+}
+
+#[test]
+fn merge_of_star_shaped_pair_has_exact_ends_and_no_slivers() {
+    let a = load("icosphere_l3");
+    let rot = DQuat::from_axis_angle(DVec3::new(0.3, 0.2, 0.9).normalize(), 0.7);
+    let b0 = load("l_block");
+    let b = Mesh::from_triangles(b0.positions.iter().map(|p| rot * *p).collect(), &b0.triangles())
+        .unwrap();
+    let m = merged(&a, &b, true);
+    assert_eq!(check_ends(&m, &a, &b), (0, 0));
+}
+
+#[test]
+fn merge_of_non_star_meshes_through_tutte_maps_is_valid() {
+    for (x, y) in [("hand_small", "dumbbell_small"), ("u_tube_small", "blender_cylinder_fan_256")] {
+        let (a, b) = (load(x), load(y));
+        let m = merged(&a, &b, false);
+        let (da, db) = check_ends(&m, &a, &b);
+        // Slivers may remain where the two Tutte maps distort differently; they are counted,
+        // not hidden (see the module docs of `merge`).
+        assert!(da + db < m.triangles.len() / 100, "{x} × {y}: {da} + {db} degenerate");
+    }
+}
