@@ -173,9 +173,11 @@ mod tests {
         let a = DVec3::new(1.0, 1e-9, 3.0);
         let b = DVec3::new(2.0, 2e-9 + 1e-25, 6.0);
         let c = DVec3::new(0.5, 7.0, 1.0);
-        // det = a·(b×c); exact value by expansion in rationals of the tiny difference.
+        // b = 2a + δ·e_y exactly (Sterbenz), so det[a, b, c] = δ·(a_x c_z − a_z c_x).
+        let delta = b.y - 2.0 * a.y;
+        assert!(delta != 0.0);
         let v = det3_value(a, b, c);
-        let expected = -1e-25 * (a.x * c.z - a.z * c.x);
+        let expected = delta * (a.x * c.z - a.z * c.x);
         assert!((v - expected).abs() < 1e-9 * expected.abs(), "{v} vs {expected}");
         assert_eq!(det3_value(a, a * 2.0, c), 0.0);
     }
