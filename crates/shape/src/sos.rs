@@ -171,7 +171,7 @@ mod tests {
     #[test]
     fn det3_value_is_accurate_under_cancellation() {
         let a = DVec3::new(1.0, 1e-9, 3.0);
-        let b = DVec3::new(2.0, 2e-9 + 1e-25, 6.0);
+        let b = DVec3::new(2.0, 2e-9 + 1e-24, 6.0);
         let c = DVec3::new(0.5, 7.0, 1.0);
         // b = 2a + δ·e_y exactly (Sterbenz), so det[a, b, c] = δ·(a_x c_z − a_z c_x).
         let delta = b.y - 2.0 * a.y;
