@@ -47,7 +47,12 @@ fn write_obj(path: &str, p: &[DVec3], t: &[[u32; 3]]) {
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("merge") {
-        let (a, b) = (read_obj(&args[1]), read_obj(&args[2]));
+        let (a, mut b) = (read_obj(&args[1]), read_obj(&args[2]));
+        if std::env::var_os("ROTATE_B").is_some() {
+            let q = geom::DQuat::from_axis_angle(DVec3::new(0.3, -0.5, 0.8).normalize(), 0.9);
+            b = Mesh::from_triangles(b.positions.iter().map(|p| q * *p).collect(), &b.triangles())
+                .unwrap();
+        }
         let t = Instant::now();
         let sa = SphereMap::new(&a, SphereMapOptions::DEFAULT).unwrap();
         let sb = SphereMap::new(&b, SphereMapOptions::DEFAULT).unwrap();

@@ -44,10 +44,11 @@
 
 use std::collections::HashMap;
 use std::fmt;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use geom::{DVec3, Mesh};
+use rayon::prelude::*;
 
-use crate::input::check_closed_genus0;
 use crate::sos::{SphereSide, det3_value, side_of_arc_sos};
 use crate::sphere::SphereMap;
 
@@ -137,6 +138,28 @@ impl MergedMesh {
     }
 }
 
+/// A fast deterministic hasher for integer keys (multiply–xorshift); the merge's maps hold
+/// millions of vertex-pair keys and `SipHash` dominated the run time.
+#[derive(Default)]
+struct PairHasher(u64);
+
+impl Hasher for PairHasher {
+    fn finish(&self) -> u64 {
+        let x = self.0.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        x ^ (x >> 29)
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0.rotate_left(8) ^ u64::from(b)).wrapping_mul(0x100_0000_01B3);
+        }
+    }
+    fn write_u32(&mut self, i: u32) {
+        self.0 = (self.0.rotate_left(32) ^ u64::from(i)).wrapping_mul(0xFF51_AFD7_ED55_8CCD);
+    }
+}
+
+type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<PairHasher>>;
+
 /// Half-edge-free triangle mesh on the sphere with the lookups the merge needs.
 struct Side<'a> {
     pts: &'a [DVec3],
@@ -144,7 +167,7 @@ struct Side<'a> {
     /// Neighbour face across edge `e` of each face (edge e = corners e, e+1).
     nbr: Vec<[u32; 3]>,
     /// Sorted undirected edges and their ids.
-    edge_id: HashMap<(u32, u32), u32>,
+    edge_id: FastMap<(u32, u32), u32>,
     edges: Vec<[u32; 2]>,
     /// Counter-clockwise ring of each vertex.
     rings: Vec<Vec<u32>>,
@@ -153,7 +176,8 @@ struct Side<'a> {
 
 impl<'a> Side<'a> {
     fn new(pts: &'a [DVec3], tris: &'a [[u32; 3]], side: SphereSide) -> Side<'a> {
-        let mut by_dir: HashMap<(u32, u32), u32> = HashMap::with_capacity(tris.len() * 3);
+        let mut by_dir: FastMap<(u32, u32), u32> =
+            FastMap::with_capacity_and_hasher(tris.len() * 3, Default::default());
         for (f, t) in tris.iter().enumerate() {
             for e in 0..3 {
                 by_dir.insert((t[e], t[(e + 1) % 3]), f as u32);
@@ -260,54 +284,57 @@ fn trace_all(
     walk_on: &Side<'_>,
     loc: &[u32],
 ) -> Result<Vec<Vec<u32>>, MergeError> {
-    let mut out = Vec::with_capacity(traced.edges.len());
     let limit = walk_on.tris.len() + 8;
-    for &[u, v] in &traced.edges {
-        let (pu, pv) = (traced.pts[u as usize], traced.pts[v as usize]);
-        let mut f = loc[u as usize] as usize;
-        let mut entry = usize::MAX;
-        let mut list = Vec::new();
-        let mut steps = 0;
-        loop {
-            if walk_on.outside_edge(f, pv, 0).is_none() {
-                break;
-            }
-            let t = walk_on.tris[f];
-            let mut exit = None;
-            for e in 0..3 {
-                if e == entry {
-                    continue;
-                }
-                let (w0, w1) = (walk_on.pts[t[e] as usize], walk_on.pts[t[(e + 1) % 3] as usize]);
-                let hit = match traced.side {
-                    SphereSide::A => crossing(pu, pv, w0, w1),
-                    SphereSide::B => crossing(w0, w1, pu, pv),
-                };
-                if hit.is_some() {
-                    exit = Some(e);
+    traced
+        .edges
+        .par_iter()
+        .map(|&[u, v]| -> Result<Vec<u32>, MergeError> {
+            let (pu, pv) = (traced.pts[u as usize], traced.pts[v as usize]);
+            let mut f = loc[u as usize] as usize;
+            let mut entry = usize::MAX;
+            let mut list = Vec::new();
+            let mut steps = 0;
+            loop {
+                if walk_on.outside_edge(f, pv, 0).is_none() {
                     break;
                 }
+                let t = walk_on.tris[f];
+                let mut exit = None;
+                for e in 0..3 {
+                    if e == entry {
+                        continue;
+                    }
+                    let (w0, w1) =
+                        (walk_on.pts[t[e] as usize], walk_on.pts[t[(e + 1) % 3] as usize]);
+                    let hit = match traced.side {
+                        SphereSide::A => crossing(pu, pv, w0, w1),
+                        SphereSide::B => crossing(w0, w1, pu, pv),
+                    };
+                    if hit.is_some() {
+                        exit = Some(e);
+                        break;
+                    }
+                }
+                let Some(e) = exit else {
+                    return Err(MergeError::Internal {
+                        what: format!("edge ({u}, {v}) has no exit from face {f}"),
+                    });
+                };
+                list.push(walk_on.edge(t[e], t[(e + 1) % 3]));
+                let g = walk_on.nbr[f][e] as usize;
+                let tg = walk_on.tris[g];
+                entry = (0..3).find(|&k| tg[k] == t[(e + 1) % 3]).unwrap_or(0);
+                f = g;
+                steps += 1;
+                if steps > limit {
+                    return Err(MergeError::Internal {
+                        what: format!("edge ({u}, {v}) trace does not end"),
+                    });
+                }
             }
-            let Some(e) = exit else {
-                return Err(MergeError::Internal {
-                    what: format!("edge ({u}, {v}) has no exit from face {f}"),
-                });
-            };
-            list.push(walk_on.edge(t[e], t[(e + 1) % 3]));
-            let g = walk_on.nbr[f][e] as usize;
-            let tg = walk_on.tris[g];
-            entry = (0..3).find(|&k| tg[k] == t[(e + 1) % 3]).unwrap_or(0);
-            f = g;
-            steps += 1;
-            if steps > limit {
-                return Err(MergeError::Internal {
-                    what: format!("edge ({u}, {v}) trace does not end"),
-                });
-            }
-        }
-        out.push(list);
-    }
-    Ok(out)
+            Ok(list)
+        })
+        .collect()
 }
 
 fn bary(pts: &[DVec3], t: [u32; 3], p: DVec3, pos: &[DVec3]) -> DVec3 {
@@ -359,6 +386,40 @@ fn monotone(ts: &mut [f64]) {
     }
 }
 
+/// Self-check of the output: every directed edge once, with its twin; χ = 2.
+fn check_closed_surface(tris: &[[u32; 3]], nv: usize) -> Result<(), MergeError> {
+    // Key (min, max, direction): a closed oriented surface has each undirected edge exactly
+    // twice, once per direction.
+    let mut d: Vec<(u32, u32, bool)> = Vec::with_capacity(tris.len() * 3);
+    let mut used = vec![false; nv];
+    for t in tris {
+        for e in 0..3 {
+            let (a, b) = (t[e], t[(e + 1) % 3]);
+            d.push((a.min(b), a.max(b), a < b));
+            used[a as usize] = true;
+        }
+    }
+    d.sort_unstable();
+    let ok = d.len() % 2 == 0
+        && d.chunks(2).all(|c| c[0].0 == c[1].0 && c[0].1 == c[1].1 && !c[0].2 && c[1].2)
+        && d.chunks(2).zip(d.chunks(2).skip(1)).all(|(x, y)| (x[0].0, x[0].1) != (y[0].0, y[0].1));
+    if !ok {
+        return Err(MergeError::Internal {
+            what: "merged mesh is not a closed oriented manifold".into(),
+        });
+    }
+    if let Some(v) = used.iter().position(|u| !u) {
+        return Err(MergeError::Internal { what: format!("merged vertex {v} is unused") });
+    }
+    let euler = nv as i64 - (d.len() / 2) as i64 + tris.len() as i64;
+    if euler != 2 {
+        return Err(MergeError::Internal {
+            what: format!("merged mesh has Euler characteristic {euler}"),
+        });
+    }
+    Ok(())
+}
+
 /// Merges the topologies of `a` and `b` through their sphere maps (see the module docs).
 pub fn merge(
     a: &Mesh,
@@ -392,7 +453,7 @@ pub fn merge(
     // 2. Tracing both ways.
     let cross_a = trace_all(&sa, &sb, &loc_a)?;
     let cross_b = trace_all(&sb, &sa, &loc_b)?;
-    let mut xid: HashMap<(u32, u32), u32> = HashMap::new();
+    let mut xid: FastMap<(u32, u32), u32> = FastMap::default();
     let mut xs: Vec<(u32, u32)> = Vec::new();
     for (ea, list) in cross_a.iter().enumerate() {
         for &eb in list {
@@ -730,7 +791,6 @@ pub fn merge(
         provenance: out_prov,
         crossings: nx,
     };
-    check_closed_genus0(&merged.mesh_a())
-        .map_err(|e| MergeError::Internal { what: format!("merged mesh invalid: {e}") })?;
+    check_closed_surface(&merged.triangles, merged.positions_a.len())?;
     Ok(merged)
 }
