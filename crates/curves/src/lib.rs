@@ -22,15 +22,22 @@
 //! ulps. [`Compat::Blender`] reproduces Blender 4.2 within 1e-4·max(1, |v|) (1e-5 on 99.9 % of
 //! random samples, checked against committed bpy goldens).
 
+mod arclen;
 mod channel;
 mod compat;
 mod dual;
 pub mod easing;
+mod euler;
 pub mod format;
+mod gltf_anim;
 mod handles;
 pub mod kernels;
 mod key;
 mod modifier;
+mod quat_channel;
+pub mod rotation;
+mod space_curve;
+mod speed;
 
 pub use channel::{
     AntiRegression, AutoSmoothing, Channel, ChannelError, ChannelOptions, Compat, Cursor,
@@ -40,3 +47,23 @@ pub use easing::{Ease, EaseMode, PennerFamily, PennerParams};
 pub use kernels::{CatmullRomKind, Vector, catmull_rom};
 pub use key::{HandleType, Interpolation, Key, Tcb};
 pub use modifier::{CycleMode, GeneratorFn, Modifier};
+
+pub use arclen::{ArcLengthError, ArcLengthTable, DEFAULT_ACCURACY, segment_arclen};
+pub use euler::{
+    EulerChannel, EulerError, EulerOrder, euler_filter, euler_to_quat, quat_to_euler, unwrap_angle,
+};
+pub use gltf_anim::{
+    GLTF_UNIT_TOLERANCE, GltfAnimError, GltfChannel, GltfChannelValues, GltfInterpolation,
+    GltfPath, GltfSampler, evaluate_channels,
+};
+#[cfg(feature = "gltf")]
+pub use gltf_anim::{read_gltf_channels, read_gltf_channels_from_slice};
+pub use quat_channel::{
+    QuatChannel, QuatChannelError, QuatInterpolation, QuatKey, unwrap_rotation_vectors,
+};
+pub use rotation::{RotationError, UNIT_TOLERANCE};
+pub use space_curve::{Path3, PathError};
+pub use speed::{
+    DistanceUnit, Orientation, PARALLEL_TRANSPORT_STEPS_PER_SEGMENT, PathFollowError, PathFollower,
+    PathFrame, TimeCurve, frenet_frame,
+};
