@@ -674,6 +674,97 @@ mod tests {
         }
     }
 
+    /// three.js evaluates in f32 (its interpolants and `Quaternion.slerpFlat`), so it differs
+    /// from the f64 spec formulas by ~1e-7 (research: ≤ 1.2e-7 on 06).
+    const THREE_TOL: f64 = 1e-6;
+
+    /// Largest difference from three.js's samples (`three_check.mjs` output, by node name);
+    /// rotations compared up to sign.
+    fn max_diff_three(channels: &[GltfChannel], times: &[f64], three_file: &str) -> f64 {
+        let three = json(three_file);
+        let samples = three["samples"].as_object().unwrap();
+        let mut worst: f64 = 0.0;
+        let mut seen = 0;
+        for ch in channels {
+            let Some(rows) = samples.get(ch.node_name.as_deref().unwrap()) else { continue };
+            seen += 1;
+            for (row, &t) in rows.as_array().unwrap().iter().zip(times) {
+                let theirs: Vec<f64> =
+                    row.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+                let mut mine = ch.sampler.eval(t);
+                if ch.sampler.path() == GltfPath::Rotation
+                    && mine.iter().zip(&theirs).map(|(a, b)| a * b).sum::<f64>() < 0.0
+                {
+                    mine.iter_mut().for_each(|x| *x = -*x);
+                }
+                worst = worst.max(max_diff(&mine, &theirs));
+            }
+        }
+        assert_eq!(seen, channels.len(), "every channel has three.js samples");
+        worst
+    }
+
+    #[cfg(feature = "gltf")]
+    #[test]
+    fn glb_matches_three_js() {
+        let channels = read_gltf_channels(data("06_gltf_samplers.glb")).unwrap();
+        let times: Vec<f64> = goldens()["step_translation"].iter().map(|(t, _)| *t).collect();
+        let worst = max_diff_three(&channels, &times, "06_gltf_samplers.three.json");
+        assert!(worst <= THREE_TOL, "max |Δ| vs three.js = {worst:e}");
+        let channels = read_gltf_channels(data("samplers2.glb")).unwrap();
+        let times: Vec<f64> = json("samplers2.out.json")["times"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t.as_f64().unwrap())
+            .collect();
+        let worst = max_diff_three(&channels, &times, "samplers2.three.json");
+        assert!(worst <= THREE_TOL, "samplers2: max |Δ| vs three.js = {worst:e}");
+    }
+
+    /// Morph weights (3 samplers, 2 targets), normalised int16 / int8 rotations, two
+    /// animations; the same document as GLB, as `.gltf` with an external `.bin`, and with a
+    /// `data:` URI.
+    #[cfg(feature = "gltf")]
+    #[test]
+    fn weights_quantized_rotations_and_buffer_kinds_match_goldens() {
+        let gold = json("samplers2.out.json");
+        let times: Vec<f64> =
+            gold["times"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect();
+        let embedded = std::fs::read(data("samplers2_embedded.gltf")).unwrap();
+        let docs = [
+            read_gltf_channels(data("samplers2.glb")).unwrap(),
+            read_gltf_channels(data("samplers2.gltf")).unwrap(),
+            read_gltf_channels_from_slice(&embedded, None).unwrap(),
+        ];
+        for channels in &docs {
+            assert_eq!(channels.len(), 6);
+            let values = evaluate_channels(channels, &times);
+            for v in &values {
+                let rows =
+                    gold["channels"][&v.name].as_array().unwrap_or_else(|| panic!("{}", v.name));
+                let mut worst: f64 = 0.0;
+                for (mine, row) in v.values.iter().zip(rows) {
+                    let want: Vec<f64> =
+                        row[1].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+                    worst = worst.max(max_diff(mine, &want));
+                }
+                // Integer decoding is done in f32 by the reader and in f64-then-f32 by the
+                // reference: at most one f32 ulp apart.
+                assert!(worst <= GLTF_TOL, "{}: max |Δ| = {worst:e}", v.name);
+            }
+            assert_eq!(values[0].name, "A/morph_linear.weights");
+            assert_eq!(values[3].path, GltfPath::Rotation);
+            assert_eq!(channels[0].sampler.stride(), 2);
+        }
+        // External buffers need a base folder.
+        let ext = std::fs::read(data("samplers2.gltf")).unwrap();
+        assert!(matches!(
+            read_gltf_channels_from_slice(&ext, None),
+            Err(GltfAnimError::Parse { .. })
+        ));
+    }
+
     #[test]
     fn linear_rotation_equals_quat_channel_slerp() {
         use crate::quat_channel::{QuatChannel, QuatInterpolation, QuatKey};
