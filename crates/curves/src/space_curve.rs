@@ -1,5 +1,5 @@
 //! 3D paths (space curves) for motion along a path: Catmull-Rom (uniform, centripetal,
-//! chordal), piecewise cubic Bezier, and uniform cubic B-splines (approximating the control
+//! chordal), Kochanek–Bartels (TCB), piecewise cubic Bezier, and uniform cubic B-splines (approximating the control
 //! polygon or interpolating given points).
 //!
 //! Every construction is converted exactly to a chain of cubic Bezier segments, stored in a
@@ -32,7 +32,8 @@
 //! # Parametrization
 //! Uniform per segment. Parent Appendix B.5; Barry & Goldman 1988; Yuksel et al. 2011.
 
-use crate::kernels::CatmullRomKind;
+use crate::kernels::{CatmullRomKind, tcb_tangents};
+use crate::key::Tcb;
 use geom::DVec3;
 use std::fmt;
 
@@ -51,7 +52,14 @@ pub enum PathError {
         /// Points given.
         got: usize,
     },
-    /// Point `index` has a NaN or infinite coordinate.
+    /// `got` per-point parameters were given for `points` points (1 or `points` expected).
+    ParameterCount {
+        /// Number of points.
+        points: usize,
+        /// Number of parameters given.
+        got: usize,
+    },
+    /// Point (or parameter) `index` has a NaN or infinite coordinate.
     NonFinite {
         /// Point index.
         index: usize,
@@ -72,6 +80,9 @@ impl fmt::Display for PathError {
             }
             Self::BezierCount { got } => {
                 write!(f, "piecewise Bezier path needs 3n+1 control points (n ≥ 1), got {got}")
+            }
+            Self::ParameterCount { points, got } => {
+                write!(f, "{got} parameters given for {points} points (expected 1 or {points})")
             }
             Self::NonFinite { index } => write!(f, "point {index}: coordinate is NaN or infinite"),
             Self::CoincidentPoints { index } => {
@@ -178,6 +189,60 @@ impl Path3 {
                 let m1 = ((p1 - p0) / d0 - (p2 - p0) / (d0 + d1) + (p2 - p1) / d1) * d1;
                 let m2 = ((p2 - p1) / d1 - (p3 - p1) / (d1 + d2) + (p3 - p2) / d2) * d1;
                 [p1, p1 + m1 / 3.0, p2 - m2 / 3.0, p2]
+            })
+            .collect();
+        Ok(Self { segments, closed })
+    }
+
+    /// A Kochanek–Bartels (TCB) path through `points` on uniform knots, with per-point
+    /// parameters `tcb` (one per point, or a single entry for all). Tangents are
+    /// [`tcb_tangents`](crate::kernels::tcb_tangents) (Kochanek & Bartels 1984, Eq. 8–9); open
+    /// ends use the reflected phantom points of [`catmull_rom`](Self::catmull_rom). All
+    /// parameters 0 give the uniform Catmull-Rom path.
+    pub fn kochanek_bartels(
+        points: &[DVec3],
+        tcb: &[Tcb],
+        closed: bool,
+    ) -> Result<Self, PathError> {
+        check_finite(points)?;
+        let n = points.len();
+        let needed = if closed { 3 } else { 2 };
+        if n < needed {
+            return Err(PathError::TooFewPoints { needed, got: n });
+        }
+        if tcb.len() != 1 && tcb.len() != n {
+            return Err(PathError::ParameterCount { points: n, got: tcb.len() });
+        }
+        if let Some(index) = tcb
+            .iter()
+            .position(|p| ![p.tension, p.continuity, p.bias].iter().all(|v| v.is_finite()))
+        {
+            return Err(PathError::NonFinite { index });
+        }
+        let get = |i: isize| -> DVec3 {
+            if closed {
+                points[i.rem_euclid(n as isize) as usize]
+            } else if i < 0 {
+                2.0 * points[0] - points[1]
+            } else if i as usize >= n {
+                2.0 * points[n - 1] - points[n - 2]
+            } else {
+                points[i as usize]
+            }
+        };
+        let param = |i: usize| tcb[if tcb.len() == 1 { 0 } else { i % n }];
+        let tangents = |i: usize| {
+            let p = param(i);
+            let i = i as isize;
+            tcb_tangents(get(i - 1), get(i), get(i + 1), p.tension, p.continuity, p.bias)
+        };
+        let seg_count = if closed { n } else { n - 1 };
+        let segments = (0..seg_count)
+            .map(|i| {
+                let (_, out) = tangents(i);
+                let (inc, _) = tangents(if i + 1 == n { 0 } else { i + 1 });
+                let (p1, p2) = (get(i as isize), get(i as isize + 1));
+                [p1, p1 + out / 3.0, p2 - inc / 3.0, p2]
             })
             .collect();
         Ok(Self { segments, closed })
@@ -521,6 +586,41 @@ mod tests {
             let u = f64::from(k) * 1.27;
             assert_close!(path.curvature(u), 0.5, 1e-2); // O(h²) of the chord spacing
         }
+    }
+
+    #[test]
+    fn kochanek_bartels_zero_is_uniform_catmull_rom_and_tension_one_is_flat() {
+        let p = pts();
+        for closed in [false, true] {
+            let kb = Path3::kochanek_bartels(&p, &[Tcb::default()], closed).unwrap();
+            let cr = Path3::catmull_rom(&p, CatmullRomKind::Uniform, closed).unwrap();
+            assert_eq!(kb.segment_count(), cr.segment_count());
+            for (a, b) in kb.segments().iter().zip(cr.segments()) {
+                for (x, y) in a.iter().zip(b) {
+                    assert!((*x - *y).length() < 1e-14, "closed={closed}");
+                }
+            }
+        }
+        // Tension 1 at every point: zero tangents, each segment a straight line with
+        // ease-in/ease-out (handles on the keys).
+        let tight = Tcb { tension: 1.0, ..Tcb::default() };
+        let kb = Path3::kochanek_bartels(&p, &[tight], false).unwrap();
+        for s in kb.segments() {
+            assert_eq!(s[1], s[0]);
+            assert_eq!(s[2], s[3]);
+        }
+        // Per-point parameters: continuity −1 at point 2 makes a corner there.
+        let mut per = vec![Tcb::default(); p.len()];
+        per[2].continuity = -1.0;
+        let kb = Path3::kochanek_bartels(&p, &per, false).unwrap();
+        let a = bezier_deriv(kb.segment(1).unwrap(), 1.0);
+        let b = bezier_deriv(kb.segment(2).unwrap(), 0.0);
+        assert_close!(a.to_array(), (p[2] - p[1]).to_array(), 1e-14);
+        assert_close!(b.to_array(), (p[3] - p[2]).to_array(), 1e-14);
+        assert_eq!(
+            Path3::kochanek_bartels(&p, &per[..2], false).unwrap_err(),
+            PathError::ParameterCount { points: 5, got: 2 }
+        );
     }
 
     #[test]
