@@ -16,11 +16,25 @@
 //!   derivative, a [`Cursor`] for sequential sampling and batch evaluation.
 //! - [`Compat`]: exact f64 evaluation (default) or Blender's float32 behaviour.
 //! - [`format`](mod@format): the Blender-compatible curve JSON (`blender_eval.py`'s schema, extended).
+//! - Rotations: [`rotation`] (log/exp, slerp along the shortest, long or authored arc, squad,
+//!   Bezier on S³, sign fixing), [`QuatChannel`] (step, slerp, squad, S³ Bezier, log-space
+//!   Hermite; C¹ in time), [`EulerChannel`] and the [`euler_filter`].
+//! - Space curves and speed control: [`Path3`] (Catmull-Rom uniform/centripetal/chordal,
+//!   Kochanek–Bartels, Bezier, B-splines), [`ArcLengthTable`] (arc length, inverse arc length,
+//!   constant-speed reparameterization), [`PathFollower`] (a distance–time [`Channel`] drives
+//!   a point along a path, oriented by tangent + up, Frenet, banking or parallel transport).
+//! - glTF: [`GltfSampler`] evaluates STEP / LINEAR / CUBICSPLINE exactly per the spec;
+//!   `read_gltf_channels` (feature `gltf`, on by default) reads every channel of a
+//!   `.gltf`/`.glb`, [`evaluate_channels`] samples them all.
 //!
 //! # Accuracy
 //! In [`Compat::Exact`] every segment is evaluated in f64; the Bezier root is found to a few
 //! ulps. [`Compat::Blender`] reproduces Blender 4.2 within 1e-4·max(1, |v|) (1e-5 on 99.9 % of
 //! random samples, checked against committed bpy goldens).
+//!
+//! Arc-length functions take an `accuracy`: an absolute bound in the path's length units on
+//! every returned length, and on the distance error of every inverse (see [`ArcLengthTable`]);
+//! [`DEFAULT_ACCURACY`] is 1e-9.
 
 mod arclen;
 mod channel;
