@@ -353,27 +353,59 @@ fn dense_params(n: usize, density: usize) -> Vec<f64> {
     v
 }
 
+/// Hermite basis weights of a fixed set of curve parameters, shared by all curves with the
+/// same number of knots: sample `i` is `w₀ k[seg] + w₁ m[seg] + w₂ k[seg+1] + w₃ m[seg+1]`,
+/// which also expresses the straight continuation outside `[0, n − 1]`.
+struct Basis {
+    seg: Vec<usize>,
+    w: Vec<[f64; 4]>,
+}
+
+impl Basis {
+    fn new(n: usize, s: &[f64]) -> Basis {
+        let (mut seg, mut w) = (Vec::with_capacity(s.len()), Vec::with_capacity(s.len()));
+        let last = (n - 1) as f64;
+        for &sv in s {
+            if sv < 0.0 {
+                seg.push(0);
+                w.push([1.0, sv, 0.0, 0.0]);
+            } else if sv > last {
+                seg.push(n - 2);
+                w.push([0.0, 0.0, 1.0, sv - last]);
+            } else {
+                let sg = (sv as usize).min(n - 2); // sv ≥ 0: truncation is the floor
+                let t = sv - sg as f64;
+                let (t2, t3) = (t * t, t * t * t);
+                seg.push(sg);
+                w.push([
+                    2.0 * t3 - 3.0 * t2 + 1.0,
+                    t3 - 2.0 * t2 + t,
+                    -2.0 * t3 + 3.0 * t2,
+                    t3 - t2,
+                ]);
+            }
+        }
+        Basis { seg, w }
+    }
+
+    /// Samples the cubic through knots `k` with tangents `m` into `out`.
+    #[inline]
+    fn eval(&self, k: &[f64], m: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(
+            self.seg
+                .iter()
+                .zip(&self.w)
+                .map(|(&sg, w)| w[0] * k[sg] + w[1] * m[sg] + w[2] * k[sg + 1] + w[3] * m[sg + 1]),
+        );
+    }
+}
+
 /// Samples the cubic through knots `k` (tangents `m`) at the parameters `s`; straight
 /// continuation outside `[0, n − 1]`.
+#[cfg(test)]
 fn eval_curve(k: &[f64], m: &[f64], s: &[f64], out: &mut Vec<f64>) {
-    let n = k.len();
-    out.clear();
-    for &sv in s {
-        let v = if sv < 0.0 {
-            k[0] + m[0] * sv
-        } else if sv > (n - 1) as f64 {
-            k[n - 1] + m[n - 1] * (sv - (n - 1) as f64)
-        } else {
-            let seg = (sv.floor() as usize).min(n - 2);
-            let t = sv - seg as f64;
-            let (t2, t3) = (t * t, t * t * t);
-            (2.0 * t3 - 3.0 * t2 + 1.0) * k[seg]
-                + (t3 - 2.0 * t2 + t) * m[seg]
-                + (-2.0 * t3 + 3.0 * t2) * k[seg + 1]
-                + (t3 - t2) * m[seg + 1]
-        };
-        out.push(v);
-    }
+    Basis::new(k.len(), s).eval(k, m, out);
 }
 
 /// Running maximum; returns how many samples went backwards.
@@ -443,12 +475,13 @@ fn family(
     let mut other = Vec::with_capacity(count);
     let mut bad = 0;
     let mut buf = Vec::new();
+    let basis = Basis::new(len, s);
     for c in 0..count {
         let ko: Vec<f64> = (0..len).map(|k| coord(c, k).0).collect();
         let ks: Vec<f64> = (0..len).map(|k| coord(c, k).1).collect();
-        eval_curve(&ko, &tangents(&ko, opts.spline), s, &mut buf);
+        basis.eval(&ko, &tangents(&ko, opts.spline), &mut buf);
         other.push(buf.clone());
-        eval_curve(&ks, &tangents(&ks, opts.spline), s, &mut buf);
+        basis.eval(&ks, &tangents(&ks, opts.spline), &mut buf);
         bad += force_monotone(&mut buf);
         scan.push(buf.clone());
     }
@@ -471,104 +504,144 @@ impl CurveFamily {
     }
 }
 
-/// For each line (row or column) of the output: the source positions of the output pixel
-/// edges `k − ½`, `k = 0..=npix` (centre coordinates).
-#[allow(clippy::too_many_arguments, reason = "internal helper of the two passes")]
-fn line_maps(
-    src_knots: &[Vec<f64>],
-    dst_knots: &[Vec<f64>],
-    npix: usize,
-    s: &[f64],
-    opts: &GridOptions,
-    what: &'static str,
-    issues: &mut Vec<GridIssue>,
-) -> Vec<Vec<f64>> {
-    let results: Vec<(Vec<f64>, usize)> = src_knots
-        .par_iter()
-        .zip(dst_knots.par_iter())
-        .map(|(ks, kd)| {
-            let (mut xs, mut xd) = (Vec::new(), Vec::new());
-            eval_curve(ks, &tangents(ks, opts.spline), s, &mut xs);
-            eval_curve(kd, &tangents(kd, opts.spline), s, &mut xd);
-            let bad = force_monotone(&mut xd);
-            let mut b = Vec::with_capacity(npix + 1);
-            interp_sorted((0..=npix).map(|k| k as f64 - 0.5), &xd, &xs, &mut b);
-            (b, bad)
-        })
-        .collect();
-    let bad: usize = results.iter().map(|r| r.1).sum();
-    if bad > 0 {
-        issues.push(GridIssue { what, samples: bad });
-    }
-    results.into_iter().map(|r| r.0).collect()
+/// Scratch buffers of one line map.
+#[derive(Default)]
+struct LineScratch {
+    xs: Vec<f64>,
+    xd: Vec<f64>,
+    bounds: Vec<f64>,
 }
 
-/// Average of the piecewise-constant `src` (pixel j covers `[j − ½, j + ½]`, edge pixels
-/// repeat) over `[a, b]`.
-#[inline]
-fn integrate(src: &[[f32; 4]], a: f64, b: f64) -> [f32; 4] {
-    let n = src.len();
+/// One output line's map: the source positions of its pixel edges `k − ½`, `k = 0..=npix`
+/// (centre coordinates) into `sc.bounds`, from knots `ks → kd` (a cubic in the curve index).
+/// Returns how many samples of the destination curve had to be forced monotone.
+fn line_map(
+    ks: &[f64],
+    kd: &[f64],
+    npix: usize,
+    basis: &Basis,
+    spline: GridSpline,
+    sc: &mut LineScratch,
+) -> usize {
+    basis.eval(ks, &tangents(ks, spline), &mut sc.xs);
+    basis.eval(kd, &tangents(kd, spline), &mut sc.xd);
+    let bad = force_monotone(&mut sc.xd);
+    sc.bounds.clear();
+    interp_sorted((0..=npix).map(|k| k as f64 - 0.5), &sc.xd, &sc.xs, &mut sc.bounds);
+    bad
+}
+
+/// Pixel `j` of a line stored with a stride.
+#[derive(Clone, Copy)]
+struct Strided<'a> {
+    px: &'a [[f32; 4]],
+    base: usize,
+    stride: usize,
+    n: usize,
+}
+
+impl Strided<'_> {
+    #[inline(always)]
+    fn get(&self, j: usize) -> &[f32; 4] {
+        &self.px[self.base + j * self.stride]
+    }
+}
+
+#[inline(always)]
+fn add_w(acc: &mut [f32; 4], px: &[f32; 4], w: f32) {
+    for c in 0..4 {
+        acc[c] += px[c] * w;
+    }
+}
+
+/// Integral of the piecewise-constant line (pixel j covers `[j − ½, j + ½]`, edge pixels
+/// repeat) over `[a, b]`, `a ≤ b`.
+#[inline(always)]
+fn integrate(src: Strided<'_>, a: f64, b: f64) -> [f32; 4] {
+    let n = src.n;
     let hi_edge = n as f64 - 0.5;
     let mut acc = [0.0f32; 4];
-    #[inline]
-    fn add_w(acc: &mut [f32; 4], px: &[f32; 4], w: f64) {
-        let w = w as f32;
-        for c in 0..4 {
-            acc[c] += px[c] * w;
-        }
-    }
-    let add = |acc: &mut [f32; 4], px: &[f32; 4], w: f64| add_w(acc, px, w);
     // Parts outside the image.
     if a < -0.5 {
-        add(&mut acc, &src[0], (b.min(-0.5)) - a);
+        add_w(&mut acc, src.get(0), (b.min(-0.5) - a) as f32);
     }
     if b > hi_edge {
-        add(&mut acc, &src[n - 1], b - a.max(hi_edge));
+        add_w(&mut acc, src.get(n - 1), (b - a.max(hi_edge)) as f32);
     }
     let (ia, ib) = (a.max(-0.5), b.min(hi_edge));
     if ib > ia {
-        let ja = ((ia + 0.5).floor() as usize).min(n - 1);
-        let jb = ((ib + 0.5).floor() as usize).min(n - 1);
+        // ia + ½ ≥ 0: truncation is the floor.
+        let ja = ((ia + 0.5) as usize).min(n - 1);
+        let jb = ((ib + 0.5) as usize).min(n - 1);
         if ja == jb {
-            add(&mut acc, &src[ja], ib - ia);
+            add_w(&mut acc, src.get(ja), (ib - ia) as f32);
         } else {
-            add(&mut acc, &src[ja], ja as f64 + 0.5 - ia);
-            for px in &src[ja + 1..jb] {
+            add_w(&mut acc, src.get(ja), (ja as f64 + 0.5 - ia) as f32);
+            for j in ja + 1..jb {
+                let px = src.get(j);
                 for c in 0..4 {
                     acc[c] += px[c];
                 }
             }
-            add(&mut acc, &src[jb], ib - (jb as f64 - 0.5));
+            add_w(&mut acc, src.get(jb), (ib - (jb as f64 - 0.5)) as f32);
         }
     }
     acc
 }
 
-/// Resamples one line: output pixel `k` averages `src` over its mapped interval.
-fn resample_line(src: &[[f32; 4]], bounds: &[f64], wmin: f64, out: &mut [[f32; 4]]) {
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = resample_px(src, bounds[k], bounds[k + 1], wmin);
-    }
-}
-
 const BIG: f64 = 4096.0;
 
-#[inline]
-fn resample_px(src: &[[f32; 4]], lo: f64, hi: f64, wmin: f64) -> [f32; 4] {
-    let n = src.len() as f64;
+/// Output pixel of the mapped interval `[lo, hi]`: the average of the source over a window of
+/// width `max(|hi − lo|, wmin)` centred on it.
+#[inline(always)]
+fn resample_px(src: Strided<'_>, lo: f64, hi: f64, wmin: f64) -> [f32; 4] {
+    let n = src.n as f64;
     let m = 0.5 * (lo + hi);
     let w0 = (hi - lo).abs().max(wmin);
-    let a = (m - 0.5 * w0).clamp(-0.5 - BIG, n - 0.5 + BIG);
-    let b = (m + 0.5 * w0).clamp(-0.5 - BIG, n - 0.5 + BIG);
+    let (lim_lo, lim_hi) = (-0.5 - BIG, n - 0.5 + BIG);
+    let a = (m - 0.5 * w0).max(lim_lo).min(lim_hi);
+    let b = (m + 0.5 * w0).max(lim_lo).min(lim_hi);
     let w = if b - a > 0.0 { b - a } else { w0 };
     if w.is_nan() || w < 1e-9 {
         // Zero-width window: the nearest source pixel.
-        let j = if m.is_nan() { 0.0 } else { m.round_ties_even().clamp(0.0, n - 1.0) };
-        return src[j as usize];
+        let j = if m.is_nan() { 0.0 } else { m.round_ties_even().max(0.0).min(n - 1.0) };
+        return *src.get(j as usize);
+    }
+    let inv = 1.0 / w;
+    if w <= 2.0 {
+        return three_taps(src, a, b, inv);
     }
     let s = integrate(src, a, b);
-    let inv = (1.0 / w) as f32;
+    let inv = inv as f32;
     s.map(|v| v * inv)
+}
+
+/// The window `[a, b]`, at most 2 px wide, covers at most three (virtual, edge-clamped)
+/// pixels starting at the one containing `a`: a branch-free weighted sum.
+#[inline(always)]
+fn three_taps(src: Strided<'_>, a: f64, b: f64, inv: f64) -> [f32; 4] {
+    const OFF: f64 = 8192.0; // a ≥ −½ − BIG: a + ½ + OFF > 0, so truncation is the floor
+    let ja = (a + 0.5 + OFF) as i64 - OFF as i64;
+    let last = src.n as i64 - 1;
+    let mut acc = [0.0f32; 4];
+    for k in 0..3 {
+        let j = ja + k;
+        let lo = j as f64 - 0.5;
+        let wk = ((b.min(lo + 1.0) - a.max(lo)).max(0.0) * inv) as f32;
+        let px = src.get(j.clamp(0, last) as usize);
+        for c in 0..4 {
+            acc[c] += px[c] * wk;
+        }
+    }
+    acc
+}
+
+/// Resamples one contiguous line: output pixel `k` averages `src` over its mapped interval.
+fn resample_line(src: &[[f32; 4]], bounds: &[f64], wmin: f64, out: &mut [[f32; 4]]) {
+    let line = Strided { px: src, base: 0, stride: 1, n: src.len() };
+    for (k, o) in out.iter_mut().enumerate() {
+        *o = resample_px(line, bounds[k], bounds[k + 1], wmin);
+    }
 }
 
 /// A prepared two-pass warp from grid `src` (where the image's features are) to grid `dst`.
@@ -639,14 +712,22 @@ impl GridWarp {
         let xs_src = fs.intercepts(h);
         let xs_aux = fa.intercepts(h);
         let s_row = dense_params(nx, o.density);
-        let row_bounds =
-            line_maps(&xs_src, &xs_aux, w, &s_row, o, "pass-1 scanline map", &mut issues);
-        let mut tmp = img.clone();
-        tmp.pixels_mut()
+        let basis_row = Basis::new(nx, &s_row);
+        // Pass 1, fused with its maps: one scanline at a time.
+        let mut tmp_px = vec![[0.0f32; 4]; w * h];
+        let bad: usize = tmp_px
             .par_chunks_mut(w)
             .zip(img.pixels().par_chunks(w))
-            .zip(row_bounds.par_iter())
-            .for_each(|((out, src), b)| resample_line(src, b, wmin, out));
+            .enumerate()
+            .map_init(LineScratch::default, |sc, (y, (out, src))| {
+                let bad = line_map(&xs_src[y], &xs_aux[y], w, &basis_row, o.spline, sc);
+                resample_line(src, &sc.bounds, wmin, out);
+                bad
+            })
+            .sum();
+        if bad > 0 {
+            issues.push(GridIssue { what: "pass-1 scanline map", samples: bad });
+        }
         // Pass 2: the horizontal curves (rows) of Aux and D crossed by every column.
         let fa2 = family(
             ny,
@@ -671,57 +752,43 @@ impl GridWarp {
         );
         let ya = fa2.intercepts(w);
         let yd = fd.intercepts(w);
-        let col_bounds = line_maps(&ya, &yd, h, &s_col, o, "pass-2 column map", &mut issues);
-        // Resample the columns row by row of the output (no transposes).
-        let mut out = img.clone();
-        let tp = tmp.pixels();
-        out.pixels_mut().par_chunks_mut(w).enumerate().for_each_init(
-            || vec![[0.0f32; 4]; h],
-            |col, (k, orow)| {
-                for (x, o) in orow.iter_mut().enumerate() {
-                    let b = &col_bounds[x];
-                    *o = resample_column_px(tp, w, h, x, b[k], b[k + 1], wmin, col);
+        let basis_col = Basis::new(ny, &s_col);
+        // Column maps in tiles of TILE columns: edges[tile][k][x mod TILE].
+        const TILE: usize = 16;
+        let ntiles = w.div_ceil(TILE);
+        let mut edges = vec![0.0f64; ntiles * (h + 1) * TILE];
+        let bad: usize = edges
+            .par_chunks_mut((h + 1) * TILE)
+            .enumerate()
+            .map_init(LineScratch::default, |sc, (tile, e)| {
+                let mut bad = 0;
+                for x in tile * TILE..((tile + 1) * TILE).min(w) {
+                    bad += line_map(&ya[x], &yd[x], h, &basis_col, o.spline, sc);
+                    let dx = x - tile * TILE;
+                    for (k, v) in sc.bounds.iter().enumerate() {
+                        e[k * TILE + dx] = *v;
+                    }
                 }
-            },
-        );
+                bad
+            })
+            .sum();
+        if bad > 0 {
+            issues.push(GridIssue { what: "pass-2 column map", samples: bad });
+        }
+        // Resample the columns row by row of the output (no transposes): output row k reads
+        // column x of the intermediate image around the source rows of its window.
+        let mut out_px = vec![[0.0f32; 4]; w * h];
+        out_px.par_chunks_mut(w).enumerate().for_each(|(k, orow)| {
+            for (x, o) in orow.iter_mut().enumerate() {
+                let e = &edges[(x / TILE) * (h + 1) * TILE..];
+                let (lo, hi) = (e[k * TILE + x % TILE], e[(k + 1) * TILE + x % TILE]);
+                let col = Strided { px: &tmp_px, base: x, stride: w, n: h };
+                *o = resample_px(col, lo, hi, wmin);
+            }
+        });
+        let out = Raster::from_pixels(w as u32, h as u32, out_px).expect("same size as the input");
         (out, issues)
     }
-}
-
-/// [`resample_px`] on column `x` of a row-major image (gathers only the rows needed).
-#[allow(clippy::too_many_arguments, reason = "internal helper")]
-#[inline]
-fn resample_column_px(
-    img: &[[f32; 4]],
-    w: usize,
-    h: usize,
-    x: usize,
-    lo: f64,
-    hi: f64,
-    wmin: f64,
-    buf: &mut [[f32; 4]],
-) -> [f32; 4] {
-    let m = 0.5 * (lo + hi);
-    let w0 = (hi - lo).abs().max(wmin);
-    // Rows the window touches (with one pixel of margin), clamped into the image.
-    let lo_r = (m - 0.5 * w0 + 0.5).floor();
-    let hi_r = (m + 0.5 * w0 + 0.5).floor();
-    if !(lo_r.is_finite() && hi_r.is_finite()) {
-        return img[x];
-    }
-    let r0 = (lo_r.max(0.0) as usize).min(h - 1);
-    let r1 = (hi_r.max(0.0) as usize).min(h - 1);
-    // Build a short column segment [r0, r1] and resample with shifted coordinates; the edge
-    // rule still holds because r0/r1 are clamped into the image only at its real edges.
-    let len = r1 - r0 + 1;
-    for (k, b) in buf[..len].iter_mut().enumerate() {
-        *b = img[(r0 + k) * w + x];
-    }
-    let seg = &buf[..len];
-    // The segment covers the whole window, so its own edge extension is only used at the
-    // true image edges (r0 = 0 or r1 = h − 1), where it is the image's.
-    let shift = r0 as f64;
-    resample_px(seg, lo - shift, hi - shift, wmin)
 }
 
 fn transpose(img: &Raster) -> Raster {
@@ -830,7 +897,7 @@ impl GridMorph {
         }
         let ((ia, mut issues), (ib, ib_issues)) = rayon::join(|| wa.warp(a), || wb.warp(b));
         issues.extend(ib_issues);
-        Ok(GridFrame { image: blend_images(&ia, &ib, &self.dissolve, t), issues })
+        Ok(GridFrame { image: blend_images(ia, &ib, &self.dissolve, t), issues })
     }
 }
 
@@ -958,9 +1025,25 @@ mod tests {
     #[test]
     fn integrate_handles_edges() {
         let src = [[1.0f32; 4], [3.0; 4]];
-        assert_close!(integrate(&src, -0.5, 1.5)[0], 4.0, 1e-6);
-        assert_close!(integrate(&src, -2.5, -0.5)[0], 2.0, 1e-6);
-        assert_close!(integrate(&src, 0.0, 1.0)[0], 2.0, 1e-6);
-        assert_close!(integrate(&src, 1.0, 3.0)[0], 6.0, 1e-6);
+        assert_close!(
+            integrate(Strided { px: &src, base: 0, stride: 1, n: 2 }, -0.5, 1.5)[0],
+            4.0,
+            1e-6
+        );
+        assert_close!(
+            integrate(Strided { px: &src, base: 0, stride: 1, n: 2 }, -2.5, -0.5)[0],
+            2.0,
+            1e-6
+        );
+        assert_close!(
+            integrate(Strided { px: &src, base: 0, stride: 1, n: 2 }, 0.0, 1.0)[0],
+            2.0,
+            1e-6
+        );
+        assert_close!(
+            integrate(Strided { px: &src, base: 0, stride: 1, n: 2 }, 1.0, 3.0)[0],
+            6.0,
+            1e-6
+        );
     }
 }

@@ -169,10 +169,10 @@ fn blend_warps(
     out
 }
 
-/// Blends two already warped images with a dissolve at time `t`.
-pub(crate) fn blend_images(wa: &Raster, wb: &Raster, d: &Dissolve, t: f64) -> Raster {
+/// Blends two already warped images with a dissolve at time `t` (into the first).
+pub(crate) fn blend_images(wa: Raster, wb: &Raster, d: &Dissolve, t: f64) -> Raster {
     let w = wa.width() as usize;
-    let mut out = wa.clone();
+    let mut out = wa;
     out.pixels_mut().par_chunks_mut(w).zip(wb.pixels().par_chunks(w)).enumerate().for_each_init(
         || vec![0.0f32; w],
         |al, (row, (o, pb))| {
@@ -220,7 +220,7 @@ mod tests {
             assert_eq!(m.frame(&a, &b, 0.0).unwrap().image, a);
             assert_eq!(m.frame(&a, &b, 1.0).unwrap().image, b);
             let mid = m.frame(&a, &b, 0.5).unwrap().image;
-            let plain = blend_images(&a, &b, &Dissolve::default(), 0.5);
+            let plain = blend_images(a.clone(), &b, &Dissolve::default(), 0.5);
             assert_ne!(mid, plain);
         }
     }
