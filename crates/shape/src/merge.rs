@@ -386,6 +386,94 @@ fn monotone(ts: &mut [f64]) {
     }
 }
 
+fn plane_normal(t: [u32; 3], pos: &[DVec3]) -> DVec3 {
+    let [a, b, c] = t.map(|i| pos[i as usize]);
+    (b - a).cross(c - a).normalize_or_zero()
+}
+
+/// See step 8 of [`merge`]. `free(v)` gives, for a movable vertex, whether its A position
+/// (`true`) or B position (`false`) moves, and the unit normal of the plane it moves in.
+fn relax_images(
+    tris: &[[u32; 3]],
+    pa: &mut [DVec3],
+    pb: &mut [DVec3],
+    free: impl Fn(usize) -> Option<(bool, DVec3)>,
+) {
+    let nv = pa.len();
+    let mut off = vec![0u32; nv + 1];
+    for t in tris {
+        for &v in t {
+            off[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..nv {
+        off[i + 1] += off[i];
+    }
+    let mut fill = off.clone();
+    let mut inc = vec![0u32; off[nv] as usize];
+    for (f, t) in tris.iter().enumerate() {
+        for &v in t {
+            inc[fill[v as usize] as usize] = f as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    let movable: Vec<(usize, bool, DVec3)> =
+        (0..nv).filter_map(|v| free(v).map(|(on_a, n)| (v, on_a, n))).collect();
+    for _sweep in 0..4 {
+        for &(v, on_a, n) in &movable {
+            if n == DVec3::ZERO {
+                continue;
+            }
+            let pos: &mut [DVec3] = if on_a { &mut *pa } else { &mut *pb };
+            let fs = &inc[off[v] as usize..off[v + 1] as usize];
+            let min_area = |pos: &[DVec3], p: DVec3| {
+                fs.iter()
+                    .map(|&f| {
+                        let t = tris[f as usize];
+                        let k = t.iter().position(|&x| x as usize == v).unwrap_or(0);
+                        let (x, y) = (pos[t[(k + 1) % 3] as usize], pos[t[(k + 2) % 3] as usize]);
+                        (x - p).cross(y - p).dot(n)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let old = min_area(pos, pos[v]);
+            let mut avg = DVec3::ZERO;
+            let mut cnt = 0.0;
+            for &f in fs {
+                for &w in &tris[f as usize] {
+                    if w as usize != v {
+                        avg += pos[w as usize];
+                        cnt += 1.0;
+                    }
+                }
+            }
+            if cnt == 0.0 {
+                continue;
+            }
+            // Only vertices whose whole star lies in the face plane may move.
+            let scale = fs
+                .iter()
+                .flat_map(|&f| tris[f as usize])
+                .map(|w| (pos[w as usize] - pos[v]).length())
+                .fold(0.0, f64::max);
+            let flat = fs
+                .iter()
+                .flat_map(|&f| tris[f as usize])
+                .all(|w| n.dot(pos[w as usize] - pos[v]).abs() <= 1e-12 * scale);
+            if !flat {
+                continue;
+            }
+            let cand = avg / cnt;
+            // Keep the candidate in the plane of the face (remove the rounding drift).
+            let cand = cand - n * n.dot(cand - pos[v]);
+            let new = min_area(pos, cand);
+            if new > old && new > 0.0 {
+                pos[v] = cand;
+            }
+        }
+    }
+}
+
 /// Self-check of the output: every directed edge once, with its twin; χ = 2.
 fn check_closed_surface(tris: &[[u32; 3]], nv: usize) -> Result<(), MergeError> {
     // Key (min, max, direction): a closed oriented surface has each undirected edge exactly
@@ -784,6 +872,19 @@ pub fn merge(
             tris.push([c[apex], c[(apex + s) % m], c[(apex + s + 1) % m]]);
         }
     }
+    // 8. Relax the free images: an A vertex's position on B (inside one B face) and a B
+    // vertex's position on A may move within that face's plane; each move towards the
+    // average of the neighbours is kept only if it raises the smallest incident area and
+    // keeps every incident triangle's orientation. Original positions are never touched.
+    relax_images(&tris, &mut out_pa, &mut out_pb, |v| match out_prov[v] {
+        Provenance::A(i) => {
+            Some((false, plane_normal(sb.tris[loc_a[i as usize] as usize], &b.positions)))
+        }
+        Provenance::B(j) => {
+            Some((true, plane_normal(sa.tris[loc_b[j as usize] as usize], &a.positions)))
+        }
+        _ => None,
+    });
     let merged = MergedMesh {
         triangles: tris,
         positions_a: out_pa,
