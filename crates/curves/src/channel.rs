@@ -511,9 +511,9 @@ impl Channel {
         (self.keys, self.options)
     }
 
-    /// Time range `[first key, last key]`.
-    pub fn range(&self) -> (f64, f64) {
-        (self.times[0], self.times[self.times.len() - 1])
+    /// Time range `[first key, last key]`, `None` for a channel without keys.
+    pub fn range(&self) -> Option<(f64, f64)> {
+        Some((*self.times.first()?, *self.times.last()?))
     }
 
     /// A copy with key `index` replaced (handles of the whole channel are recalculated, as in
@@ -538,6 +538,55 @@ impl Channel {
             Err(i) => keys.insert(i, key),
         }
         Channel::new(keys, self.options.clone())
+    }
+
+    /// A copy with a key inserted at frame `t` inside the keyed range **without changing the
+    /// curve** (Blender's `BKE_fcurve_bezt_subdivide_handles`): a Bezier segment is split by
+    /// de Casteljau at the parameter where `x(s) = t`; the new key and the two handles facing
+    /// it become `FREE` so that recalculation keeps them. Other segments get a key with the
+    /// curve's value and the segment's interpolation. Returns the channel and the new key's
+    /// index; `None` if `t` is outside the keys or on a key.
+    pub fn subdivided(&self, t: f64) -> Option<Result<(Channel, usize), ChannelError>> {
+        let n = self.keys.len();
+        if n < 2 || !(t > self.times[0] && t < self.times[n - 1]) {
+            return None;
+        }
+        let i = self.find(t);
+        if self.times[i] == t {
+            return None;
+        }
+        let mut keys = self.keys.clone();
+        let k0 = keys[i];
+        let value = self.eval_keys_deriv(t).0;
+        let mut new = Key { pre_value: None, ..k0 };
+        new.time = t;
+        new.value = value;
+        if k0.interpolation == Interpolation::Bezier {
+            let [p0, h0, h1, p1] = self.bez[i];
+            let s = crate::kernels::bezier_solve_x([p0.x, h0.x, h1.x, p1.x], t);
+            let a = p0.lerp(h0, s);
+            let b = h0.lerp(h1, s);
+            let c = h1.lerp(p1, s);
+            let d = a.lerp(b, s);
+            let e = b.lerp(c, s);
+            let m = d.lerp(e, s);
+            keys[i].handle_right = a;
+            keys[i].handle_right_type = HandleType::Free;
+            let next = &mut keys[i + 1];
+            next.handle_left =
+                c + DVec2::new(0.0, next.value - next.pre_value.unwrap_or(next.value));
+            next.handle_left_type = HandleType::Free;
+            new.value = m.y;
+            new.handle_left = d;
+            new.handle_right = e;
+            new.handle_left_type = HandleType::Free;
+            new.handle_right_type = HandleType::Free;
+        } else {
+            new.handle_left = DVec2::new(t - 1.0, value);
+            new.handle_right = DVec2::new(t + 1.0, value);
+        }
+        keys.insert(i + 1, new);
+        Some(Channel::new(keys, self.options.clone()).map(|c| (c, i + 1)))
     }
 
     fn compile(&mut self) {
@@ -682,6 +731,9 @@ impl Channel {
     /// Blender's extrapolation (and Sloped); `t` outside the keys or exactly on an end key.
     fn extrapolate(&self, t: f64) -> (f64, f64) {
         let n = self.keys.len();
+        if n == 0 {
+            return (0.0, 0.0); // Blender: an F-Curve without keys evaluates to 0
+        }
         let before = t <= self.times[0];
         let (end, nb, ex) = if before {
             (&self.keys[0], &self.keys[1.min(n - 1)], self.options.pre)
@@ -757,6 +809,9 @@ impl Channel {
     /// Keys with cyclic extrapolation modes applied.
     fn eval_extrap_cycles(&self, t: f64, blender: bool) -> (f64, f64) {
         let n = self.times.len();
+        if n < 2 {
+            return self.eval_base(t, blender);
+        }
         let (t0, t1) = (self.times[0], self.times[n - 1]);
         let side = if t < t0 {
             self.options.pre.cycle().map(|c| (c, true))
@@ -815,6 +870,9 @@ impl Channel {
         f32mode: bool,
     ) -> Option<(f64, f64, f64)> {
         let n = self.keys.len();
+        if n < 2 {
+            return None;
+        }
         let r = |v: f64| if f32mode { round32(v) } else { v };
         let x = r(t);
         let (p0x, p0y) = (r(self.keys[0].time), r(self.keys[0].value));
@@ -883,9 +941,6 @@ fn blender_cyclic(mods: &[Modifier]) -> bool {
 }
 
 fn validate(keys: &[Key], options: &ChannelOptions) -> Result<(), ChannelError> {
-    if keys.is_empty() {
-        return Err(ChannelError::TooFewKeys { needed: 1, got: 0, what: "a channel" });
-    }
     for (index, k) in keys.iter().enumerate() {
         let checks: [(&'static str, f64); 10] = [
             ("t", k.time),

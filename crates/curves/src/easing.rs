@@ -146,6 +146,10 @@ impl Default for PennerParams {
 ///               of the large swing (Blender's `elastic_blend`), so the curve stays continuous.
 /// ```
 ///
+/// Erratum to Penner's elastic (kept, as Blender keeps it): the oscillation term is
+/// `amplitude·2^{−10}·sin(…)` at the far end, not 0, so the curve reaches `b + c` only exactly
+/// at the end (a jump of up to ~1e-3·max(amplitude, |c|)).
+///
 /// Bounce uses 7.5625 and the breakpoints 1/2.75, 2/2.75, 2.5/2.75; bounce-in is
 /// `c − out(d − t) + b`. Everything else is Penner's original. `d` must be positive (the
 /// channel never calls this for an empty segment).

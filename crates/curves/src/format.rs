@@ -786,8 +786,10 @@ mod tests {
             Err(FormatError::Channel(ChannelError::DuplicateTime { index: 1, .. })) => {}
             other => panic!("{other:?}"),
         }
-        match parse_curve(r#"{"keys": []}"#) {
-            Err(FormatError::Channel(ChannelError::TooFewKeys { needed: 1, got: 0, .. })) => {}
+        // Blender: a curve without keys evaluates to 0.
+        assert_eq!(parse_curve(r#"{"keys": []}"#).unwrap().channel.eval(3.0), 0.0);
+        match parse_curve(r#"{"keys": [{"t": 1, "v": 0}], "modifiers": [{"type": "CYCLES"}]}"#) {
+            Err(FormatError::Channel(ChannelError::TooFewKeys { needed: 2, got: 1, .. })) => {}
             other => panic!("{other:?}"),
         }
         assert!(matches!(

@@ -307,6 +307,18 @@ impl Key {
         self
     }
 
+    /// This key moved to another value together with its handles (Blender's
+    /// `BKE_fcurve_keyframe_move_value_with_handles`): handle times are kept, handle values
+    /// shift by the same amount.
+    pub fn moved_to_value(mut self, value: f64) -> Key {
+        let d = value - self.value;
+        self.value = value;
+        self.handle_left.y += d;
+        self.handle_right.y += d;
+        self.pre_value = self.pre_value.map(|p| p + d);
+        self
+    }
+
     /// The point `(time, value)`.
     pub fn point(&self) -> DVec2 {
         DVec2::new(self.time, self.value)
