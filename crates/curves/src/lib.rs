@@ -15,6 +15,7 @@
 //!   oscillate, finite counts), Blender's [`Modifier`]s, dual-valued keys; value and
 //!   derivative, a [`Cursor`] for sequential sampling and batch evaluation.
 //! - [`Compat`]: exact f64 evaluation (default) or Blender's float32 behaviour.
+//! - [`bake`]: sampling, simplification within an error bound, glTF `CUBICSPLINE` conversion.
 //! - [`format`](mod@format): the Blender-compatible curve JSON (`blender_eval.py`'s schema, extended).
 //! - Rotations: [`rotation`] (log/exp, slerp along the shortest, long or authored arc, squad,
 //!   Bezier on S³, sign fixing), [`QuatChannel`] (step, slerp, squad, S³ Bezier, log-space
@@ -37,17 +38,23 @@
 //! [`DEFAULT_ACCURACY`] is 1e-9.
 
 mod arclen;
+pub mod bake;
 mod channel;
+#[cfg(test)]
+mod channel_tests;
 mod compat;
 mod dual;
 pub mod easing;
 mod euler;
+#[cfg(test)]
+mod fcurve_tests;
 pub mod format;
 mod gltf_anim;
 mod handles;
 pub mod kernels;
 mod key;
 mod modifier;
+pub mod plot;
 mod quat_channel;
 pub mod rotation;
 mod space_curve;
