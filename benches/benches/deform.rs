@@ -8,7 +8,7 @@ use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use deform::{
-    Axis, Basis, FfdBinding, FfdOptions, Falloff, Lattice, Parallelepiped, PullBinding,
+    Axis, Basis, Falloff, FfdBinding, FfdOptions, Lattice, Parallelepiped, PullBinding,
     SimpleDeform, SimpleDeformMode,
 };
 use geom::{DVec3, Mesh};
@@ -96,8 +96,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function("pull_edge_hops_50", |b| {
         b.iter(|| {
             pool.install(|| {
-                let w = PullBinding::from_adjacency(verts.len(), &adj, &[0], 50.0, Falloff::Power { k: 1 })
-                    .expect("bind");
+                let w = PullBinding::from_adjacency(
+                    verts.len(),
+                    &adj,
+                    &[0],
+                    50.0,
+                    Falloff::Power { k: 1 },
+                )
+                .expect("bind");
                 out.copy_from_slice(&verts);
                 w.apply(DVec3::new(0.0, 0.0, 0.3), &mut out).expect("apply")
             })
@@ -106,8 +112,9 @@ fn bench(c: &mut Criterion) {
     g.bench_function("pull_edge_hops_all", |b| {
         b.iter(|| {
             pool.install(|| {
-                let w = PullBinding::from_adjacency(verts.len(), &adj, &[0], 2000.0, Falloff::Smooth)
-                    .expect("bind");
+                let w =
+                    PullBinding::from_adjacency(verts.len(), &adj, &[0], 2000.0, Falloff::Smooth)
+                        .expect("bind");
                 out.copy_from_slice(&verts);
                 w.apply(DVec3::new(0.0, 0.0, 0.3), &mut out).expect("apply")
             })

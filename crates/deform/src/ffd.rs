@@ -501,6 +501,18 @@ struct Kernel<'a> {
     lattice: &'a Lattice,
     opts: FfdOptions,
     data: KernelData,
+    /// AVX2 + FMA are available (explicit SIMD inner loops; bit-identical to the scalar ones).
+    simd: bool,
+}
+
+#[cfg(target_arch = "x86_64")]
+fn has_avx2_fma() -> bool {
+    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn has_avx2_fma() -> bool {
+    false
 }
 
 impl<'a> Kernel<'a> {
@@ -548,7 +560,7 @@ impl<'a> Kernel<'a> {
         } else {
             KernelData::Mixed { d: disp }
         };
-        Ok(Kernel { lattice: rest, opts: *opts, data })
+        Ok(Kernel { lattice: rest, opts: *opts, data, simd: has_avx2_fma() })
     }
 }
 
@@ -576,14 +588,14 @@ unsafe fn run_chunk_avx2(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out:
 fn run_chunk_generic(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
     match &k.data {
         KernelData::Bernstein { binom, d } => match binom[0].len() {
-            1 => bern_chunk::<1>(k, binom, d, rest, w, out),
-            2 => bern_chunk::<2>(k, binom, d, rest, w, out),
-            3 => bern_chunk::<3>(k, binom, d, rest, w, out),
-            4 => bern_chunk::<4>(k, binom, d, rest, w, out),
-            5 => bern_chunk::<5>(k, binom, d, rest, w, out),
-            6 => bern_chunk::<6>(k, binom, d, rest, w, out),
-            7 => bern_chunk::<7>(k, binom, d, rest, w, out),
-            8 => bern_chunk::<8>(k, binom, d, rest, w, out),
+            1 => bern_lanes::<1>(k, binom, d, rest, w, out),
+            2 => bern_lanes::<2>(k, binom, d, rest, w, out),
+            3 => bern_lanes::<3>(k, binom, d, rest, w, out),
+            4 => bern_lanes::<4>(k, binom, d, rest, w, out),
+            5 => bern_lanes::<5>(k, binom, d, rest, w, out),
+            6 => bern_lanes::<6>(k, binom, d, rest, w, out),
+            7 => bern_lanes::<7>(k, binom, d, rest, w, out),
+            8 => bern_lanes::<8>(k, binom, d, rest, w, out),
             _ => bern_chunk_dyn(k, binom, d, rest, w, out),
         },
         KernelData::Local { padded, d } => local_chunk(k, *padded, d, rest, w, out),
@@ -600,9 +612,188 @@ fn finish(p: DVec3, disp: DVec3, scale: f64, w: Option<&[f64]>, i: usize) -> DVe
     if s == 1.0 { p + disp } else { p + disp * s }
 }
 
-/// Bernstein FFD with a compile-time number `L` of points along s: the s-axis sums vectorise.
+/// `Σ_jk B_j B_k Σ_i B_i ΔP_ijk` for a block of lanes (scalar reference order).
 #[inline(always)]
-fn bern_chunk<const L: usize>(
+fn bern_rows<const L: usize>(
+    bs: &[[f64; LANES]; L],
+    bt: &[[f64; LANES]],
+    bu: &[[f64; LANES]],
+    dx: &[f64],
+    dy: &[f64],
+    dz: &[f64],
+) -> [[f64; LANES]; 3] {
+    let mut acc = [[0.0; LANES]; 3];
+    let mut row = 0;
+    for wk in bu {
+        for wj in bt {
+            let rx: &[f64; L] = dx[row..row + L].try_into().expect("row");
+            let ry: &[f64; L] = dy[row..row + L].try_into().expect("row");
+            let rz: &[f64; L] = dz[row..row + L].try_into().expect("row");
+            let mut qx = [0.0; LANES];
+            let mut qy = [0.0; LANES];
+            let mut qz = [0.0; LANES];
+            for i in 0..L {
+                for l in 0..LANES {
+                    qx[l] = bs[i][l].mul_add(rx[i], qx[l]);
+                    qy[l] = bs[i][l].mul_add(ry[i], qy[l]);
+                    qz[l] = bs[i][l].mul_add(rz[i], qz[l]);
+                }
+            }
+            for l in 0..LANES {
+                let wjk = wj[l] * wk[l];
+                acc[0][l] = qx[l].mul_add(wjk, acc[0][l]);
+                acc[1][l] = qy[l].mul_add(wjk, acc[1][l]);
+                acc[2][l] = qz[l].mul_add(wjk, acc[2][l]);
+            }
+            row += L;
+        }
+    }
+    acc
+}
+
+/// [`bern_rows`] with AVX2 registers holding the 4 lanes: the same FMAs in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn bern_rows_avx2<const L: usize>(
+    bs: &[[f64; LANES]; L],
+    bt: &[[f64; LANES]],
+    bu: &[[f64; LANES]],
+    dx: &[f64],
+    dy: &[f64],
+    dz: &[f64],
+) -> [[f64; LANES]; 3] {
+    use std::arch::x86_64::*;
+    // SAFETY (whole body): unaligned loads/stores of `[f64; 4]` arrays, which are exactly 4
+    // f64 long; the CPU features are guaranteed by the caller.
+    unsafe {
+        let b: [__m256d; L] = std::array::from_fn(|i| _mm256_loadu_pd(bs[i].as_ptr()));
+        let (mut ax, mut ay, mut az) =
+            (_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd());
+        let mut row = 0;
+        for wk in bu {
+            let wkv = _mm256_loadu_pd(wk.as_ptr());
+            for wj in bt {
+                let rx: &[f64; L] = dx[row..row + L].try_into().expect("row");
+                let ry: &[f64; L] = dy[row..row + L].try_into().expect("row");
+                let rz: &[f64; L] = dz[row..row + L].try_into().expect("row");
+                let (mut qx, mut qy, mut qz) =
+                    (_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd());
+                for i in 0..L {
+                    qx = _mm256_fmadd_pd(b[i], _mm256_set1_pd(rx[i]), qx);
+                    qy = _mm256_fmadd_pd(b[i], _mm256_set1_pd(ry[i]), qy);
+                    qz = _mm256_fmadd_pd(b[i], _mm256_set1_pd(rz[i]), qz);
+                }
+                let wjk = _mm256_mul_pd(_mm256_loadu_pd(wj.as_ptr()), wkv);
+                ax = _mm256_fmadd_pd(qx, wjk, ax);
+                ay = _mm256_fmadd_pd(qy, wjk, ay);
+                az = _mm256_fmadd_pd(qz, wjk, az);
+                row += L;
+            }
+        }
+        let mut acc = [[0.0; LANES]; 3];
+        _mm256_storeu_pd(acc[0].as_mut_ptr(), ax);
+        _mm256_storeu_pd(acc[1].as_mut_ptr(), ay);
+        _mm256_storeu_pd(acc[2].as_mut_ptr(), az);
+        acc
+    }
+}
+
+/// The 16 tap rows of a local-basis vertex: `a_c[0..4] = Σ_{b,c} w_b w_c ΔP[base + b·su + c·sw + 0..4]`.
+#[inline(always)]
+fn local_rows(
+    d: &[Vec<f64>; 3],
+    base: usize,
+    su: usize,
+    sw: usize,
+    wv: &[f64; 4],
+    ww: &[f64; 4],
+) -> [[f64; 4]; 3] {
+    let (dx, dy, dz) = (&d[0][..], &d[1][..], &d[2][..]);
+    let mut ax = [0.0f64; 4];
+    let mut ay = [0.0f64; 4];
+    let mut az = [0.0f64; 4];
+    for (c, &wc) in ww.iter().enumerate() {
+        for (bb, &wb) in wv.iter().enumerate() {
+            let wbc = wb * wc;
+            let o = base + bb * su + c * sw;
+            let rx: &[f64; 4] = dx[o..o + 4].try_into().expect("tap");
+            let ry: &[f64; 4] = dy[o..o + 4].try_into().expect("tap");
+            let rz: &[f64; 4] = dz[o..o + 4].try_into().expect("tap");
+            for a in 0..4 {
+                ax[a] = rx[a].mul_add(wbc, ax[a]);
+                ay[a] = ry[a].mul_add(wbc, ay[a]);
+                az[a] = rz[a].mul_add(wbc, az[a]);
+            }
+        }
+    }
+    [ax, ay, az]
+}
+
+/// [`local_rows`] with each 4-tap row in one AVX2 register (same FMAs, same order).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn local_rows_avx2(
+    d: &[Vec<f64>; 3],
+    base: usize,
+    su: usize,
+    sw: usize,
+    wv: &[f64; 4],
+    ww: &[f64; 4],
+) -> [[f64; 4]; 3] {
+    use std::arch::x86_64::*;
+    let (dx, dy, dz) = (&d[0][..], &d[1][..], &d[2][..]);
+    let last = base + 3 * su + 3 * sw + 4;
+    assert!(last <= dx.len() && last <= dy.len() && last <= dz.len(), "padded lattice too small");
+    // SAFETY: every row `o .. o + 4` with `o ≤ base + 3·su + 3·sw` is in bounds (asserted).
+    unsafe {
+        let (mut ax, mut ay, mut az) =
+            (_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd());
+        for (c, &wc) in ww.iter().enumerate() {
+            for (bb, &wb) in wv.iter().enumerate() {
+                let w = _mm256_set1_pd(wb * wc);
+                let o = base + bb * su + c * sw;
+                ax = _mm256_fmadd_pd(_mm256_loadu_pd(dx.as_ptr().add(o)), w, ax);
+                ay = _mm256_fmadd_pd(_mm256_loadu_pd(dy.as_ptr().add(o)), w, ay);
+                az = _mm256_fmadd_pd(_mm256_loadu_pd(dz.as_ptr().add(o)), w, az);
+            }
+        }
+        let mut r = [[0.0; 4]; 3];
+        _mm256_storeu_pd(r[0].as_mut_ptr(), ax);
+        _mm256_storeu_pd(r[1].as_mut_ptr(), ay);
+        _mm256_storeu_pd(r[2].as_mut_ptr(), az);
+        r
+    }
+}
+
+/// Vertices per SIMD block of the Bernstein kernel.
+const LANES: usize = 4;
+
+/// Degree-`n` Bernstein weights of `LANES` coordinates at once: `out[i][lane]`.
+#[inline(always)]
+fn bernstein_lanes(binom: &[f64], t: &[f64; LANES], out: &mut [[f64; LANES]]) {
+    let n = binom.len() - 1;
+    let mut p = [1.0; LANES];
+    for o in out.iter_mut().take(n + 1) {
+        *o = p;
+        for l in 0..LANES {
+            p[l] *= t[l];
+        }
+    }
+    let mut q = [1.0; LANES];
+    for i in (0..=n).rev() {
+        for l in 0..LANES {
+            out[i][l] *= q[l] * binom[i];
+            q[l] *= 1.0 - t[l];
+        }
+    }
+}
+
+/// Bernstein FFD over blocks of [`LANES`] vertices (structure of arrays in registers): for each
+/// `(j, k)` row the s-axis sum `Q = Σᵢ Bᵢ(s) ΔP_ijk` is formed lane-wise, then weighted by
+/// `B_j(t) B_k(u)`. Same arithmetic per vertex, so the result does not depend on where a chunk
+/// starts.
+#[inline(always)]
+fn bern_lanes<const L: usize>(
     k: &Kernel<'_>,
     binom: &[Vec<f64>; 3],
     d: &[Vec<f64>; 3],
@@ -612,51 +803,86 @@ fn bern_chunk<const L: usize>(
 ) {
     let [_, m, n] = k.lattice.resolution();
     let frame = *k.lattice.frame();
-    let (cs, ct, cu) = (&binom[0], &binom[1], &binom[2]);
-    let mut bt = vec![0.0; m];
-    let mut bu = vec![0.0; n];
+    let full = rest.len() / LANES * LANES;
+    let mut bt = vec![[0.0; LANES]; m];
+    let mut bu = vec![[0.0; LANES]; n];
     let (dx, dy, dz) = (&d[0][..], &d[1][..], &d[2][..]);
-    for (i, (p, o)) in rest.iter().zip(out.iter_mut()).enumerate() {
-        let stu = frame.to_local(*p);
-        let Some((q, scale)) = outside_adjust(k.lattice, k.opts.outside, *p, stu) else {
-            *o = *p;
-            continue;
-        };
-        let q = if matches!(k.opts.outside, OutsidePolicy::Extend) {
-            q.clamp(DVec3::ZERO, DVec3::ONE)
-        } else {
-            q
-        };
-        let mut bs = [0.0; L];
-        bernstein_into(cs, q.x, &mut bs);
-        bernstein_into(ct, q.y, &mut bt);
-        bernstein_into(cu, q.z, &mut bu);
-        let mut ax = [0.0; L];
-        let mut ay = [0.0; L];
-        let mut az = [0.0; L];
-        let mut row = 0;
-        for &wk in &bu {
-            for &wj in &bt {
-                let wjk = wj * wk;
-                let rx: &[f64; L] = dx[row..row + L].try_into().expect("row");
-                let ry: &[f64; L] = dy[row..row + L].try_into().expect("row");
-                let rz: &[f64; L] = dz[row..row + L].try_into().expect("row");
-                for a in 0..L {
-                    ax[a] = rx[a].mul_add(wjk, ax[a]);
-                    ay[a] = ry[a].mul_add(wjk, ay[a]);
-                    az[a] = rz[a].mul_add(wjk, az[a]);
+    let extend = matches!(k.opts.outside, OutsidePolicy::Extend);
+    for b0 in (0..full).step_by(LANES) {
+        let mut q = [[0.0; LANES]; 3];
+        let mut scale = [1.0; LANES];
+        let mut skip = [false; LANES];
+        for l in 0..LANES {
+            let p = rest[b0 + l];
+            let stu = frame.to_local(p);
+            match outside_adjust(k.lattice, k.opts.outside, p, stu) {
+                None => {
+                    skip[l] = true;
+                    q[0][l] = 0.5;
+                    q[1][l] = 0.5;
+                    q[2][l] = 0.5;
                 }
-                row += L;
+                Some((c, s)) => {
+                    let c = if extend { c.clamp(DVec3::ZERO, DVec3::ONE) } else { c };
+                    q[0][l] = c.x;
+                    q[1][l] = c.y;
+                    q[2][l] = c.z;
+                    scale[l] = s;
+                }
             }
         }
-        let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
-        for a in 0..L {
-            x = ax[a].mul_add(bs[a], x);
-            y = ay[a].mul_add(bs[a], y);
-            z = az[a].mul_add(bs[a], z);
+        let mut bs = [[0.0; LANES]; L];
+        bernstein_lanes(&binom[0], &q[0], &mut bs);
+        bernstein_lanes(&binom[1], &q[1], &mut bt);
+        bernstein_lanes(&binom[2], &q[2], &mut bu);
+        #[cfg(target_arch = "x86_64")]
+        let acc = if k.simd {
+            // SAFETY: `simd` is set only when the CPU has AVX2 and FMA.
+            unsafe { bern_rows_avx2::<L>(&bs, &bt, &bu, dx, dy, dz) }
+        } else {
+            bern_rows::<L>(&bs, &bt, &bu, dx, dy, dz)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let acc = bern_rows::<L>(&bs, &bt, &bu, dx, dy, dz);
+        for l in 0..LANES {
+            let p = rest[b0 + l];
+            out[b0 + l] = if skip[l] {
+                p
+            } else {
+                finish(p, DVec3::new(acc[0][l], acc[1][l], acc[2][l]), scale[l], w, b0 + l)
+            };
         }
-        *o = finish(*p, DVec3::new(x, y, z), scale, w, i);
     }
+    if full < rest.len() {
+        let tail_w = w.map(|w| &w[full..]);
+        bern_tail::<L>(k, binom, d, &rest[full..], tail_w, &mut out[full..]);
+    }
+}
+
+/// The last `< LANES` vertices of a chunk: padded to a full block (same arithmetic).
+#[inline(never)]
+fn bern_tail<const L: usize>(
+    k: &Kernel<'_>,
+    binom: &[Vec<f64>; 3],
+    d: &[Vec<f64>; 3],
+    rest: &[DVec3],
+    w: Option<&[f64]>,
+    out: &mut [DVec3],
+) {
+    // Pad the tail to a full block and reuse the block kernel.
+    let mut r = [DVec3::ZERO; LANES];
+    let mut o = [DVec3::ZERO; LANES];
+    let mut ww = [1.0; LANES];
+    let n = rest.len();
+    r[..n].copy_from_slice(rest);
+    for l in n..LANES {
+        r[l] = rest[n - 1];
+    }
+    if let Some(w) = w {
+        ww[..n].copy_from_slice(w);
+    }
+    bern_lanes::<L>(k, binom, d, &r, Some(&ww), &mut o);
+    out.copy_from_slice(&o[..n]);
 }
 
 #[inline(always)]
@@ -738,7 +964,6 @@ fn local_chunk(
     let b = k.opts.basis;
     let extrapolate = matches!(k.opts.outside, OutsidePolicy::Extrapolate);
     let (su, sw) = (padded[0], padded[0] * padded[1]);
-    let (dx, dy, dz) = (&d[0][..], &d[1][..], &d[2][..]);
     for (i, (p, o)) in rest.iter().zip(out.iter_mut()).enumerate() {
         let stu = frame.to_local(*p);
         let Some((q, scale)) = outside_adjust(k.lattice, k.opts.outside, *p, stu) else {
@@ -749,23 +974,15 @@ fn local_chunk(
         let (wv, bv) = local_axis(b[1], res[1], q.y, extrapolate);
         let (ww, bw) = local_axis(b[2], res[2], q.z, extrapolate);
         let base = bu + su * bv + sw * bw;
-        let mut ax = [0.0f64; 4];
-        let mut ay = [0.0f64; 4];
-        let mut az = [0.0f64; 4];
-        for (c, &wc) in ww.iter().enumerate() {
-            for (bb, &wb) in wv.iter().enumerate() {
-                let wbc = wb * wc;
-                let o = base + bb * su + c * sw;
-                let rx: &[f64; 4] = dx[o..o + 4].try_into().expect("tap");
-                let ry: &[f64; 4] = dy[o..o + 4].try_into().expect("tap");
-                let rz: &[f64; 4] = dz[o..o + 4].try_into().expect("tap");
-                for a in 0..4 {
-                    ax[a] = rx[a].mul_add(wbc, ax[a]);
-                    ay[a] = ry[a].mul_add(wbc, ay[a]);
-                    az[a] = rz[a].mul_add(wbc, az[a]);
-                }
-            }
-        }
+        #[cfg(target_arch = "x86_64")]
+        let [ax, ay, az] = if k.simd {
+            // SAFETY: `simd` is set only when the CPU has AVX2 and FMA.
+            unsafe { local_rows_avx2(d, base, su, sw, &wv, &ww) }
+        } else {
+            local_rows(d, base, su, sw, &wv, &ww)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let [ax, ay, az] = local_rows(d, base, su, sw, &wv, &ww);
         let (mut x, mut y, mut z) = (0.0, 0.0, 0.0);
         for a in 0..4 {
             x = ax[a].mul_add(wu[a], x);

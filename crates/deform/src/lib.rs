@@ -58,6 +58,7 @@ pub use pull::{
 };
 pub use simple_deform::{Axis, SimpleDeform, SimpleDeformError, SimpleDeformMode};
 pub use spec::{
-    Displacement, Fit, GlobalStage, LatticeStage, OneOrThree, Placement, PullStage, RandomField,
+    CurvilinearStage, Displacement, Displacement2, Fit, GlobalStage, Grid2dStage, LatticeStage,
+    NodeDisplacement, OneOrThree, Placement, PolylineStage, PullStage, RandomField,
     SimpleDeformStage, Spec, SpecError, Stage, build_lattice,
 };

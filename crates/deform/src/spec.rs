@@ -14,6 +14,12 @@
 //!   `metric`, `hops`).
 //! - `"taper"`, `"twist"`, `"bend"`, `"flare"`, `"squash"`, `"sine"`, `"wave"`: the global
 //!   deformers of [`GlobalDeform`], each with an optional `frame: {location, rotation_deg}`.
+//! - `"grid2d"`: Burtnyk's grid (`origin`, `spacing`, `resolution`, `displacements:
+//!   [{index: [i, j], delta: [dx, dy]}]`, `plane`: `"xy" | "xz" | "yz"`).
+//! - `"polyline"`: polyline deformation (`points`, `deformed`: lists of `[x, y]`, `plane`).
+//! - `"cylindrical"` / `"spherical"`: Coquillart's lattices (`frame`, `radius`, `height`,
+//!   `resolution: [nr, nθ, nz]`, `basis`, `displacements: [{index: [ir, iθ, iz], delta}]` in
+//!   world units; collapsed nodes share one control point).
 //!
 //! Animation: any numeric field of a stage may be keyed by `"animate": {"field": [[frame,
 //! value], ...]}` (values are numbers or arrays of numbers, linearly interpolated and held
@@ -24,14 +30,17 @@
 
 use std::fmt;
 
-use geom::{DAffine3, DMat3, DVec3, EulerRot, Mesh};
+use geom::{DAffine3, DMat3, DVec2, DVec3, EulerRot, Mesh};
 use serde::Deserialize;
 use serde_json::Value;
 
 use crate::barr::{ChapterBend, Flare, Global, GlobalDeform, Profile, Sine, Squash, Wave};
 use crate::basis::Basis;
+use crate::curvilinear::{CurvilinearKind, CurvilinearLattice};
 use crate::ffd::{FfdBinding, FfdOptions, OutsidePolicy};
+use crate::grid2d::{Grid2, Grid2Binding};
 use crate::lattice::{Lattice, Parallelepiped};
+use crate::polyline::PolylineBinding;
 use crate::pull::{Falloff, Metric, PullBinding, nearest_vertex};
 use crate::simple_deform::{Axis, SimpleDeform, SimpleDeformMode};
 
@@ -318,6 +327,81 @@ pub struct GlobalStage {
     pub max_radius: Option<f64>,
 }
 
+/// A 2D displacement of grid point `[i, j]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Displacement2 {
+    /// `[i, j]`.
+    pub index: [usize; 2],
+    /// `[dx, dy]`.
+    pub delta: [f64; 2],
+}
+
+/// A `grid2d` stage.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Grid2dStage {
+    /// Grid point `(0, 0)`.
+    pub origin: [f64; 2],
+    /// Cell size.
+    pub spacing: [f64; 2],
+    /// Points per axis (≥ 2).
+    pub resolution: [usize; 2],
+    /// Moved grid points.
+    #[serde(default)]
+    pub displacements: Vec<Displacement2>,
+    /// `"xy"` (default), `"xz"` or `"yz"`.
+    #[serde(default = "plane_xy")]
+    pub plane: String,
+}
+
+fn plane_xy() -> String {
+    "xy".into()
+}
+
+/// A `polyline` stage.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PolylineStage {
+    /// The rest polyline.
+    pub points: Vec<[f64; 2]>,
+    /// The moved polyline (same count).
+    pub deformed: Vec<[f64; 2]>,
+    /// `"xy"` (default), `"xz"` or `"yz"`.
+    #[serde(default = "plane_xy")]
+    pub plane: String,
+}
+
+/// A control-point displacement of a curvilinear lattice.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeDisplacement {
+    /// `[ir, iθ, iz]` grid node.
+    pub index: [usize; 3],
+    /// World displacement.
+    pub delta: [f64; 3],
+}
+
+/// A `cylindrical` or `spherical` stage.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CurvilinearStage {
+    /// Local → world placement (axis = local z).
+    pub frame: Option<Placement>,
+    /// Radius.
+    pub radius: f64,
+    /// Height (cylinder).
+    #[serde(default = "one")]
+    pub height: f64,
+    /// `[nr, nθ, nz]`.
+    pub resolution: [usize; 3],
+    /// Basis (one or per axis; default bspline).
+    pub basis: Option<OneOrThree>,
+    /// Moved control points.
+    #[serde(default)]
+    pub displacements: Vec<NodeDisplacement>,
+}
+
 /// A parsed stage.
 #[derive(Clone, Debug)]
 pub enum Stage {
@@ -329,6 +413,12 @@ pub enum Stage {
     Pull(PullStage),
     /// A global deformer, with its type name.
     Global(String, Box<GlobalStage>),
+    /// 2D grid.
+    Grid2d(Grid2dStage),
+    /// Polyline.
+    Polyline(PolylineStage),
+    /// Cylindrical (`true`: spherical) lattice.
+    Curvilinear(bool, Box<CurvilinearStage>),
 }
 
 impl Spec {
@@ -470,12 +560,17 @@ fn parse_stage(i: usize, v: &Value) -> Result<Stage, SpecError> {
         "taper" | "twist" | "bend" | "flare" | "squash" | "sine" | "wave" => {
             Stage::Global(ty.clone(), Box::new(de(i, &ty, body)?))
         }
+        "grid2d" => Stage::Grid2d(de(i, &ty, body)?),
+        "polyline" => Stage::Polyline(de(i, &ty, body)?),
+        "cylindrical" | "spherical" => {
+            Stage::Curvilinear(ty == "spherical", Box::new(de(i, &ty, body)?))
+        }
         other => {
             return Err(SpecError::new(
                 Some(i),
                 "type",
                 format!(
-                    "unknown stage type {other:?} (expected lattice, simple_deform, pull, taper, twist, bend, flare, squash, sine or wave)"
+                    "unknown stage type {other:?} (expected lattice, simple_deform, pull, taper, twist, bend, flare, squash, sine, wave, grid2d, polyline, cylindrical or spherical)"
                 ),
             ));
         }
@@ -656,6 +751,15 @@ pub fn build_lattice(
     Ok((rest, posed, opts))
 }
 
+fn plane_axes(p: &str) -> Option<(usize, usize)> {
+    match p {
+        "xy" => Some((0, 1)),
+        "xz" => Some((0, 2)),
+        "yz" => Some((1, 2)),
+        _ => None,
+    }
+}
+
 fn apply_stage(i: usize, st: &Stage, mesh: &Mesh, pos: &mut [DVec3]) -> Result<(), SpecError> {
     let err = |f: &str, m: String| SpecError::new(Some(i), f, m);
     match st {
@@ -832,6 +936,97 @@ fn apply_stage(i: usize, st: &Stage, mesh: &Mesh, pos: &mut [DVec3]) -> Result<(
                 gl = gl.with_frame(f.matrix());
             }
             gl.apply(pos).map_err(|e| err("", e.to_string()))?;
+        }
+        Stage::Grid2d(g) => {
+            let plane = plane_axes(&g.plane)
+                .ok_or_else(|| err("plane", format!("must be xy, xz or yz, got {:?}", g.plane)))?;
+            let mut grid =
+                Grid2::new(DVec2::from_array(g.origin), DVec2::from_array(g.spacing), g.resolution)
+                    .map_err(|e| err("", e.to_string()))?;
+            for (n, d) in g.displacements.iter().enumerate() {
+                let [a, b] = d.index;
+                if a >= g.resolution[0] || b >= g.resolution[1] {
+                    return Err(err(
+                        &format!("displacements[{n}].index"),
+                        format!(
+                            "[{a}, {b}] is outside the {}×{} grid",
+                            g.resolution[0], g.resolution[1]
+                        ),
+                    ));
+                }
+                let delta = DVec2::from_array(d.delta);
+                if !delta.is_finite() {
+                    return Err(err(&format!("displacements[{n}].delta"), "is not finite".into()));
+                }
+                let p = grid.point(a, b) + delta;
+                grid.set_point(a, b, p);
+            }
+            let flat: Vec<DVec2> = pos.iter().map(|p| DVec2::new(p[plane.0], p[plane.1])).collect();
+            let rest =
+                Grid2::new(DVec2::from_array(g.origin), DVec2::from_array(g.spacing), g.resolution)
+                    .map_err(|e| err("", e.to_string()))?;
+            let b = Grid2Binding::new(&flat, &rest).map_err(|e| err("", e.to_string()))?;
+            let mut out = vec![DVec2::ZERO; flat.len()];
+            b.apply(&grid, &mut out).map_err(|e| err("", e.to_string()))?;
+            for (p, q) in pos.iter_mut().zip(out) {
+                p[plane.0] = q.x;
+                p[plane.1] = q.y;
+            }
+        }
+        Stage::Polyline(l) => {
+            let plane = plane_axes(&l.plane)
+                .ok_or_else(|| err("plane", format!("must be xy, xz or yz, got {:?}", l.plane)))?;
+            let rest: Vec<DVec2> = l.points.iter().map(|p| DVec2::from_array(*p)).collect();
+            let moved: Vec<DVec2> = l.deformed.iter().map(|p| DVec2::from_array(*p)).collect();
+            let flat: Vec<DVec2> = pos.iter().map(|p| DVec2::new(p[plane.0], p[plane.1])).collect();
+            let b = PolylineBinding::new(&rest, &flat).map_err(|e| err("points", e.to_string()))?;
+            let mut out = vec![DVec2::ZERO; flat.len()];
+            b.apply(&moved, &mut out).map_err(|e| err("deformed", e.to_string()))?;
+            for (p, q) in pos.iter_mut().zip(out) {
+                p[plane.0] = q.x;
+                p[plane.1] = q.y;
+            }
+        }
+        Stage::Curvilinear(spherical, c) => {
+            let kind =
+                if *spherical { CurvilinearKind::Spherical } else { CurvilinearKind::Cylindrical };
+            let frame = c.frame.as_ref().map_or(DAffine3::IDENTITY, Placement::matrix);
+            let mut lat = CurvilinearLattice::new(kind, frame, c.radius, c.height, c.resolution)
+                .map_err(|e| err("", e.to_string()))?;
+            for (n, d) in c.displacements.iter().enumerate() {
+                let [a, b, z] = d.index;
+                let r = lat.resolution();
+                if a >= r[0] || b >= r[1] || z >= r[2] {
+                    return Err(err(
+                        &format!("displacements[{n}].index"),
+                        format!(
+                            "[{a}, {b}, {z}] is outside the {}×{}×{} lattice",
+                            r[0], r[1], r[2]
+                        ),
+                    ));
+                }
+                let delta = DVec3::from_array(d.delta);
+                if !delta.is_finite() {
+                    return Err(err(&format!("displacements[{n}].delta"), "is not finite".into()));
+                }
+                let node = lat.node(a, b, z);
+                lat.points[node] += delta;
+            }
+            let names = c.basis.as_ref().map_or(
+                ["bspline".to_string(), "bspline".to_string(), "bspline".to_string()],
+                OneOrThree::names,
+            );
+            let mut basis = [Basis::BSpline; 3];
+            for a in 0..3 {
+                basis[a] =
+                    Basis::from_name(&names[a]).filter(|b| b.is_local()).ok_or_else(|| {
+                        err(
+                            "basis",
+                            format!("{:?}: use linear, cardinal, catmull_rom or bspline", names[a]),
+                        )
+                    })?;
+            }
+            lat.deform(basis, pos).map_err(|e| err("", e.to_string()))?;
         }
     }
     Ok(())
