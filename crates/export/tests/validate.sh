@@ -3,7 +3,10 @@
 #   1. every .glb from the `samples` example passes the Khronos glTF-Validator with
 #      0 errors and 0 warnings (shared/anchors/eco/validate_gltf.sh --strict);
 #   2. the .usda point cache opens in usd-core (PyPI), has its time samples, interpolates
-#      linearly between them and passes all UsdValidation validators.
+#      linearly between them and passes all UsdValidation validators;
+#   3. when a Python with bpy is available ($BPY_PYTHON, default /work/.venv-anchors/bin/python),
+#      sample.glb imports into Blender with the shape key, the translation and the weights
+#      at sampled frames (blender_import.py).
 #
 # Usage: crates/export/tests/validate.sh [OUT_DIR]
 # Needs: node + npm (installs gltf-validator@2.0.0-dev.3.10 into $SCRATCH/eco-npm once),
@@ -53,5 +56,11 @@ print(f"usd-core: {sys.argv[1]}: {'PASS' if not errors else 'FAIL'} "
       f"(samples={len(samples)} validators={len(validators)} errors={len(errors)})")
 sys.exit(1 if errors else 0)
 PY
+fi
+bpy_python="${BPY_PYTHON:-/work/.venv-anchors/bin/python}"
+if [ -x "$bpy_python" ] && "$bpy_python" -c "import bpy" >/dev/null 2>&1; then
+  "$bpy_python" "$here/blender_import.py" "$out/sample.glb" 2>&1 | tail -n 1 || fail=1
+else
+  echo "blender import: skipped (no Python with bpy; set BPY_PYTHON)"
 fi
 exit $fail
