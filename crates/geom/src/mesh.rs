@@ -26,6 +26,8 @@ pub enum MeshError {
         /// Its number of corners.
         corners: usize,
     },
+    /// The face offsets do not start at 0, decrease, or do not end at the corner count.
+    MalformedOffsets,
     /// A vertex position is NaN or infinite.
     NonFinitePosition {
         /// The vertex, counted from 0.
@@ -42,6 +44,12 @@ impl fmt::Display for MeshError {
             ),
             MeshError::FaceTooSmall { face, corners } => {
                 write!(f, "face {face} has {corners} corners; a face needs at least 3")
+            }
+            MeshError::MalformedOffsets => {
+                write!(
+                    f,
+                    "face offsets must start at 0, never decrease, and end at the corner count"
+                )
             }
             MeshError::NonFinitePosition { vertex } => {
                 write!(f, "vertex {vertex} has a NaN or infinite coordinate")
@@ -164,7 +172,10 @@ pub struct Mesh {
 
 impl Mesh {
     /// A mesh of triangles.
-    pub fn from_triangles(positions: Vec<DVec3>, triangles: &[[u32; 3]]) -> Result<Mesh, MeshError> {
+    pub fn from_triangles(
+        positions: Vec<DVec3>,
+        triangles: &[[u32; 3]],
+    ) -> Result<Mesh, MeshError> {
         let indices: Vec<u32> = triangles.iter().flatten().copied().collect();
         let offsets = (0..=triangles.len() as u32).map(|i| 3 * i).collect();
         Mesh::from_raw(positions, indices, offsets)
@@ -205,11 +216,12 @@ impl Mesh {
                 return Err(MeshError::NonFinitePosition { vertex });
             }
         }
+        let empty = self.offsets.is_empty() && self.indices.is_empty();
         let offsets_ok = self.offsets.first() == Some(&0)
             && self.offsets.windows(2).all(|w| w[0] <= w[1])
             && *self.offsets.last().unwrap_or(&0) as usize == self.indices.len();
-        if !offsets_ok && !(self.offsets.is_empty() && self.indices.is_empty()) {
-            return Err(MeshError::FaceTooSmall { face: 0, corners: 0 });
+        if !(offsets_ok || empty) {
+            return Err(MeshError::MalformedOffsets);
         }
         for f in 0..self.face_count() {
             let face = self.face(f);
@@ -447,7 +459,8 @@ impl Mesh {
             }
         }
         let referenced = used.iter().filter(|&&u| u).count();
-        let components = (0..n as u32).filter(|&v| used[v as usize] && find(&mut parent, v) == v).count();
+        let components =
+            (0..n as u32).filter(|&v| used[v as usize] && find(&mut parent, v) == v).count();
         Topology {
             vertices: n,
             edges: edges.len(),
@@ -565,7 +578,8 @@ impl Mesh {
         let idx = |i: u32, j: u32| (i % segments) * sides + (j % sides);
         let quads: Vec<[u32; 4]> = (0..segments)
             .flat_map(|i| {
-                (0..sides).map(move |j| [idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)])
+                (0..sides)
+                    .map(move |j| [idx(i, j), idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1)])
             })
             .collect();
         Mesh::from_polygons(positions, &quads).expect("valid by construction")

@@ -85,10 +85,12 @@ impl Polyline2 {
 
     /// Total length.
     pub fn length(&self) -> f64 {
-        (0..self.segment_count()).map(|i| {
-            let (a, b) = self.segment(i);
-            a.distance(b)
-        }).sum()
+        (0..self.segment_count())
+            .map(|i| {
+                let (a, b) = self.segment(i);
+                a.distance(b)
+            })
+            .sum()
     }
 
     /// Cumulative arc length at each vertex: `s[0] = 0`, one entry per point, plus (closed)
@@ -158,7 +160,10 @@ mod tests {
         assert_eq!(r.points[4], DVec2::ONE);
         let open = Polyline2::open(vec![DVec2::ZERO, DVec2::new(3.0, 0.0)]);
         let r = open.resample(4).unwrap();
-        assert_eq!(r.points, vec![DVec2::ZERO, DVec2::X, DVec2::new(2.0, 0.0), DVec2::new(3.0, 0.0)]);
+        assert_eq!(
+            r.points,
+            vec![DVec2::ZERO, DVec2::X, DVec2::new(2.0, 0.0), DVec2::new(3.0, 0.0)]
+        );
         assert_eq!(open.point_at(0.5), Some(DVec2::new(1.5, 0.0)));
     }
 

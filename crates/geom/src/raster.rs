@@ -72,7 +72,11 @@ impl Raster {
     }
 
     /// An image from RGBA `f32` pixels, row-major.
-    pub fn from_pixels(width: u32, height: u32, data: Vec<[f32; 4]>) -> Result<Raster, RasterError> {
+    pub fn from_pixels(
+        width: u32,
+        height: u32,
+        data: Vec<[f32; 4]>,
+    ) -> Result<Raster, RasterError> {
         let n = Self::pixel_count(width, height)?;
         if data.len() != n {
             return Err(RasterError::SizeMismatch { expected: n, got: data.len() });
@@ -86,10 +90,8 @@ impl Raster {
         if bytes.len() != 4 * n {
             return Err(RasterError::SizeMismatch { expected: 4 * n, got: bytes.len() });
         }
-        let data = bytes
-            .chunks_exact(4)
-            .map(|c| [0, 1, 2, 3].map(|i| c[i] as f32 / 255.0))
-            .collect();
+        let data =
+            bytes.chunks_exact(4).map(|c| [0, 1, 2, 3].map(|i| c[i] as f32 / 255.0)).collect();
         Ok(Raster { width, height, data })
     }
 

@@ -79,7 +79,7 @@ macro_rules! assert_close {
     ($actual:expr, $expected:expr, $tol:expr, $($msg:tt)+) => {{
         let (a, e, tol) = (&$actual, &$expected, $tol as f64);
         let d = $crate::Close::max_abs_diff(a, e);
-        if !(d <= tol) {
+        if d.is_nan() || d > tol {
             panic!(
                 "assert_close!({}, {}) failed {}\n  actual:   {:?}\n  expected: {:?}\n  |diff|:   {:e} > tol {:e}",
                 stringify!($actual), stringify!($expected), format!($($msg)+), a, e, d, tol
@@ -127,7 +127,9 @@ pub fn check_golden_with(
     }
     let result = match std::fs::read(path) {
         Ok(golden) => same(&golden, actual),
-        Err(e) => Err(format!("cannot read golden {}: {e} (run with UPDATE_GOLDEN=1)", path.display())),
+        Err(e) => {
+            Err(format!("cannot read golden {}: {e} (run with UPDATE_GOLDEN=1)", path.display()))
+        }
     };
     if let Err(msg) = result {
         let out = actual_path(path);
@@ -146,7 +148,12 @@ pub fn assert_golden(path: &Path, actual: &[u8]) {
         if g == a {
             Ok(())
         } else {
-            Err(format!("{} differs from the golden ({} vs {} bytes)", path.display(), a.len(), g.len()))
+            Err(format!(
+                "{} differs from the golden ({} vs {} bytes)",
+                path.display(),
+                a.len(),
+                g.len()
+            ))
         }
     }) {
         panic!("{e}");
@@ -177,7 +184,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let g = dir.join("x.txt");
         std::fs::write(&g, b"hello").unwrap();
-        let r = check_golden_with(&g, b"world", |a, b| if a == b { Ok(()) } else { Err("no".into()) });
+        let r =
+            check_golden_with(&g, b"world", |a, b| if a == b { Ok(()) } else { Err("no".into()) });
         if !updating_golden() {
             assert!(r.is_err());
             assert_eq!(std::fs::read(dir.join("x.actual.txt")).unwrap(), b"world");

@@ -1,0 +1,6 @@
+//! One module per subcommand: an argument struct (clap) and a `run` function.
+
+pub(crate) mod curve;
+pub(crate) mod deform;
+pub(crate) mod mesh;
+pub(crate) mod morph;
