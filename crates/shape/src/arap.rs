@@ -13,7 +13,9 @@
 //! Catmull–Rom timing applies to the rotation angles and stretches rather than to the
 //! vertices. The normal equations (a weighted graph Laplacian, the same for every frame) are
 //! solved by Jacobi-preconditioned conjugate gradients with vertex 0 fixed; the result is
-//! then translated so that the vertex centroid follows the interpolated centroid.
+//! then translated so that the vertex centroid follows the interpolated centroid. Triangle
+//! weights are the rest areas, floored at 10⁻³ of the mean area so that the slivers of merged
+//! topologies do not ruin the conditioning.
 //!
 //! Rotation branches: a triangle rotated by ≈ π has two nearly equally short rotation vectors
 //! ±π·axis. Rounding would split a mesh turned by a half-turn into triangles turning both
@@ -112,6 +114,12 @@ impl ArapInterpolator {
             rest_inv.push(m.inverse());
             weights.push(0.5 * m.z_axis.length_squared());
         }
+        // Area weights, floored at 1e-3 × the mean area: slivers (frequent in merged
+        // topologies) would otherwise make the normal equations badly conditioned.
+        let mean = weights.iter().sum::<f64>() / weights.len().max(1) as f64;
+        for w in &mut weights {
+            *w = w.max(1e-3 * mean);
+        }
         let kc = keys.key_count();
         let mut omega = vec![vec![DVec3::ZERO; kc]; tris.len()];
         let mut stretch = vec![vec![DMat3::IDENTITY; kc]; tris.len()];
@@ -201,9 +209,27 @@ impl ArapInterpolator {
         &self.keys
     }
 
+    /// Positions at each of `times` in order; each solve starts from the previous result, so
+    /// a sequence of nearby times costs far fewer iterations than separate [`Self::eval`]
+    /// calls. The result depends only on `times` (sequential and deterministic).
+    pub fn eval_many(&self, times: &[f64], interp: Interpolation) -> Vec<Vec<DVec3>> {
+        let mut out: Vec<Vec<DVec3>> = Vec::with_capacity(times.len());
+        let mut prev: Option<Vec<DVec3>> = None;
+        for &t in times {
+            let x = self.eval_from(t, interp, prev.as_deref());
+            prev = Some(x.clone());
+            out.push(x);
+        }
+        out
+    }
+
     /// Positions at time `t` (frames, clamped to the key range); the keys bitwise at key
     /// times.
     pub fn eval(&self, t: f64, interp: Interpolation) -> Vec<DVec3> {
+        self.eval_from(t, interp, None)
+    }
+
+    fn eval_from(&self, t: f64, interp: Interpolation, start: Option<&[DVec3]>) -> Vec<DVec3> {
         let times = self.keys.times();
         if let Some(k) = times.iter().position(|&x| x == t) {
             return self.keys.key(k);
@@ -232,11 +258,15 @@ impl ArapInterpolator {
             }
         }
         b[0] = DVec3::ZERO;
-        // Warm start: the vertex blend, shifted so that vertex 0 sits at the origin.
-        let lin = self.keys.eval(t, interp);
+        // Warm start: the previous solution or the vertex blend, shifted so that vertex 0
+        // sits at the origin.
+        let lin = match start {
+            Some(p) => p.to_vec(),
+            None => self.keys.eval(t, interp),
+        };
         let mut x: Vec<DVec3> = lin.iter().map(|p| *p - lin[0]).collect();
         x[0] = DVec3::ZERO;
-        self.matrix.solve_cg(&b, &mut x, 1e-12, 20 * n.max(100));
+        self.matrix.solve_cg(&b, &mut x, 1e-11, (4 * n).clamp(500, 20_000));
         let target = c.iter().fold(DVec3::ZERO, |s, &(k, w)| s + w * self.centroids[k]);
         let cur = x.iter().fold(DVec3::ZERO, |s, p| s + *p) / n as f64;
         let shift = target - cur;

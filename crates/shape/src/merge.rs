@@ -391,15 +391,19 @@ fn plane_normal(t: [u32; 3], pos: &[DVec3]) -> DVec3 {
     (b - a).cross(c - a).normalize_or_zero()
 }
 
-/// See step 8 of [`merge`]. `free(v)` gives, for a movable vertex, whether its A position
-/// (`true`) or B position (`false`) moves, and the unit normal of the plane it moves in.
-fn relax_images(
-    tris: &[[u32; 3]],
-    pa: &mut [DVec3],
-    pb: &mut [DVec3],
-    free: impl Fn(usize) -> Option<(bool, DVec3)>,
-) {
-    let nv = pa.len();
+/// How a merged vertex may move on one object (step 8 of [`merge`]).
+#[derive(Clone, Copy)]
+enum Constraint {
+    Fixed,
+    /// Within the plane with this unit normal.
+    Plane(DVec3),
+    /// Along the line with this unit direction.
+    Line(DVec3),
+}
+
+/// Step 8 of [`merge`] on one position array.
+fn relax(tris: &[[u32; 3]], pos: &mut [DVec3], constraint: impl Fn(usize) -> Constraint) {
+    let nv = pos.len();
     let mut off = vec![0u32; nv + 1];
     for t in tris {
         for &v in t {
@@ -417,57 +421,74 @@ fn relax_images(
             fill[v as usize] += 1;
         }
     }
-    let movable: Vec<(usize, bool, DVec3)> =
-        (0..nv).filter_map(|v| free(v).map(|(on_a, n)| (v, on_a, n))).collect();
+    let movable: Vec<(usize, Constraint)> = (0..nv)
+        .filter_map(|v| match constraint(v) {
+            Constraint::Fixed => None,
+            c => Some((v, c)),
+        })
+        .collect();
+    let area_vec = |pos: &[DVec3], t: [u32; 3], v: usize, p: DVec3| {
+        let q = |i: u32| if i as usize == v { p } else { pos[i as usize] };
+        (q(t[1]) - q(t[0])).cross(q(t[2]) - q(t[0]))
+    };
     for _sweep in 0..4 {
-        for &(v, on_a, n) in &movable {
-            if n == DVec3::ZERO {
-                continue;
-            }
-            let pos: &mut [DVec3] = if on_a { &mut *pa } else { &mut *pb };
+        for &(v, c) in &movable {
             let fs = &inc[off[v] as usize..off[v + 1] as usize];
-            let min_area = |pos: &[DVec3], p: DVec3| {
-                fs.iter()
-                    .map(|&f| {
-                        let t = tris[f as usize];
-                        let k = t.iter().position(|&x| x as usize == v).unwrap_or(0);
-                        let (x, y) = (pos[t[(k + 1) % 3] as usize], pos[t[(k + 2) % 3] as usize]);
-                        (x - p).cross(y - p).dot(n)
-                    })
-                    .fold(f64::INFINITY, f64::min)
-            };
-            let old = min_area(pos, pos[v]);
+            let here = pos[v];
             let mut avg = DVec3::ZERO;
             let mut cnt = 0.0;
+            let mut scale = 0.0f64;
             for &f in fs {
                 for &w in &tris[f as usize] {
                     if w as usize != v {
                         avg += pos[w as usize];
                         cnt += 1.0;
+                        scale = scale.max((pos[w as usize] - here).length());
                     }
                 }
             }
-            if cnt == 0.0 {
+            if cnt == 0.0 || scale == 0.0 {
                 continue;
             }
-            // Only vertices whose whole star lies in the face plane may move.
-            let scale = fs
-                .iter()
-                .flat_map(|&f| tris[f as usize])
-                .map(|w| (pos[w as usize] - pos[v]).length())
-                .fold(0.0, f64::max);
-            let flat = fs
-                .iter()
-                .flat_map(|&f| tris[f as usize])
-                .all(|w| n.dot(pos[w as usize] - pos[v]).abs() <= 1e-12 * scale);
-            if !flat {
-                continue;
+            let avg = avg / cnt;
+            let cand = match c {
+                Constraint::Fixed => continue,
+                Constraint::Plane(n) => {
+                    if n == DVec3::ZERO {
+                        continue;
+                    }
+                    // Only vertices whose whole star lies in the face plane may move.
+                    let flat = fs
+                        .iter()
+                        .flat_map(|&f| tris[f as usize])
+                        .all(|w| n.dot(pos[w as usize] - here).abs() <= 1e-12 * scale);
+                    if !flat {
+                        continue;
+                    }
+                    avg - n * n.dot(avg - here)
+                }
+                Constraint::Line(d) => {
+                    if d == DVec3::ZERO {
+                        continue;
+                    }
+                    here + d * d.dot(avg - here)
+                }
+            };
+            let mut old_min = f64::INFINITY;
+            let mut new_min = f64::INFINITY;
+            let mut ok = true;
+            for &f in fs {
+                let t = tris[f as usize];
+                let o = area_vec(pos, t, v, here);
+                let n = area_vec(pos, t, v, cand);
+                if n.dot(o) <= 0.0 {
+                    ok = false;
+                    break;
+                }
+                old_min = old_min.min(o.length());
+                new_min = new_min.min(n.length());
             }
-            let cand = avg / cnt;
-            // Keep the candidate in the plane of the face (remove the rounding drift).
-            let cand = cand - n * n.dot(cand - pos[v]);
-            let new = min_area(pos, cand);
-            if new > old && new > 0.0 {
+            if ok && new_min > old_min {
                 pos[v] = cand;
             }
         }
@@ -872,19 +893,32 @@ pub fn merge(
             tris.push([c[apex], c[(apex + s) % m], c[(apex + s + 1) % m]]);
         }
     }
-    // 8. Relax the free images: an A vertex's position on B (inside one B face) and a B
-    // vertex's position on A may move within that face's plane; each move towards the
-    // average of the neighbours is kept only if it raises the smallest incident area and
-    // keeps every incident triangle's orientation. Original positions are never touched.
-    relax_images(&tris, &mut out_pa, &mut out_pb, |v| match out_prov[v] {
-        Provenance::A(i) => {
-            Some((false, plane_normal(sb.tris[loc_a[i as usize] as usize], &b.positions)))
+    // 8. Relax the free positions: an A vertex's position on B may move within the plane of
+    // the B face holding it, a B vertex's position on A likewise, and a crossing may slide
+    // along its A edge (on A) and its B edge (on B). A move towards the neighbours' average
+    // is kept only if no incident triangle flips and the smallest incident area grows.
+    // Original positions never move, so both ends keep their exact surfaces.
+    let constraint = |v: usize, on_a: bool| -> Constraint {
+        match (out_prov[v], on_a) {
+            (Provenance::A(i), false) => {
+                Constraint::Plane(plane_normal(sb.tris[loc_a[i as usize] as usize], &b.positions))
+            }
+            (Provenance::B(j), true) => {
+                Constraint::Plane(plane_normal(sa.tris[loc_b[j as usize] as usize], &a.positions))
+            }
+            (Provenance::Crossing { edge_a, .. }, true) => Constraint::Line(
+                (a.positions[edge_a[1] as usize] - a.positions[edge_a[0] as usize])
+                    .normalize_or_zero(),
+            ),
+            (Provenance::Crossing { edge_b, .. }, false) => Constraint::Line(
+                (b.positions[edge_b[1] as usize] - b.positions[edge_b[0] as usize])
+                    .normalize_or_zero(),
+            ),
+            _ => Constraint::Fixed,
         }
-        Provenance::B(j) => {
-            Some((true, plane_normal(sa.tris[loc_b[j as usize] as usize], &a.positions)))
-        }
-        _ => None,
-    });
+    };
+    relax(&tris, &mut out_pa, |v| constraint(v, true));
+    relax(&tris, &mut out_pb, |v| constraint(v, false));
     let merged = MergedMesh {
         triangles: tris,
         positions_a: out_pa,

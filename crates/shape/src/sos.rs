@@ -42,7 +42,8 @@ pub fn det3_sign(a: DVec3, b: DVec3, c: DVec3) -> i8 {
 }
 
 /// `det[a, b, c]` to nearly full `f64` relative accuracy, and exactly `0.0` when the exact
-/// determinant is zero: the six triple products are accumulated in double-double arithmetic
+/// determinant is zero: `det[a, b − a, c − a]`, its six triple products accumulated in
+/// double-double arithmetic
 /// (error-free `two_prod` by fused multiply–add and `two_sum`), and the sign is taken from the
 /// exact predicate. Used for constructions (crossing parameters, barycentrics), never for
 /// decisions.
@@ -51,6 +52,10 @@ pub(crate) fn det3_value(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     if s == 0 {
         return 0.0;
     }
+    // det[a, b, c] = det[a, b − a, c − a]: for clustered points (Tutte maps squeeze long
+    // protrusions into tiny regions) the differences are small and nearly exact, so the
+    // accumulated terms are of the size of the result instead of |a||b||c|.
+    let (b, c) = (b - a, c - a);
     let terms = [
         (a.x, b.y, c.z),
         (a.y, b.z, c.x),

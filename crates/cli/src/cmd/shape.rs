@@ -129,12 +129,14 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
     };
     std::fs::create_dir_all(&cmd.output)
         .map_err(|e| Failure::input(format!("{}: cannot create the directory: {e}", cmd.output.display())))?;
-    for i in 0..cmd.frames {
-        let t = i as f64 / (cmd.frames - 1) as f64;
-        let t = if i + 1 == cmd.frames { 1.0 } else { t };
-        let p = match &arap {
+    let times: Vec<f64> = (0..cmd.frames)
+        .map(|i| if i + 1 == cmd.frames { 1.0 } else { i as f64 / (cmd.frames - 1) as f64 })
+        .collect();
+    let solved = arap.as_ref().map(|x| x.eval_many(&times, Interpolation::Linear));
+    for (i, &t) in times.iter().enumerate() {
+        let p = match &solved {
             None => keys.eval(t, Interpolation::Linear),
-            Some(x) => x.eval(t, Interpolation::Linear),
+            Some(frames) => frames[i].clone(),
         };
         let mesh = Mesh::from_triangles(p, &triangles).map_err(|e| Failure::internal(e.to_string()))?;
         let path = cmd.output.join(format!("frame_{:04}.obj", i + 1));
