@@ -32,6 +32,9 @@ pub enum Ease {
         /// Stiffness `k`.
         stiffness: f64,
     },
+    /// Any easing of the curves crate (Penner's families as Blender evaluates them, Parent's
+    /// sine and parabolic ease-in/ease-out, smootherstep, steps).
+    Curve(curves::Ease),
 }
 
 impl Ease {
@@ -56,8 +59,11 @@ impl Ease {
                     1.0 - 2.0 * (1.0 - u) * (1.0 - u)
                 }
             }
-            Ease::Bezier(x1, y1, x2, y2) => bezier(x1.clamp(0.0, 1.0), y1, x2.clamp(0.0, 1.0), y2, u),
+            Ease::Bezier(x1, y1, x2, y2) => {
+                bezier(x1.clamp(0.0, 1.0), y1, x2.clamp(0.0, 1.0), y2, u)
+            }
             Ease::Spring { damping, stiffness } => spring(damping, stiffness, u),
+            Ease::Curve(e) => e.apply(u),
         }
     }
 }
@@ -132,7 +138,11 @@ mod tests {
     #[test]
     fn ease_closed_forms_at_midpoint() {
         assert_close!(Ease::Sine.eval(0.5), 0.5, 1e-15);
-        assert_close!(Ease::Sine.eval(0.25), (1.0 - (std::f64::consts::PI / 4.0).cos()) / 2.0, 1e-15);
+        assert_close!(
+            Ease::Sine.eval(0.25),
+            (1.0 - (std::f64::consts::PI / 4.0).cos()) / 2.0,
+            1e-15
+        );
         assert_close!(Ease::Smooth.eval(0.25), 0.15625, 1e-15);
         assert_close!(Ease::In.eval(0.5), 0.25, 1e-15);
         assert_close!(Ease::Out.eval(0.5), 0.75, 1e-15);
@@ -140,7 +150,41 @@ mod tests {
         // A symmetric Bézier passes through the centre.
         assert_close!(Ease::Bezier(0.42, 0.0, 0.58, 1.0).eval(0.5), 0.5, 1e-12);
         // The linear Bézier is the identity.
-        assert_close!(Ease::Bezier(1.0 / 3.0, 1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0).eval(0.3), 0.3, 1e-12);
+        assert_close!(
+            Ease::Bezier(1.0 / 3.0, 1.0 / 3.0, 2.0 / 3.0, 2.0 / 3.0).eval(0.3),
+            0.3,
+            1e-12
+        );
+    }
+
+    #[test]
+    fn ease_matches_curves_crate_forms() {
+        use curves::{EaseMode, PennerFamily, PennerParams};
+        let pairs = [
+            (
+                Ease::Sine,
+                curves::Ease::Penner(PennerFamily::Sine, EaseMode::InOut, PennerParams::DEFAULT),
+            ),
+            (
+                Ease::In,
+                curves::Ease::Penner(PennerFamily::Quad, EaseMode::In, PennerParams::DEFAULT),
+            ),
+            (
+                Ease::Out,
+                curves::Ease::Penner(PennerFamily::Quad, EaseMode::Out, PennerParams::DEFAULT),
+            ),
+            (
+                Ease::InOut,
+                curves::Ease::Penner(PennerFamily::Quad, EaseMode::InOut, PennerParams::DEFAULT),
+            ),
+            (Ease::Smooth, curves::Ease::Smoothstep),
+        ];
+        for (ours, theirs) in pairs {
+            for k in 0..=20 {
+                let u = f64::from(k) / 20.0;
+                assert_close!(ours.eval(u), Ease::Curve(theirs).eval(u), 1e-12);
+            }
+        }
     }
 
     #[test]

@@ -32,7 +32,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use geom::{DMat4, DVec3, Mesh};
 use rayon::prelude::*;
 
-use crate::expr::{Ctx, ExprFn, Message, StmtFn, TimeReader, compile_block, compile_expr, run_block};
+use crate::expr::{
+    Ctx, ExprFn, Message, StmtFn, TimeReader, compile_block, compile_expr, run_block,
+};
 use crate::model::LookAt;
 use crate::node::{Input, NodeError, Value, trs_matrix};
 use crate::{ChannelId, ExternalProgram, ObjectId, Scene, Span};
@@ -84,14 +86,25 @@ impl fmt::Display for EvalError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             EvalError::BeforeStart { frame, start } => {
-                write!(f, "frame {frame} is before the scene's start frame {start}, and the scene has state")
+                write!(
+                    f,
+                    "frame {frame} is before the scene's start frame {start}, and the scene has state"
+                )
             }
             EvalError::FractionalFrame { frame } => {
-                write!(f, "frame {frame} is fractional, but the scene has state and is evaluated frame by frame")
+                write!(
+                    f,
+                    "frame {frame} is fractional, but the scene has state and is evaluated frame by frame"
+                )
             }
-            EvalError::Program { program, frame, message, .. } => write!(f, "`{program}` failed at frame {frame}: {message}"),
+            EvalError::Program { program, frame, message, .. } => {
+                write!(f, "`{program}` failed at frame {frame}: {message}")
+            }
             EvalError::TimeRecursion { channel, frame } => {
-                write!(f, "reading `{channel}` at frame {frame} needs itself (time-shifted reads nest more than {MAX_TIME_READ_DEPTH} deep)")
+                write!(
+                    f,
+                    "reading `{channel}` at frame {frame} needs itself (time-shifted reads nest more than {MAX_TIME_READ_DEPTH} deep)"
+                )
             }
             EvalError::Node(e) => write!(f, "{e}"),
         }
@@ -207,7 +220,9 @@ pub struct Evaluator {
 
 impl fmt::Debug for Evaluator {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("Evaluator").field("channels", &self.scene.channels.len()).finish_non_exhaustive()
+        f.debug_struct("Evaluator")
+            .field("channels", &self.scene.channels.len())
+            .finish_non_exhaustive()
     }
 }
 
@@ -220,7 +235,11 @@ impl Evaluator {
             .map(|p| Compiled {
                 init: p.init.as_deref().map(compile_block),
                 body: compile_block(&p.body),
-                handlers: p.handlers.iter().map(|h| (h.msg, h.first_arg, h.arity, compile_block(&h.body))).collect(),
+                handlers: p
+                    .handlers
+                    .iter()
+                    .map(|h| (h.msg, h.first_arg, h.arity, compile_block(&h.body)))
+                    .collect(),
                 outputs: p.outputs.iter().map(|o| o.0.index()).collect(),
                 sticky: p.is_stateful(),
                 active: p.active,
@@ -265,7 +284,8 @@ impl Evaluator {
     pub fn values(&mut self, frame: f64) -> Result<Vec<f64>, EvalError> {
         if !self.scene.stateful {
             let mut values = self.scene.rest.clone();
-            let mut slots: Vec<Vec<f64>> = self.scene.programs.iter().map(|p| p.slots.clone()).collect();
+            let mut slots: Vec<Vec<f64>> =
+                self.scene.programs.iter().map(|p| p.slots.clone()).collect();
             self.step(frame, &self.scene.rest, &mut slots, &[], false, &mut values, 0)?;
             return Ok(values);
         }
@@ -278,7 +298,11 @@ impl Evaluator {
     pub fn evaluate(&mut self, frame: f64) -> Result<Frame, EvalError> {
         let values = self.values(frame)?;
         let prev = if self.scene.stateful && self.scene.nodes.reads_prev() {
-            if frame > self.scene.settings.start { self.values(frame - 1.0)? } else { self.scene.rest.clone() }
+            if frame > self.scene.settings.start {
+                self.values(frame - 1.0)?
+            } else {
+                self.scene.rest.clone()
+            }
         } else {
             self.scene.rest.clone()
         };
@@ -296,7 +320,8 @@ impl Evaluator {
             .par_iter()
             .map(|&f| {
                 let mut values = this.scene.rest.clone();
-                let mut slots: Vec<Vec<f64>> = this.scene.programs.iter().map(|p| p.slots.clone()).collect();
+                let mut slots: Vec<Vec<f64>> =
+                    this.scene.programs.iter().map(|p| p.slots.clone()).collect();
                 this.step(f, &this.scene.rest, &mut slots, &[], false, &mut values, 0)?;
                 Ok(values)
             })
@@ -350,7 +375,15 @@ impl Evaluator {
         while state.frame < f {
             let next = state.frame + 1;
             let mut values = self.scene.rest.clone();
-            let outbox = self.step(next as f64, &state.values, &mut state.slots, &state.outbox, false, &mut values, 0)?;
+            let outbox = self.step(
+                next as f64,
+                &state.values,
+                &mut state.slots,
+                &state.outbox,
+                false,
+                &mut values,
+                0,
+            )?;
             self.stats.steps.fetch_add(1, Ordering::Relaxed);
             state.values = values;
             state.outbox = outbox;
@@ -386,7 +419,9 @@ impl Evaluator {
         self.checkpoints.clear();
         self.last = None;
         let readers: Vec<usize> = (0..self.scene.nodes.instances.len())
-            .filter(|&i| self.scene.nodes.instances[i].inputs.iter().any(|x| matches!(x, Input::Expr(_))))
+            .filter(|&i| {
+                self.scene.nodes.instances[i].inputs.iter().any(|x| matches!(x, Input::Expr(_)))
+            })
             .collect();
         for i in readers {
             self.mark_node_dirty(i);
@@ -395,7 +430,9 @@ impl Evaluator {
 
     /// Replaces a constant input of a node and marks the node and everything downstream dirty.
     pub fn set_node_input(&mut self, node: usize, input: usize, value: Value) {
-        if let Some(slot) = self.scene.nodes.instances.get_mut(node).and_then(|n| n.inputs.get_mut(input)) {
+        if let Some(slot) =
+            self.scene.nodes.instances.get_mut(node).and_then(|n| n.inputs.get_mut(input))
+        {
             *slot = Input::Const(value);
             if let Some(v) = self.node_inputs.get_mut(node).and_then(|n| n.get_mut(input)) {
                 *v = None;
@@ -442,7 +479,17 @@ impl Evaluator {
         let mut mail: Vec<&Message> = inbox.iter().collect();
         mail.sort_by_key(|m| (m.to, m.from, m.seq));
         for &pi in &s.order {
-            self.run_program(pi, frame, prev, &mut slots[pi as usize], &mail, start_frame, values, &reader, &mut outbox)?;
+            self.run_program(
+                pi,
+                frame,
+                prev,
+                &mut slots[pi as usize],
+                &mail,
+                start_frame,
+                values,
+                &reader,
+                &mut outbox,
+            )?;
         }
         if let Some(e) = reader.error.into_inner() {
             return Err(e);
@@ -545,18 +592,27 @@ impl Evaluator {
                 }
             }
         }
-        let list: Arc<Vec<u32>> = Arc::new(s.order.iter().copied().filter(|&q| need[q as usize]).collect());
+        let list: Arc<Vec<u32>> =
+            Arc::new(s.order.iter().copied().filter(|&q| need[q as usize]).collect());
         if let Ok(mut m) = self.closures.lock() {
             m.insert(p, Arc::clone(&list));
         }
         list
     }
 
-    fn frame_from_values(&self, frame: f64, values: Vec<f64>, prev: &[f64]) -> Result<Frame, EvalError> {
+    fn frame_from_values(
+        &self,
+        frame: f64,
+        values: Vec<f64>,
+        prev: &[f64],
+    ) -> Result<Frame, EvalError> {
         let s = &self.scene;
         let v = |c: ChannelId| values[c.index()];
         let mut poses: Vec<ObjectPose> =
-            vec![ObjectPose { local: DMat4::IDENTITY, world: DMat4::IDENTITY, geometry: None }; s.objects.len()];
+            vec![
+                ObjectPose { local: DMat4::IDENTITY, world: DMat4::IDENTITY, geometry: None };
+                s.objects.len()
+            ];
         for &i in &s.object_order {
             let o = &s.objects[i];
             let t = o.transform;
@@ -579,48 +635,59 @@ impl Evaluator {
         let results = self.eval_nodes(frame, &values, prev, &wanted)?;
         for (i, o) in s.objects.iter().enumerate() {
             if let Some(g) = o.geometry {
-                poses[i].geometry = results.get(&g).and_then(|r| r.first()).and_then(|x| x.as_mesh().cloned());
+                poses[i].geometry =
+                    results.get(&g).and_then(|r| r.first()).and_then(|x| x.as_mesh().cloned());
             }
         }
         let outputs = s
             .outputs
             .iter()
-            .filter_map(|(name, n, k)| results.get(n).and_then(|r| r.get(*k)).map(|x| (name.clone(), x.clone())))
-            .collect();
-        let camera = s.settings.camera.or_else(|| s.objects.iter().position(|o| o.camera.is_some()).map(obj_id)).and_then(|id| {
-            let o = s.objects.get(id.index())?;
-            let cam = o.camera.as_ref()?;
-            let world = poses[id.index()].world;
-            let eye = world.transform_point3(DVec3::ZERO);
-            let target = match &cam.look_at {
-                LookAt::None => None,
-                LookAt::Object(t) => Some(poses[t.index()].world.transform_point3(DVec3::ZERO)),
-                LookAt::Point(c) => {
-                    let p = DVec3::new(v(c[0]), v(c[1]), v(c[2]));
-                    Some(match o.parent {
-                        Some(par) => poses[par.index()].world.transform_point3(p),
-                        None => p,
-                    })
-                }
-            };
-            let view = match target {
-                Some(t) if (t - eye).length_squared() > 0.0 => {
-                    let fwd = (t - eye).normalize();
-                    let up = if fwd.cross(DVec3::Y).length_squared() < 1e-12 { DVec3::Z } else { DVec3::Y };
-                    DMat4::look_at_rh(eye, t, up)
-                }
-                _ => world.inverse(),
-            };
-            Some(CameraView {
-                object: id,
-                eye,
-                target,
-                view,
-                fov_y: v(cam.fov).to_radians(),
-                near: v(cam.near),
-                far: v(cam.far),
+            .filter_map(|(name, n, k)| {
+                results.get(n).and_then(|r| r.get(*k)).map(|x| (name.clone(), x.clone()))
             })
-        });
+            .collect();
+        let camera = s
+            .settings
+            .camera
+            .or_else(|| s.objects.iter().position(|o| o.camera.is_some()).map(obj_id))
+            .and_then(|id| {
+                let o = s.objects.get(id.index())?;
+                let cam = o.camera.as_ref()?;
+                let world = poses[id.index()].world;
+                let eye = world.transform_point3(DVec3::ZERO);
+                let target = match &cam.look_at {
+                    LookAt::None => None,
+                    LookAt::Object(t) => Some(poses[t.index()].world.transform_point3(DVec3::ZERO)),
+                    LookAt::Point(c) => {
+                        let p = DVec3::new(v(c[0]), v(c[1]), v(c[2]));
+                        Some(match o.parent {
+                            Some(par) => poses[par.index()].world.transform_point3(p),
+                            None => p,
+                        })
+                    }
+                };
+                let view = match target {
+                    Some(t) if (t - eye).length_squared() > 0.0 => {
+                        let fwd = (t - eye).normalize();
+                        let up = if fwd.cross(DVec3::Y).length_squared() < 1e-12 {
+                            DVec3::Z
+                        } else {
+                            DVec3::Y
+                        };
+                        DMat4::look_at_rh(eye, t, up)
+                    }
+                    _ => world.inverse(),
+                };
+                Some(CameraView {
+                    object: id,
+                    eye,
+                    target,
+                    view,
+                    fov_y: v(cam.fov).to_radians(),
+                    near: v(cam.near),
+                    far: v(cam.far),
+                })
+            });
         Ok(Frame {
             frame,
             time: frame / s.settings.fps,
@@ -688,7 +755,11 @@ impl Evaluator {
                                 let mut vals = values.to_vec();
                                 let mut locals = [0.0f64; 0];
                                 let mut outbox = Vec::new();
-                                let reader = AtReader { ev: self, depth: Cell::new(0), error: RefCell::new(None) };
+                                let reader = AtReader {
+                                    ev: self,
+                                    depth: Cell::new(0),
+                                    error: RefCell::new(None),
+                                };
                                 let ctx = Ctx {
                                     values: &mut vals,
                                     prev,
@@ -703,7 +774,9 @@ impl Evaluator {
                                     seed: s.settings.seed,
                                     program: u32::MAX,
                                 };
-                                let comps: Vec<f64> = fs.map(|f| f.iter().map(|e| e(&ctx)).collect()).unwrap_or_default();
+                                let comps: Vec<f64> = fs
+                                    .map(|f| f.iter().map(|e| e(&ctx)).collect())
+                                    .unwrap_or_default();
                                 if let Some(e) = reader.error.into_inner() {
                                     return Err(e);
                                 }
@@ -717,7 +790,12 @@ impl Evaluator {
                     }
                     self.stats.node_evals.fetch_add(1, Ordering::Relaxed);
                     let out = inst.node.eval(&inputs).map_err(|message| {
-                        EvalError::Node(NodeError::Eval { node: inst.name.clone(), frame, message, span: inst.span })
+                        EvalError::Node(NodeError::Eval {
+                            node: inst.name.clone(),
+                            frame,
+                            message,
+                            span: inst.span,
+                        })
                     })?;
                     let out = Arc::new(out);
                     if let Ok(mut cache) = self.node_cache.lock() {
@@ -772,7 +850,17 @@ impl TimeReader for AtReader<'_> {
         let mut outbox = Vec::new();
         for &q in closure.iter() {
             let mut slots = s.programs[q as usize].slots.clone();
-            if let Err(e) = self.ev.run_program(q, t, &s.rest, &mut slots, &[], false, &mut values, &inner, &mut outbox) {
+            if let Err(e) = self.ev.run_program(
+                q,
+                t,
+                &s.rest,
+                &mut slots,
+                &[],
+                false,
+                &mut values,
+                &inner,
+                &mut outbox,
+            ) {
                 self.error.borrow_mut().get_or_insert(e);
                 return f64::NAN;
             }

@@ -367,7 +367,10 @@ pub struct Ctx<'a> {
 
 impl fmt::Debug for Ctx<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("Ctx").field("frame", &self.frame).field("program", &self.program).finish_non_exhaustive()
+        f.debug_struct("Ctx")
+            .field("frame", &self.frame)
+            .field("program", &self.program)
+            .finish_non_exhaustive()
     }
 }
 
@@ -530,12 +533,20 @@ fn compile_bin(op: BinOp, a: &Expr, b: &Expr) -> ExprFn {
         (None, Some(y)) => {
             // (x op1 z) op y with leaves x, z: one closure for c·x + d and friends.
             if let Expr::Bin(op1, p, q) = a {
-                if let (Some(x), Some(z), false, false) = (leaf(p), leaf(q), is_logic(*op1), is_logic(op)) {
+                if let (Some(x), Some(z), false, false) =
+                    (leaf(p), leaf(q), is_logic(*op1), is_logic(op))
+                {
                     let op1 = *op1;
                     return match (op1, op) {
-                        (BinOp::Mul, BinOp::Add) => Box::new(move |c| x.get(c) * z.get(c) + y.get(c)),
-                        (BinOp::Mul, BinOp::Sub) => Box::new(move |c| x.get(c) * z.get(c) - y.get(c)),
-                        (BinOp::Div, BinOp::Add) => Box::new(move |c| x.get(c) / z.get(c) + y.get(c)),
+                        (BinOp::Mul, BinOp::Add) => {
+                            Box::new(move |c| x.get(c) * z.get(c) + y.get(c))
+                        }
+                        (BinOp::Mul, BinOp::Sub) => {
+                            Box::new(move |c| x.get(c) * z.get(c) - y.get(c))
+                        }
+                        (BinOp::Div, BinOp::Add) => {
+                            Box::new(move |c| x.get(c) / z.get(c) + y.get(c))
+                        }
                         _ => Box::new(move |c| op.apply(op1.apply(x.get(c), z.get(c)), y.get(c))),
                     };
                 }
@@ -650,13 +661,7 @@ pub fn compile_stmt(s: &Stmt) -> StmtFn {
             let cnd = compile_expr(cnd);
             let a = compile_block(a);
             let b = compile_block(b);
-            Box::new(move |c| {
-                if truthy(cnd(c)) {
-                    run_block(&a, c)
-                } else {
-                    run_block(&b, c)
-                }
-            })
+            Box::new(move |c| if truthy(cnd(c)) { run_block(&a, c) } else { run_block(&b, c) })
         }
         Stmt::Send { to, msg, args } => {
             let (to, msg) = (*to, *msg);
@@ -754,7 +759,11 @@ mod tests {
     #[test]
     fn expr_chapter_sin_is_float_division() {
         // 25*sin(frame/100) at frame 50: float division, 25·sin(0.5).
-        let e = b(BinOp::Mul, Expr::Const(25.0), Expr::Call(Builtin::Sin, vec![b(BinOp::Div, Expr::Frame, Expr::Const(100.0))]));
+        let e = b(
+            BinOp::Mul,
+            Expr::Const(25.0),
+            Expr::Call(Builtin::Sin, vec![b(BinOp::Div, Expr::Frame, Expr::Const(100.0))]),
+        );
         assert_close!(eval(e, 50.0, &mut []), 25.0 * 0.5f64.sin(), 1e-15);
     }
 
@@ -788,7 +797,12 @@ mod tests {
             let x = || Expr::Frame;
             let y = || Expr::Const(2.0);
             let xe = || b(BinOp::Add, Expr::Frame, Expr::Const(0.0));
-            let ye = || Expr::Call(Builtin::Abs, vec![Expr::Neg(Box::new(Expr::Chan(ChannelId::from_index(0))))]);
+            let ye = || {
+                Expr::Call(
+                    Builtin::Abs,
+                    vec![Expr::Neg(Box::new(Expr::Chan(ChannelId::from_index(0))))],
+                )
+            };
             for e in [b(op, x(), y()), b(op, xe(), y()), b(op, x(), ye()), b(op, xe(), ye())] {
                 assert_eq!(eval(e, 7.5, &mut [2.0]), want, "{op:?}");
             }
@@ -797,7 +811,9 @@ mod tests {
 
     #[test]
     fn expr_builtins_closed_forms() {
-        let call = |bi, args: Vec<f64>| eval(Expr::Call(bi, args.into_iter().map(Expr::Const).collect()), 1.0, &mut []);
+        let call = |bi, args: Vec<f64>| {
+            eval(Expr::Call(bi, args.into_iter().map(Expr::Const).collect()), 1.0, &mut [])
+        };
         assert_eq!(call(Builtin::Clamp, vec![5.0, 0.0, 2.0]), 2.0);
         assert_eq!(call(Builtin::Lerp, vec![2.0, 4.0, 0.25]), 2.5);
         assert_eq!(call(Builtin::Smoothstep, vec![0.0, 2.0, 0.5]), 0.15625);

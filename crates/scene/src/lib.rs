@@ -28,13 +28,19 @@ mod span;
 mod track;
 
 pub use ease::Ease;
-pub use eval::{CHECKPOINT_INTERVAL, CameraView, EvalError, Evaluator, Frame, MAX_TIME_READ_DEPTH, ObjectPose, Stats};
+pub use eval::{
+    CHECKPOINT_INTERVAL, CameraView, EvalError, Evaluator, Frame, MAX_TIME_READ_DEPTH, ObjectPose,
+    Stats,
+};
 pub use loader::{AssetLoader, LoadError, MemoryAssets, NoAssets};
 pub use model::{
-    BuildError, CHANNEL_ALIASES, CameraSpec, Channel, ChannelId, CycleStep, ExternalProgram, Handler, LookAt, Object,
-    ObjectId, Program, ProgramKind, Read, RotateOrder, Scene, SceneBuilder, Settings, TRANSFORM_CHANNELS, canonical_attr,
+    BuildError, CHANNEL_ALIASES, CameraSpec, Channel, ChannelId, CycleStep, ExternalProgram,
+    Handler, LookAt, Object, ObjectId, Program, ProgramKind, Read, RotateOrder, Scene,
+    SceneBuilder, Settings, TRANSFORM_CHANNELS, canonical_attr,
 };
 pub use node::{Node, NodeRegistry, Port, PortType, Value};
 pub use noise::{noise3, random};
 pub use span::Span;
-pub use track::{Absolute, KeyCurve, Relative, Samples, SamplesError, Track, TrackBuilder, TrackError};
+pub use track::{
+    Absolute, KeyCurve, Relative, Samples, SamplesError, Track, TrackBuilder, TrackError,
+};

@@ -2,8 +2,8 @@
 //! actors, external scripts), cameras, settings and the node graph; [`SceneBuilder`] checks
 //! it and schedules the programs.
 
-use std::collections::{BTreeSet, BinaryHeap, HashMap};
 use std::cmp::Reverse;
+use std::collections::{BTreeSet, BinaryHeap, HashMap};
 use std::fmt;
 use std::sync::Arc;
 
@@ -231,7 +231,8 @@ pub enum ProgramKind {
 pub trait ExternalProgram: Send + Sync + fmt::Debug {
     /// Runs one frame: `inputs[i]` is the value of the program's `i`-th read, and the
     /// program writes `outputs[i]` for its `i`-th output (they hold the rest values on entry).
-    fn run(&self, frame: f64, time: f64, inputs: &[f64], outputs: &mut [f64]) -> Result<(), String>;
+    fn run(&self, frame: f64, time: f64, inputs: &[f64], outputs: &mut [f64])
+    -> Result<(), String>;
 }
 
 /// A unit of evaluation that writes channels: an expression block, an actor or an external
@@ -285,7 +286,11 @@ impl Program {
 
     /// True when the program reads something of the previous frame or keeps state.
     pub fn is_stateful(&self) -> bool {
-        if self.sticky || self.init.is_some() || !self.handlers.is_empty() || matches!(self.kind, ProgramKind::Actor(_)) {
+        if self.sticky
+            || self.init.is_some()
+            || !self.handlers.is_empty()
+            || matches!(self.kind, ProgramKind::Actor(_))
+        {
             return true;
         }
         let mut prev = false;
@@ -396,7 +401,10 @@ impl fmt::Display for BuildError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             BuildError::TwoWriters { channel, .. } => {
-                write!(f, "channel `{channel}` is written by two programs; a channel has exactly one driver")
+                write!(
+                    f,
+                    "channel `{channel}` is written by two programs; a channel has exactly one driver"
+                )
             }
             BuildError::Cycle { steps } => {
                 write!(f, "dependency cycle between channels: ")?;
@@ -415,7 +423,9 @@ impl fmt::Display for BuildError {
                 f,
                 "`{channel}` depends on earlier frames (state, prev, sticky outputs or actors) and cannot be read at another frame; use prev({channel})"
             ),
-            BuildError::BadReference { what } => write!(f, "internal error: bad reference to {what}"),
+            BuildError::BadReference { what } => {
+                write!(f, "internal error: bad reference to {what}")
+            }
             BuildError::Node(e) => write!(f, "{e}"),
         }
     }
@@ -527,7 +537,14 @@ impl SceneBuilder {
         Some(id)
     }
 
-    fn push_channel(&mut self, object: ObjectId, obj_name: &str, attr: &str, rest: f64, span: Span) -> ChannelId {
+    fn push_channel(
+        &mut self,
+        object: ObjectId,
+        obj_name: &str,
+        attr: &str,
+        rest: f64,
+        span: Span,
+    ) -> ChannelId {
         let id = ChannelId(self.channels.len() as u32);
         let name = format!("{obj_name}.{attr}");
         self.lookup.insert(name.clone(), id);
@@ -536,7 +553,13 @@ impl SceneBuilder {
     }
 
     /// Adds an avar to an object; `None` if the object has a channel of that name already.
-    pub fn add_avar(&mut self, object: ObjectId, attr: &str, rest: f64, span: Span) -> Option<ChannelId> {
+    pub fn add_avar(
+        &mut self,
+        object: ObjectId,
+        attr: &str,
+        rest: f64,
+        span: Span,
+    ) -> Option<ChannelId> {
         let obj_name = self.objects.get(object.index())?.name.clone();
         let canon = canonical_attr(attr);
         if self.lookup.contains_key(&format!("{obj_name}.{canon}")) {
@@ -613,10 +636,16 @@ impl SceneBuilder {
         for &(ch, span) in &program.outputs {
             match self.channels.get_mut(ch.index()) {
                 Some(c) => match c.writer {
-                    Some((_, first)) => self.errors.push(BuildError::TwoWriters { channel: c.name.clone(), first, second: span }),
+                    Some((_, first)) => self.errors.push(BuildError::TwoWriters {
+                        channel: c.name.clone(),
+                        first,
+                        second: span,
+                    }),
                     None => c.writer = Some((index, span)),
                 },
-                None => self.errors.push(BuildError::BadReference { what: format!("channel {}", ch.index()) }),
+                None => self
+                    .errors
+                    .push(BuildError::BadReference { what: format!("channel {}", ch.index()) }),
             }
         }
         self.programs.push(program);
@@ -636,19 +665,25 @@ impl SceneBuilder {
         for p in &self.programs {
             for r in &p.reads {
                 if r.channel.index() >= n_ch {
-                    errors.push(BuildError::BadReference { what: format!("channel {}", r.channel.index()) });
+                    errors.push(BuildError::BadReference {
+                        what: format!("channel {}", r.channel.index()),
+                    });
                 }
             }
             let mut bad = None;
             for stmts in p.all_stmts() {
                 visit_stmts(stmts, &mut |e| match e {
-                    Expr::Chan(c) | Expr::Prev(c) | Expr::At(c, _) if c.index() >= n_ch => bad = Some(c.index()),
+                    Expr::Chan(c) | Expr::Prev(c) | Expr::At(c, _) if c.index() >= n_ch => {
+                        bad = Some(c.index())
+                    }
                     Expr::Local(s) if *s as usize >= p.slots.len() => bad = Some(usize::MAX),
                     _ => {}
                 });
             }
             if let Some(b) = bad {
-                errors.push(BuildError::BadReference { what: format!("slot or channel {b} in `{}`", p.name) });
+                errors.push(BuildError::BadReference {
+                    what: format!("slot or channel {b} in `{}`", p.name),
+                });
             }
         }
         if !errors.is_empty() {
@@ -674,7 +709,8 @@ impl SceneBuilder {
                 succ[w as usize].push(i as u32);
             }
         }
-        let mut heap: BinaryHeap<Reverse<u32>> = (0..np as u32).filter(|&i| indeg[i as usize] == 0).map(Reverse).collect();
+        let mut heap: BinaryHeap<Reverse<u32>> =
+            (0..np as u32).filter(|&i| indeg[i as usize] == 0).map(Reverse).collect();
         let mut order = Vec::with_capacity(np);
         while let Some(Reverse(i)) = heap.pop() {
             order.push(i);
@@ -739,7 +775,10 @@ impl SceneBuilder {
                 }
                 if state[c] == 1 {
                     let pos = chain.iter().position(|&x| x == c).unwrap_or(0);
-                    let objects = chain[pos..].iter().map(|&k: &usize| self.objects[k].name.clone()).collect();
+                    let objects = chain[pos..]
+                        .iter()
+                        .map(|&k: &usize| self.objects[k].name.clone())
+                        .collect();
                     errors.push(BuildError::ParentCycle { objects, span: self.objects[c].span });
                     break;
                 }
@@ -763,7 +802,8 @@ impl SceneBuilder {
         let mut stateful = stateful_prog.iter().any(|&s| s);
         // Any prev() in node parameters also needs the previous frame.
         stateful |= nodes.reads_prev();
-        let tracked = (0..n_ch as u32).filter(|&c| self.channels[c as usize].track.is_some()).collect();
+        let tracked =
+            (0..n_ch as u32).filter(|&c| self.channels[c as usize].track.is_some()).collect();
         let rest = self.channels.iter().map(|c| c.rest).collect();
         let mut init_outputs = Vec::new();
         for p in &self.programs {

@@ -20,10 +20,10 @@ use std::sync::Arc;
 
 use geom::{DVec3, Mesh, Raster};
 
+use crate::Span;
 use crate::expr::{Expr, visit_expr};
 use crate::loader::AssetLoader;
 use crate::model::Channel;
-use crate::Span;
 
 /// A value flowing along an edge of the graph.
 #[derive(Clone, Debug, PartialEq)]
@@ -129,7 +129,8 @@ pub enum StaticArg {
 }
 
 /// Makes a node from its static arguments, loading assets through the loader.
-pub type NodeFactory = Arc<dyn Fn(&[StaticArg], &dyn AssetLoader) -> Result<Box<dyn Node>, String> + Send + Sync>;
+pub type NodeFactory =
+    Arc<dyn Fn(&[StaticArg], &dyn AssetLoader) -> Result<Box<dyn Node>, String> + Send + Sync>;
 
 /// The node types known by name.
 #[derive(Clone, Default)]
@@ -153,23 +154,37 @@ impl NodeRegistry {
     /// `merge`.
     pub fn with_builtins() -> Self {
         let mut r = Self::new();
-        r.register("cube", "cube(size = 1): an axis-aligned cube centred at the origin", |_, _| Ok(Box::new(Primitive::Cube)));
-        r.register("icosphere", "icosphere(radius = 1, detail = 2): a subdivided icosahedron", |_, _| {
-            Ok(Box::new(Primitive::Icosphere))
+        r.register("cube", "cube(size = 1): an axis-aligned cube centred at the origin", |_, _| {
+            Ok(Box::new(Primitive::Cube))
         });
-        r.register("torus", "torus(major = 1, minor = 0.25, segments = 24, sides = 12): a torus around y", |_, _| {
-            Ok(Box::new(Primitive::Torus))
-        });
-        r.register("mesh", "mesh(\"file\"): a mesh loaded once through the asset loader", |args, loader| {
-            let path = static_path(args)?;
-            let mesh = loader.load_mesh(&path).map_err(|e| e.to_string())?;
-            Ok(Box::new(Source::Mesh(Arc::new(mesh))))
-        });
-        r.register("image", "image(\"file\"): an image loaded once through the asset loader", |args, loader| {
-            let path = static_path(args)?;
-            let img = loader.load_image(&path).map_err(|e| e.to_string())?;
-            Ok(Box::new(Source::Image(Arc::new(img))))
-        });
+        r.register(
+            "icosphere",
+            "icosphere(radius = 1, detail = 2): a subdivided icosahedron",
+            |_, _| Ok(Box::new(Primitive::Icosphere)),
+        );
+        r.register(
+            "torus",
+            "torus(major = 1, minor = 0.25, segments = 24, sides = 12): a torus around y",
+            |_, _| Ok(Box::new(Primitive::Torus)),
+        );
+        r.register(
+            "mesh",
+            "mesh(\"file\"): a mesh loaded once through the asset loader",
+            |args, loader| {
+                let path = static_path(args)?;
+                let mesh = loader.load_mesh(&path).map_err(|e| e.to_string())?;
+                Ok(Box::new(Source::Mesh(Arc::new(mesh))))
+            },
+        );
+        r.register(
+            "image",
+            "image(\"file\"): an image loaded once through the asset loader",
+            |args, loader| {
+                let path = static_path(args)?;
+                let img = loader.load_image(&path).map_err(|e| e.to_string())?;
+                Ok(Box::new(Source::Image(Arc::new(img))))
+            },
+        );
         r.register(
             "transform",
             "transform(mesh, tx, ty, tz, rx, ry, rz, sx, sy, sz): scale, rotate (degrees, x then y then z) and translate a mesh",
@@ -184,13 +199,21 @@ impl NodeRegistry {
         &mut self,
         name: &str,
         doc: &str,
-        factory: impl Fn(&[StaticArg], &dyn AssetLoader) -> Result<Box<dyn Node>, String> + Send + Sync + 'static,
+        factory: impl Fn(&[StaticArg], &dyn AssetLoader) -> Result<Box<dyn Node>, String>
+        + Send
+        + Sync
+        + 'static,
     ) {
         self.types.insert(name.into(), (Arc::new(factory), doc.into()));
     }
 
     /// Makes a node of type `name`.
-    pub fn create(&self, name: &str, args: &[StaticArg], loader: &dyn AssetLoader) -> Option<Result<Box<dyn Node>, String>> {
+    pub fn create(
+        &self,
+        name: &str,
+        args: &[StaticArg],
+        loader: &dyn AssetLoader,
+    ) -> Option<Result<Box<dyn Node>, String>> {
         self.types.get(name).map(|(f, _)| f(args, loader))
     }
 
@@ -234,7 +257,11 @@ impl Node for Primitive {
         let s = |i: usize| inputs.get(i).and_then(Value::as_scalar).unwrap_or(f64::NAN);
         let count = |i: usize, lo: f64, hi: f64| -> Result<u32, String> {
             let v = s(i).round();
-            if (lo..=hi).contains(&v) { Ok(v as u32) } else { Err(format!("input {i} must be between {lo} and {hi}, got {}", s(i))) }
+            if (lo..=hi).contains(&v) {
+                Ok(v as u32)
+            } else {
+                Err(format!("input {i} must be between {lo} and {hi}, got {}", s(i)))
+            }
         };
         let mesh = match self {
             Primitive::Cube => {
@@ -246,7 +273,9 @@ impl Node for Primitive {
                 m
             }
             Primitive::Icosphere => Mesh::icosphere(s(0), count(1, 0.0, 7.0)?),
-            Primitive::Torus => Mesh::torus(s(0), s(1), count(2, 3.0, 4096.0)?, count(3, 3.0, 4096.0)?),
+            Primitive::Torus => {
+                Mesh::torus(s(0), s(1), count(2, 3.0, 4096.0)?, count(3, 3.0, 4096.0)?)
+            }
         };
         if mesh.positions.iter().any(|p| !p.is_finite()) {
             return Err("the parameters give non-finite positions".into());
@@ -442,10 +471,17 @@ impl fmt::Display for NodeError {
                 Ok(())
             }
             NodeError::TypeMismatch { node, input, expected, found, .. } => {
-                write!(f, "input `{input}` of node `{node}` needs a {expected}, but is given a {found}")
+                write!(
+                    f,
+                    "input `{input}` of node `{node}` needs a {expected}, but is given a {found}"
+                )
             }
-            NodeError::BadInput { node, input, .. } => write!(f, "input `{input}` of node `{node}` refers to nothing"),
-            NodeError::Eval { node, frame, message, .. } => write!(f, "node `{node}` failed at frame {frame}: {message}"),
+            NodeError::BadInput { node, input, .. } => {
+                write!(f, "input `{input}` of node `{node}` refers to nothing")
+            }
+            NodeError::Eval { node, frame, message, .. } => {
+                write!(f, "node `{node}` failed at frame {frame}: {message}")
+            }
         }
     }
 }
@@ -583,14 +619,19 @@ impl NodeGraph {
             let mut v = start;
             loop {
                 if let Some(pos) = path.iter().position(|p| p.0 == v) {
-                    let mut cyc: Vec<(String, Span)> =
-                        path[pos..].iter().map(|&(k, s)| (self.instances[k].name.clone(), s)).collect();
+                    let mut cyc: Vec<(String, Span)> = path[pos..]
+                        .iter()
+                        .map(|&(k, s)| (self.instances[k].name.clone(), s))
+                        .collect();
                     // The walk ran against the data flow.
                     cyc.reverse();
                     return Err(NodeError::Cycle { nodes: cyc });
                 }
-                let Some(&(u, span)) = preds[v].iter().find(|(u, _)| level[*u] == usize::MAX) else {
-                    return Err(NodeError::Cycle { nodes: vec![(self.instances[v].name.clone(), self.instances[v].span)] });
+                let Some(&(u, span)) = preds[v].iter().find(|(u, _)| level[*u] == usize::MAX)
+                else {
+                    return Err(NodeError::Cycle {
+                        nodes: vec![(self.instances[v].name.clone(), self.instances[v].span)],
+                    });
                 };
                 path.push((v, span));
                 v = u;
@@ -598,7 +639,9 @@ impl NodeGraph {
         }
         // Time dependence, in level order.
         let chan_animated = |c: usize| {
-            channels.get(c).is_none_or(|ch| ch.writer.is_some() || ch.track.as_ref().is_some_and(|t| !t.is_constant()))
+            channels.get(c).is_none_or(|ch| {
+                ch.writer.is_some() || ch.track.as_ref().is_some_and(|t| !t.is_constant())
+            })
         };
         let mut td = vec![false; n];
         for lv in &levels {
@@ -612,7 +655,11 @@ impl NodeGraph {
                             for e in es {
                                 visit_expr(e, &mut |x| {
                                     t |= match x {
-                                        Expr::Frame | Expr::Time | Expr::Prev(_) | Expr::At(..) | Expr::Track(_) => true,
+                                        Expr::Frame
+                                        | Expr::Time
+                                        | Expr::Prev(_)
+                                        | Expr::At(..)
+                                        | Expr::Track(_) => true,
                                         Expr::Chan(c) => chan_animated(c.index()),
                                         _ => false,
                                     }

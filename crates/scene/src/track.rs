@@ -35,6 +35,15 @@ pub trait KeyCurve: Send + Sync + fmt::Debug {
     fn domain(&self) -> (f64, f64);
 }
 
+impl KeyCurve for curves::Channel {
+    fn eval(&self, frame: f64) -> f64 {
+        curves::Channel::eval(self, frame)
+    }
+    fn domain(&self) -> (f64, f64) {
+        self.range().unwrap_or((f64::NAN, f64::NAN))
+    }
+}
+
 /// Linearly interpolated samples `(frame, value)`, held constant before the first and after
 /// the last: the binding of digitized data (a CSV column) to an avar.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,7 +69,10 @@ impl fmt::Display for SamplesError {
         match self {
             SamplesError::Empty => write!(f, "no samples"),
             SamplesError::NotIncreasing { index } => {
-                write!(f, "sample {index}: its frame is not finite or not after the previous sample's")
+                write!(
+                    f,
+                    "sample {index}: its frame is not finite or not after the previous sample's"
+                )
             }
         }
     }
@@ -79,7 +91,10 @@ impl Samples {
                 return Err(SamplesError::NotIncreasing { index: i });
             }
         }
-        Ok(Self { frames: points.iter().map(|p| p.0).collect(), values: points.iter().map(|p| p.1).collect() })
+        Ok(Self {
+            frames: points.iter().map(|p| p.0).collect(),
+            values: points.iter().map(|p| p.1).collect(),
+        })
     }
 }
 
@@ -285,7 +300,12 @@ impl TrackBuilder {
                     || (inst2 && a1 < a2 && a2 < b1)
                     || (inst1 && a2 < a1 && a1 < b2);
                 if conflict {
-                    return Err(TrackError::Conflict { first: self.abs[i].1, second: self.abs[j].1, from: lo, to: hi });
+                    return Err(TrackError::Conflict {
+                        first: self.abs[i].1,
+                        second: self.abs[j].1,
+                        from: lo,
+                        to: hi,
+                    });
                 }
             }
         }
@@ -346,7 +366,8 @@ impl Track {
                 if frame >= *to {
                     *target
                 } else {
-                    s.start_value + (target - s.start_value) * ease.eval((frame - from) / (to - from))
+                    s.start_value
+                        + (target - s.start_value) * ease.eval((frame - from) / (to - from))
                 }
             }
             Absolute::Keys(c) => c.eval(frame),
@@ -384,7 +405,10 @@ mod tests {
     #[test]
     fn track_change_starts_from_earlier_set() {
         let mut b = TrackBuilder::new();
-        b.absolute(Absolute::Change { from: 1.0, to: 11.0, target: 10.0, ease: Ease::Linear }, sp(2));
+        b.absolute(
+            Absolute::Change { from: 1.0, to: 11.0, target: 10.0, ease: Ease::Linear },
+            sp(2),
+        );
         b.absolute(Absolute::Set { frame: 1.0, value: 2.0 }, sp(1));
         let t = b.build(0.0).unwrap();
         assert_eq!(t.eval(0.0), 0.0);
@@ -397,7 +421,10 @@ mod tests {
     #[test]
     fn track_relative_layers_add() {
         let mut b = TrackBuilder::new();
-        b.absolute(Absolute::Change { from: 1.0, to: 11.0, target: 10.0, ease: Ease::Linear }, sp(1));
+        b.absolute(
+            Absolute::Change { from: 1.0, to: 11.0, target: 10.0, ease: Ease::Linear },
+            sp(1),
+        );
         b.relative(Relative { from: 1.0, to: 5.0, delta: 4.0, ease: Ease::Linear }, sp(2));
         b.relative(Relative { from: 3.0, to: 3.0, delta: -1.0, ease: Ease::Linear }, sp(3));
         let t = b.build(0.0).unwrap();
@@ -409,20 +436,35 @@ mod tests {
     #[test]
     fn track_overlap_is_conflict_touching_is_not() {
         let mut b = TrackBuilder::new();
-        b.absolute(Absolute::Change { from: 1.0, to: 10.0, target: 10.0, ease: Ease::Linear }, sp(3));
-        b.absolute(Absolute::Change { from: 5.0, to: 15.0, target: 20.0, ease: Ease::Linear }, sp(7));
+        b.absolute(
+            Absolute::Change { from: 1.0, to: 10.0, target: 10.0, ease: Ease::Linear },
+            sp(3),
+        );
+        b.absolute(
+            Absolute::Change { from: 5.0, to: 15.0, target: 20.0, ease: Ease::Linear },
+            sp(7),
+        );
         let e = b.build(0.0).unwrap_err();
         assert_eq!(e, TrackError::Conflict { first: sp(3), second: sp(7), from: 5.0, to: 10.0 });
 
         let mut b = TrackBuilder::new();
-        b.absolute(Absolute::Change { from: 1.0, to: 10.0, target: 10.0, ease: Ease::Linear }, sp(3));
-        b.absolute(Absolute::Change { from: 10.0, to: 20.0, target: 0.0, ease: Ease::Linear }, sp(7));
+        b.absolute(
+            Absolute::Change { from: 1.0, to: 10.0, target: 10.0, ease: Ease::Linear },
+            sp(3),
+        );
+        b.absolute(
+            Absolute::Change { from: 10.0, to: 20.0, target: 0.0, ease: Ease::Linear },
+            sp(7),
+        );
         let t = b.build(0.0).unwrap();
         assert_eq!(t.eval(10.0), 10.0);
         assert_close!(t.eval(15.0), 5.0, 1e-15);
 
         let mut b = TrackBuilder::new();
-        b.absolute(Absolute::Change { from: 1.0, to: 10.0, target: 10.0, ease: Ease::Linear }, sp(3));
+        b.absolute(
+            Absolute::Change { from: 1.0, to: 10.0, target: 10.0, ease: Ease::Linear },
+            sp(3),
+        );
         b.absolute(Absolute::Set { frame: 4.0, value: 1.0 }, sp(5));
         assert!(matches!(b.build(0.0), Err(TrackError::Conflict { .. })));
 
@@ -439,7 +481,10 @@ mod tests {
         assert_eq!(s.eval(2.0), 2.0);
         assert_eq!(s.eval(3.5), 3.0);
         assert_eq!(s.eval(9.0), 2.0);
-        assert_eq!(Samples::new(&[(1.0, 0.0), (1.0, 1.0)]), Err(SamplesError::NotIncreasing { index: 1 }));
+        assert_eq!(
+            Samples::new(&[(1.0, 0.0), (1.0, 1.0)]),
+            Err(SamplesError::NotIncreasing { index: 1 })
+        );
     }
 
     proptest::proptest! {

@@ -1,0 +1,292 @@
+//! The syntax tree of `.inb` files, with a span on every node.
+
+use scene::Span;
+use scene::expr::BinOp;
+
+/// A name and where it was written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Ident {
+    /// The text.
+    pub name: String,
+    /// Where.
+    pub span: Span,
+}
+
+/// `object.attr`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChanRef {
+    /// The object (or `self`).
+    pub object: Ident,
+    /// The attribute (a channel, alias or avar).
+    pub attr: Ident,
+}
+
+impl ChanRef {
+    /// The span of the whole reference.
+    pub fn span(&self) -> Span {
+        self.object.span.to(self.attr.span)
+    }
+}
+
+/// An expression.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Expr {
+    /// What it is.
+    pub kind: ExprKind,
+    /// Where.
+    pub span: Span,
+}
+
+/// The kinds of expression.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExprKind {
+    /// A number.
+    Num(f64),
+    /// A name: a local, state variable, `let` constant, `frame`, `time`, …
+    Name(String),
+    /// A channel read.
+    Chan(ChanRef),
+    /// A string (only where a file name is expected).
+    Str(String),
+    /// A call of a built-in (or `prev`, `dist`, `angle`).
+    Call(Ident, Vec<Expr>),
+    /// `-x`
+    Neg(Box<Expr>),
+    /// `!x`
+    Not(Box<Expr>),
+    /// `a op b`
+    Bin(BinOp, Box<Expr>, Box<Expr>),
+    /// `c ? a : b`
+    Cond(Box<Expr>, Box<Expr>, Box<Expr>),
+    /// `a.x@(t)`
+    At(ChanRef, Box<Expr>),
+    /// `(x, y, z)`
+    Vector(Vec<Expr>),
+    /// `name: value` (only in node argument lists).
+    Named(Ident, Box<Expr>),
+}
+
+/// The left side of an assignment.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LValue {
+    /// A local or state variable.
+    Local(Ident),
+    /// A channel.
+    Chan(ChanRef),
+}
+
+/// A statement of an expression block, actor handler or `every frame` body.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Stmt {
+    /// `let x = e`
+    Let(Ident, Expr),
+    /// `state x = e` (declared once per block; initialised at the start).
+    State(Ident, Expr),
+    /// `target = e`, `target += e`, …
+    Assign(LValue, Option<BinOp>, Expr, Span),
+    /// `if c { … } else { … }`
+    If(Expr, Vec<Stmt>, Vec<Stmt>),
+    /// `init { … }`: runs at the start frame instead of the rest of the block.
+    Init(Vec<Stmt>, Span),
+    /// `send msg(args) to actor`
+    Send {
+        /// The message.
+        msg: Ident,
+        /// Its arguments.
+        args: Vec<Expr>,
+        /// The receiver.
+        to: Ident,
+        /// The whole statement.
+        span: Span,
+    },
+}
+
+/// Which transform a statement changes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum What {
+    /// `position`: `tx ty tz`.
+    Position,
+    /// `rotation`, with the axes named (all three if empty).
+    Rotation(Vec<usize>),
+    /// `scale`: `sx sy sz`.
+    Scale,
+    /// One channel by name.
+    Channel(Ident),
+}
+
+/// The target of `set`, `change` and `key`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Target {
+    /// The object.
+    pub object: Ident,
+    /// The transform or channel.
+    pub what: What,
+    /// Where.
+    pub span: Span,
+}
+
+/// A frame span.
+#[derive(Clone, Debug, PartialEq)]
+pub enum FrameSpan {
+    /// `from a to b`.
+    Range(Expr, Expr),
+    /// `over n` (from the repeat anchor).
+    Over(Expr),
+}
+
+/// An easing given with `ease`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EaseSpec {
+    /// Its name.
+    pub name: Ident,
+    /// Its arguments (`bezier(…)`, `spring(…)`), or a mode word as a name (`cubic in`).
+    pub args: Vec<Expr>,
+    /// A mode word: `in`, `out`, `inout`.
+    pub mode: Option<Ident>,
+}
+
+/// An item inside `object`, `camera` or `actor` braces.
+#[derive(Clone, Debug, PartialEq)]
+#[expect(clippy::large_enum_variant, reason = "syntax trees are built once and walked once")]
+pub enum ObjItem {
+    /// `avar name [= v] [from "file" column c [time column t]]`
+    Avar {
+        /// The avar.
+        name: Ident,
+        /// Its rest value, or an expression binding (a function of time).
+        value: Option<Expr>,
+        /// Digitized data: file, value column, time column (1-based).
+        data: Option<(Expr, Expr, Option<Expr>)>,
+        /// Where.
+        span: Span,
+    },
+    /// `attr = number` (rest value) inside an object.
+    Rest(Ident, Expr, Span),
+    /// `rotate order xyz`.
+    RotateOrder(Ident),
+    /// `geometry NODE`.
+    Geometry(Ident),
+    /// `fov`, `near`, `far` of a camera.
+    CameraParam(Ident, Expr),
+    /// `look at OBJECT` or `look at x y z`.
+    LookAt(Vec<Expr>, Span),
+    /// `active from a to b` of an actor.
+    Active(Expr, Expr),
+    /// A statement of an actor (`state`, `init`, …).
+    Stmt(Stmt),
+    /// `on msg(params) { … }`.
+    On(Ident, Vec<Ident>, Vec<Stmt>, Span),
+    /// `every frame { … }`.
+    Every(Vec<Stmt>, Span),
+}
+
+/// The kinds of object declaration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ObjKind {
+    /// `object`
+    Object,
+    /// `camera`
+    Camera,
+    /// `actor`
+    Actor,
+}
+
+/// A top-level item.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Item {
+    /// `fps 24`, `frames 1..240`, `seed 7`, `image 640 480`, `background r g b`,
+    /// `use camera NAME`.
+    Setting(Ident, Vec<Expr>, Span),
+    /// `object NAME [parent P] [{ … }]` (also `camera`, `actor`).
+    Object {
+        /// Which kind.
+        kind: ObjKind,
+        /// The name.
+        name: Ident,
+        /// The parent.
+        parent: Option<Ident>,
+        /// Body items.
+        body: Vec<ObjItem>,
+        /// Where.
+        span: Span,
+    },
+    /// `let name = value`
+    Let(Ident, Expr, Span),
+    /// `set … at frame n`
+    Set {
+        /// What.
+        target: Target,
+        /// `by` instead of `to`.
+        relative: bool,
+        /// One value per channel of the target (or one for all).
+        values: Vec<Expr>,
+        /// The frame.
+        at: Expr,
+        /// Where.
+        span: Span,
+    },
+    /// `change … from a to b [ease e]`
+    Change {
+        /// What.
+        target: Target,
+        /// `by` instead of `to`.
+        relative: bool,
+        /// Values.
+        values: Vec<Expr>,
+        /// The span of frames.
+        frames: FrameSpan,
+        /// Easing.
+        ease: Option<EaseSpec>,
+        /// Where.
+        span: Span,
+    },
+    /// `key target v at f, v at f … [interp i]`
+    Key {
+        /// What.
+        target: Target,
+        /// `(values, frame)` pairs.
+        keys: Vec<(Vec<Expr>, Expr)>,
+        /// Interpolation name.
+        interp: Option<Ident>,
+        /// Where.
+        span: Span,
+    },
+    /// `repeat n [times] every k [from a] { … }`
+    Repeat {
+        /// Copies.
+        count: Expr,
+        /// Frames between copies.
+        every: Expr,
+        /// Anchor of the first copy.
+        from: Option<Expr>,
+        /// Statements, with frames relative to each copy's anchor.
+        body: Vec<Item>,
+        /// Where.
+        span: Span,
+    },
+    /// `a.x = expr`
+    Binding(ChanRef, Expr, Span),
+    /// `expression [name] { … }` / `expr [name] { … }`
+    Block(Option<Ident>, Vec<Stmt>, Span),
+    /// `expr name rhai (in: …; out: …) { … }`
+    Rhai {
+        /// The block's name.
+        name: Option<Ident>,
+        /// Declared inputs.
+        inputs: Vec<ChanRef>,
+        /// Declared outputs.
+        outputs: Vec<ChanRef>,
+        /// The code.
+        code: Span,
+        /// Where.
+        span: Span,
+    },
+    /// `setup rhai { … }`: a scene-setup script that emits `.inb` text.
+    Setup(Span, Span),
+    /// `avar object.name [= v] [from "file" column c]` outside the object.
+    Avar(ChanRef, ObjItem),
+    /// `node name = type(args…)`
+    Node(Ident, Ident, Vec<Expr>, Span),
+    /// `output node [as "name"]`
+    Output(Ident, Option<Expr>, Span),
+}
