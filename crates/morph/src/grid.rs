@@ -533,11 +533,11 @@ fn line_map(
 
 /// Pixel `j` of a line stored with a stride.
 #[derive(Clone, Copy)]
-struct Strided<'a> {
-    px: &'a [[f32; 4]],
-    base: usize,
-    stride: usize,
-    n: usize,
+pub(crate) struct Strided<'a> {
+    pub(crate) px: &'a [[f32; 4]],
+    pub(crate) base: usize,
+    pub(crate) stride: usize,
+    pub(crate) n: usize,
 }
 
 impl Strided<'_> {
@@ -594,7 +594,7 @@ const BIG: f64 = 4096.0;
 /// Output pixel of the mapped interval `[lo, hi]`: the average of the source over a window of
 /// width `max(|hi − lo|, wmin)` centred on it.
 #[inline(always)]
-fn resample_px(src: Strided<'_>, lo: f64, hi: f64, wmin: f64) -> [f32; 4] {
+pub(crate) fn resample_px(src: Strided<'_>, lo: f64, hi: f64, wmin: f64) -> [f32; 4] {
     let n = src.n as f64;
     let m = 0.5 * (lo + hi);
     let w0 = (hi - lo).abs().max(wmin);

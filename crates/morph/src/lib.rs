@@ -13,15 +13,18 @@
 
 #![allow(clippy::needless_range_loop, reason = "per-channel loops index several arrays at once")]
 
+mod canvas;
 mod dissolve;
 mod field;
 mod grid;
+pub mod import;
 mod line;
 mod morph;
 pub mod project;
 mod sample;
 mod sequence;
 
+pub use canvas::{Fit, FitError, fit_to};
 pub use dissolve::{BlendSpace, Curve, CurveError, Dissolve, DissolveError, DissolveMap};
 pub use morph::{FeatureMorph, MorphError, MorphFrame};
 
