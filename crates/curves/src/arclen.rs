@@ -15,8 +15,8 @@
 //!   within `accuracy` of the requested `s` (the error is measured along the path, not in `u`).
 //!
 //! [`DEFAULT_ACCURACY`] is 1e-9. The integral is computed by adaptive 8-point Gauss–Legendre
-//! quadrature: an interval is accepted when the one-interval and two-half-interval results
-//! agree within its share of `accuracy` (`accuracy × width / total width`), and the more
+//! quadrature: starting from 8 pieces per segment, an interval is accepted when the
+//! one-interval and two-half-interval results agree within its share of `accuracy` (`accuracy × width / total width`), and the more
 //! accurate two-half result is kept; the speed `|P′|` of a cubic is the square root of a
 //! quartic, smooth except at cusps (zero speed), where bisection down to 2⁻⁴⁰ of a segment
 //! still converges because the singularity is integrable. The bound is the standard
@@ -35,6 +35,11 @@ pub const DEFAULT_ACCURACY: f64 = 1e-9;
 
 /// Deepest bisection of one segment (intervals of 2⁻⁴⁰ of the segment's parameter range).
 const MAX_DEPTH: u32 = 40;
+
+/// Every segment is split at least this often (into `2^MIN_DEPTH` = 8 pieces) before the error test
+/// may accept: on a single coarse interval the one- and two-interval estimates can agree by
+/// accident (a speed profile with one strong peak), which the finer start rules out.
+const MIN_DEPTH: u32 = 3;
 
 const GL_X: [f64; 4] = [
     0.183_434_642_495_649_8,
@@ -97,7 +102,7 @@ fn adapt(
 ) {
     let m = 0.5 * (a + b);
     let (l, r) = (gl8(seg, a, m), gl8(seg, m, b));
-    if (l + r - whole).abs() <= tol || depth >= MAX_DEPTH {
+    if depth >= MIN_DEPTH && ((l + r - whole).abs() <= tol || depth >= MAX_DEPTH) {
         emit(m, l);
         emit(b, r);
     } else {
@@ -306,10 +311,9 @@ mod tests {
     use proptest::prelude::*;
     use test_support::assert_close;
 
-    /// Independent reference: composite Simpson's rule with 4000 panels per segment on the
-    /// part of each segment inside `[u0, u1]` (global parameter). Error ~ panels⁻⁴.
-    fn reference_length(path: &Path3, u0: f64, u1: f64) -> f64 {
-        let m = 4000;
+    /// Composite Simpson's rule with `m` (even) panels per segment on the part of each
+    /// segment inside `[u0, u1]` (global parameter).
+    fn simpson(path: &Path3, u0: f64, u1: f64, m: usize) -> f64 {
         let mut total = 0.0;
         for (i, seg) in path.segments().iter().enumerate() {
             let (a, b) = ((u0 - i as f64).max(0.0), (u1 - i as f64).min(1.0));
@@ -325,6 +329,16 @@ mod tests {
             total += s * h / 3.0;
         }
         total
+    }
+
+    /// Independent reference length and its own error estimate: Simpson with 4000 panels per
+    /// segment, checked against 2000 panels (Richardson: error ≈ |S₄₀₀₀ − S₂₀₀₀|/15, plus a
+    /// margin for rounding). Near-cusps (tiny speed) make Simpson itself inaccurate; the
+    /// estimate then widens the tolerance instead of blaming the table.
+    fn reference_length(path: &Path3, u0: f64, u1: f64) -> (f64, f64) {
+        let fine = simpson(path, u0, u1, 4000);
+        let coarse = simpson(path, u0, u1, 2000);
+        (fine, (fine - coarse).abs() / 15.0 * 2.0 + 1e-12 * fine.max(1.0))
     }
 
     #[test]
@@ -394,6 +408,25 @@ mod tests {
         }
     }
 
+    /// Regression: without [`MIN_DEPTH`] the one- and two-interval estimates of a segment with
+    /// a sharp speed peak agreed by accident and the table was 1.9e-4 short at accuracy 1e-4.
+    /// Reference: composite 8-point Gauss–Legendre on 8192 uniform pieces per segment.
+    #[test]
+    fn false_convergence_regression() {
+        let pts = [
+            DVec3::new(-0.5472164241366322, 4.45976567030084, -2.9049512842280723),
+            DVec3::new(-4.606645198519377, -0.863764284494442, 3.1395652415137185),
+            DVec3::new(-0.30257320483490524, 4.416426641615484, -2.8978793253158184),
+            DVec3::new(4.445067788992617, -1.9060513137734256, 3.5395706734436025),
+        ];
+        let path = Path3::catmull_rom(&pts, CatmullRomKind::Centripetal, false).unwrap();
+        let reference = 28.684723111198416;
+        for acc in [1e-3, 1e-4, 1e-6, 1e-9] {
+            let t = ArcLengthTable::new(&path, acc).unwrap();
+            assert!((t.length() - reference).abs() <= acc, "accuracy {acc}: {}", t.length());
+        }
+    }
+
     #[test]
     fn zero_length_and_bad_accuracy() {
         let p = Path3::bezier(&[DVec3::ONE; 4]).unwrap();
@@ -419,12 +452,14 @@ mod tests {
         ];
         let path = Path3::catmull_rom(&pts, CatmullRomKind::Centripetal, false).unwrap();
         let table = ArcLengthTable::new(&path, DEFAULT_ACCURACY).unwrap();
-        assert_close!(table.length(), reference_length(&path, 0.0, 4.0), 1e-9);
+        let (reference, err) = reference_length(&path, 0.0, 4.0);
+        assert_close!(table.length(), reference, DEFAULT_ACCURACY + err);
         let us = table.uniform_params(101);
         let h = table.length() / 100.0;
         for w in us.windows(2) {
             // Every step covers the same distance, measured by the independent rule.
-            assert_close!(reference_length(&path, w[0], w[1]), h, 2.0 * DEFAULT_ACCURACY + 1e-11);
+            let (reference, err) = reference_length(&path, w[0], w[1]);
+            assert_close!(reference, h, 2.0 * DEFAULT_ACCURACY + err);
         }
         // And the speed |d P(u(s)) / ds| is 1: finite difference of the reparameterized path.
         for k in 1..20 {
@@ -459,11 +494,12 @@ mod tests {
             let s = f * table.length();
             let u = table.param_at(s);
             prop_assert!((table.distance_at(u) - s).abs() <= acc);
-            // Against the independent rule: both the total and the partial distance.
-            let reference = reference_length(&path, 0.0, u);
-            prop_assert!((reference - s).abs() <= 2.0 * acc + 1e-9, "{} vs {}", reference, s);
+            // Against the independent rule: both the partial and the total distance.
+            let (reference, err) = reference_length(&path, 0.0, u);
+            prop_assert!((reference - s).abs() <= 2.0 * acc + err, "{} vs {}", reference, s);
             let n = path.segment_count() as f64;
-            prop_assert!((table.length() - reference_length(&path, 0.0, n)).abs() <= acc + 1e-9);
+            let (total, err) = reference_length(&path, 0.0, n);
+            prop_assert!((table.length() - total).abs() <= acc + err, "{} vs {}", table.length(), total);
             // Monotone.
             let u2 = table.param_at((s + 0.01).min(table.length()));
             prop_assert!(u2 >= u);
