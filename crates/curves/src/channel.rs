@@ -287,11 +287,14 @@ pub(crate) enum Seg {
         c: [f64; 4],
     },
     /// `x(s) = x1 s + x2 s² + x3 s³` (normalised), `y(s)` power basis.
+    /// `flat`: `x′(s)` comes close to 0 somewhere, so Newton would converge slowly; it is
+    /// solved in closed form.
     Bezier {
         t0: f64,
         inv_dt: f64,
         x: [f64; 3],
         y: [f64; 4],
+        flat: bool,
     },
     Ease {
         t0: f64,
@@ -302,6 +305,19 @@ pub(crate) enum Seg {
         mode: EaseMode,
         params: PennerParams,
     },
+}
+
+/// Below this minimum of `x′(s)` (normalised, 1 = linear) a Bezier segment is solved in
+/// closed form instead of by Newton's method.
+const FLAT_SLOPE: f64 = 0.1;
+
+#[inline(always)]
+fn solve_x(x: [f64; 3], u: f64, flat: bool) -> f64 {
+    if flat {
+        crate::kernels::solve_monotone_cubic_closed(x[0], x[1], x[2], u)
+    } else {
+        solve_monotone_cubic(x[0], x[1], x[2], u)
+    }
 }
 
 impl Seg {
@@ -321,8 +337,8 @@ impl Seg {
                 let u = (t - t0) * inv_dt;
                 ((c[3] * u + c[2]) * u + c[1]) * u + c[0]
             }
-            Seg::Bezier { t0, inv_dt, x, y } => {
-                let s = solve_monotone_cubic(x[0], x[1], x[2], (t - t0) * inv_dt);
+            Seg::Bezier { t0, inv_dt, x, y, flat } => {
+                let s = solve_x(x, (t - t0) * inv_dt, flat);
                 ((y[3] * s + y[2]) * s + y[1]) * s + y[0]
             }
             Seg::Ease { t0, d, b, c, family, mode, params } => {
@@ -343,8 +359,8 @@ impl Seg {
                     ((3.0 * c[3] * u + 2.0 * c[2]) * u + c[1]) * inv_dt,
                 )
             }
-            Seg::Bezier { t0, inv_dt, x, y } => {
-                let s = solve_monotone_cubic(x[0], x[1], x[2], (t - t0) * inv_dt);
+            Seg::Bezier { t0, inv_dt, x, y, flat } => {
+                let s = solve_x(x, (t - t0) * inv_dt, flat);
                 let v = ((y[3] * s + y[2]) * s + y[1]) * s + y[0];
                 let dy = (3.0 * y[3] * s + 2.0 * y[2]) * s + y[1];
                 let dx = (3.0 * x[2] * s + 2.0 * x[1]) * s + x[0];
@@ -425,6 +441,25 @@ pub struct Channel {
     bez: Vec<[DVec2; 4]>,
     /// Whether evaluation can skip modifiers and cycles entirely.
     plain: bool,
+    /// Search grid: `grid[c]` is the segment containing the start of cell `c` (empty for
+    /// few keys).
+    grid: Vec<u32>,
+    /// Cells per frame.
+    grid_inv: f64,
+}
+
+/// Largest `i` with `times[i] ≤ t` (0 if none), branch-light.
+#[inline(always)]
+fn search(times: &[f64], t: f64) -> usize {
+    let mut base = 0usize;
+    let mut size = times.len();
+    while size > 1 {
+        let half = size / 2;
+        let mid = base + half;
+        base = if times[mid] <= t { mid } else { base };
+        size -= half;
+    }
+    base
 }
 
 fn round32(v: f64) -> f64 {
@@ -486,6 +521,8 @@ impl Channel {
             segs: Vec::new(),
             bez: Vec::new(),
             plain: false,
+            grid: Vec::new(),
+            grid_inv: 0.0,
         };
         ch.compile();
         Ok(ch)
@@ -633,11 +670,33 @@ impl Channel {
                     if (x[0] - 1.0).abs() <= 1e-12 && x[1].abs() <= 1e-12 && x[2].abs() <= 1e-12 {
                         Seg::Cubic { t0, inv_dt, c: y }
                     } else {
-                        Seg::Bezier { t0, inv_dt, x, y }
+                        let flat = crate::kernels::min_slope(x) < FLAT_SLOPE;
+                        Seg::Bezier { t0, inv_dt, x, y, flat }
                     }
                 }
             };
             self.segs.push(seg);
+        }
+        self.grid.clear();
+        let nseg = self.segs.len();
+        if nseg >= 16 && nseg < u32::MAX as usize {
+            let (t0, t1) = (self.times[0], self.times[nseg]);
+            let cells = nseg;
+            self.grid_inv = cells as f64 / (t1 - t0);
+            if self.grid_inv.is_finite() {
+                let mut k = 0usize;
+                for c in 0..=cells {
+                    let tc = t0 + c as f64 / self.grid_inv;
+                    while k + 1 < nseg && self.times[k + 1] <= tc {
+                        k += 1;
+                    }
+                    self.grid.push(k as u32);
+                }
+                // The last entry covers times up to the end.
+                if let Some(last) = self.grid.last_mut() {
+                    *last = (nseg - 1) as u32;
+                }
+            }
         }
         self.plain = self.options.modifiers.is_empty()
             && self.options.pre.cycle().is_none()
@@ -646,20 +705,27 @@ impl Channel {
     }
 
     /// Index of the segment containing `t` (`t_k ≤ t < t_{k+1}`, clamped to the valid range).
+    ///
+    /// Channels with many keys use a uniform grid over the keyed range (one cell per
+    /// segment): the cell bounds the candidate segments, usually to one or two, and a short
+    /// binary search finishes. Any time gives the same index as a plain binary search.
     #[inline(always)]
     fn find(&self, t: f64) -> usize {
         let n = self.segs.len();
-        // Branch-light binary search over the key times.
-        let times = &self.times[..n];
-        let mut base = 0usize;
-        let mut size = n;
-        while size > 1 {
-            let half = size / 2;
-            let mid = base + half;
-            base = if times[mid] <= t { mid } else { base };
-            size -= half;
+        if n <= 16 {
+            // Few keys: count the inner key times ≤ t (vectorises, no branches).
+            return self.times[1..n].iter().map(|&x| usize::from(x <= t)).sum();
         }
-        base
+        if !self.grid.is_empty() {
+            let c = ((t - self.times[0]) * self.grid_inv) as usize;
+            let c = c.min(self.grid.len() - 2);
+            let (lo, hi) = (self.grid[c] as usize, self.grid[c + 1] as usize);
+            let i = search(&self.times[lo..=hi], t) + lo;
+            if self.times[i] <= t && (i + 1 >= n || t < self.times[i + 1]) {
+                return i;
+            }
+        }
+        search(&self.times[..n], t)
     }
 
     /// The value at frame `t`.

@@ -125,7 +125,10 @@ pub fn bezier_solve_x(xs: [f64; 4], x: f64) -> f64 {
 }
 
 /// Root in `[0, 1]` of `c1 s + c2 s² + c3 s³ = u` for a non-decreasing cubic with value 0 at 0
-/// and 1 at 1, `u ∈ [0, 1]`.
+/// and 1 at 1, `u ∈ [0, 1]`: safeguarded Newton from `s = u`, stopping when the residual is
+/// at rounding level (the result is then the exact parameter of a time within a few ulps of
+/// `u`), with bisection when a step leaves the bracket and the closed form when Newton is
+/// slow (a near-vertical tangent).
 #[inline]
 pub(crate) fn solve_monotone_cubic(c1: f64, c2: f64, c3: f64, u: f64) -> f64 {
     if u <= 0.0 {
@@ -134,11 +137,25 @@ pub(crate) fn solve_monotone_cubic(c1: f64, c2: f64, c3: f64, u: f64) -> f64 {
     if u >= 1.0 {
         return 1.0;
     }
+    // Fast path: four Halley steps (cubic convergence) without data-dependent branches, which
+    // reach rounding level on well-conditioned segments; checked, with a safeguarded fallback.
+    let mut s = u;
+    for _ in 0..4 {
+        let f = ((c3 * s + c2) * s + c1) * s - u;
+        let df = (3.0 * c3 * s + 2.0 * c2) * s + c1;
+        let ddf = 6.0 * c3 * s + 2.0 * c2;
+        s = (s - 2.0 * f * df / (2.0 * df * df - f * ddf)).clamp(0.0, 1.0);
+    }
+    let f = ((c3 * s + c2) * s + c1) * s - u;
+    if f.abs() <= 4.0 * f64::EPSILON {
+        return s;
+    }
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     let mut s = u;
-    for _ in 0..64 {
+    let tol = 2.0 * f64::EPSILON;
+    for _ in 0..12 {
         let f = ((c3 * s + c2) * s + c1) * s - u;
-        if f == 0.0 {
+        if f.abs() <= tol {
             return s;
         }
         if f > 0.0 {
@@ -146,17 +163,98 @@ pub(crate) fn solve_monotone_cubic(c1: f64, c2: f64, c3: f64, u: f64) -> f64 {
         } else {
             lo = s;
         }
+        // Halley's step (cubic convergence on simple roots).
         let df = (3.0 * c3 * s + 2.0 * c2) * s + c1;
-        let mut next = s - f / df;
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
+        let ddf = 6.0 * c3 * s + 2.0 * c2;
+        let next = s - 2.0 * f * df / (2.0 * df * df - f * ddf);
+        s = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
+    }
+    solve_monotone_cubic_closed(c1, c2, c3, u)
+}
+
+/// Smallest `x′(s)` on `[0, 1]` of `x(s) = c[0] s + c[1] s² + c[2] s³`.
+pub(crate) fn min_slope(c: [f64; 3]) -> f64 {
+    let d = |s: f64| (3.0 * c[2] * s + 2.0 * c[1]) * s + c[0];
+    let mut m = d(0.0).min(d(1.0));
+    if c[2] != 0.0 {
+        let sv = -c[1] / (3.0 * c[2]);
+        if sv > 0.0 && sv < 1.0 {
+            m = m.min(d(sv));
         }
-        if (next - s).abs() <= 4.0 * f64::EPSILON * s.max(f64::MIN_POSITIVE)
-            || hi - lo <= f64::EPSILON
-        {
-            return next;
+    }
+    m
+}
+
+/// [`solve_monotone_cubic`] in closed form (stable Cardano / trigonometric form on the
+/// depressed cubic around the inflection point), polished by safeguarded Newton steps.
+pub(crate) fn solve_monotone_cubic_closed(c1: f64, c2: f64, c3: f64, u: f64) -> f64 {
+    if u <= 0.0 {
+        return 0.0;
+    }
+    if u >= 1.0 {
+        return 1.0;
+    }
+    let f = |s: f64| ((c3 * s + c2) * s + c1) * s - u;
+    let guess = if c3.abs() <= 1e-9 * (c1.abs() + c2.abs()) {
+        if c2.abs() <= 1e-12 {
+            u / c1
+        } else {
+            // c2 s² + c1 s − u = 0, the root with s ≥ 0, without cancellation.
+            2.0 * u / (c1 + (c1 * c1 + 4.0 * c2 * u).max(0.0).sqrt())
         }
-        s = next;
+    } else {
+        // s = w + si: w³ + P w = R.
+        let si = -c2 / (3.0 * c3);
+        let p = (c1 + (2.0 * c2 + 3.0 * c3 * si) * si) / c3;
+        let xi = ((c3 * si + c2) * si + c1) * si;
+        let r = (u - xi) / c3;
+        let disc = 0.25 * r * r + p * p * p / 27.0;
+        let w = if disc >= 0.0 {
+            let a = (0.5 * r + disc.sqrt().copysign(r)).cbrt();
+            if a != 0.0 { a - p / (3.0 * a) } else { 0.0 }
+        } else {
+            let m = 2.0 * (-p / 3.0).sqrt();
+            let phi = ((3.0 * r / (p * m)).clamp(-1.0, 1.0)).acos() / 3.0;
+            let mut best = f64::NAN;
+            let mut best_err = f64::INFINITY;
+            for k in 0..3 {
+                let w = m * (phi - 2.0 * std::f64::consts::PI * f64::from(k) / 3.0).cos();
+                let s = w + si;
+                let err = if s < 0.0 {
+                    -s
+                } else if s > 1.0 {
+                    s - 1.0
+                } else {
+                    0.0
+                };
+                if err < best_err {
+                    best_err = err;
+                    best = w;
+                }
+            }
+            best
+        };
+        w + si
+    };
+    let mut s = if guess.is_finite() { guess.clamp(0.0, 1.0) } else { u };
+    // Polish: the closed form loses digits when terms cancel.
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..60 {
+        let fs = f(s);
+        if fs.abs() <= 2.0 * f64::EPSILON {
+            return s;
+        }
+        if fs > 0.0 {
+            hi = s;
+        } else {
+            lo = s;
+        }
+        if hi - lo <= f64::EPSILON {
+            return s;
+        }
+        let df = (3.0 * c3 * s + 2.0 * c2) * s + c1;
+        let next = s - fs / df;
+        s = if next > lo && next < hi { next } else { 0.5 * (lo + hi) };
     }
     s
 }

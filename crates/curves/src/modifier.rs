@@ -49,7 +49,7 @@ pub enum GeneratorFn {
     Sqrt,
     /// Natural log; Blender gives no value for arguments ≤ 0.
     Ln,
-    /// `sin(x)/x`, 1 at 0.
+    /// The normalised sinc `sin(πx)/(πx)` (Blender's; 1 for `|x| < 1e-4`).
     Sinc,
 }
 
@@ -94,10 +94,11 @@ impl GeneratorFn {
                 (r, 0.5 / r)
             }),
             GeneratorFn::Ln => (x > 0.0).then(|| (x.ln(), 1.0 / x)),
-            GeneratorFn::Sinc => Some(if x == 0.0 {
+            GeneratorFn::Sinc => Some(if x.abs() < 1e-4 {
                 (1.0, 0.0)
             } else {
-                (x.sin() / x, (x * x.cos() - x.sin()) / (x * x))
+                let px = std::f64::consts::PI * x;
+                (px.sin() / px, (px * px.cos() - px.sin()) / (px * x))
             }),
         }
     }

@@ -60,13 +60,14 @@ fn load_jsonl(path: &Path) -> Vec<Case> {
 
 fn load_examples() -> Vec<Case> {
     let dir = data_dir().join("examples");
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".json") && !n.ends_with(".out.json"))
+        .collect();
+    names.sort();
     let mut out = Vec::new();
-    for i in 1..=5 {
-        let stem = std::fs::read_dir(&dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .find(|n| n.starts_with(&format!("0{i}_")) && !n.ends_with(".out.json"))
-            .unwrap();
+    for stem in names {
         let spec: Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join(&stem)).unwrap()).unwrap();
         let out_name = stem.replace(".json", ".out.json");
@@ -89,6 +90,7 @@ fn load_examples() -> Vec<Case> {
                 .collect(),
         });
     }
+    assert!(out.len() >= 11, "anchor examples 01–05 and modifier examples 10–15");
     out
 }
 
