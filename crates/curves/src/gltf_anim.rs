@@ -580,6 +580,8 @@ mod tests {
     use super::*;
     use serde_json::Value;
     use std::collections::HashMap;
+    #[cfg(not(feature = "gltf"))]
+    use std::path::Path;
 
     /// The spec formulas in f64 on f32 data agree with `gltf_ref.py` (numpy, same formulas) to
     /// rounding; the bar is 1e-6.
@@ -676,10 +678,12 @@ mod tests {
 
     /// three.js evaluates in f32 (its interpolants and `Quaternion.slerpFlat`), so it differs
     /// from the f64 spec formulas by ~1e-7 (research: ≤ 1.2e-7 on 06).
+    #[cfg(feature = "gltf")]
     const THREE_TOL: f64 = 1e-6;
 
     /// Largest difference from three.js's samples (`three_check.mjs` output, by node name);
     /// rotations compared up to sign.
+    #[cfg(feature = "gltf")]
     fn max_diff_three(channels: &[GltfChannel], times: &[f64], three_file: &str) -> f64 {
         let three = json(three_file);
         let samples = three["samples"].as_object().unwrap();
