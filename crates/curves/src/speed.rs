@@ -563,6 +563,44 @@ mod tests {
     }
 
     #[test]
+    fn parallel_transport_does_not_spin_about_the_tangent_on_a_helix() {
+        // Rotation-minimizing: dU/ds has no component along R (no twist about T). The Frenet
+        // normal of a helix does twist: dN/ds · B = τ ≠ 0 (torsion).
+        let path = Path3::catmull_rom(&helix_points(), CatmullRomKind::Centripetal, false).unwrap();
+        let pt = PathFollower::new(
+            &path,
+            DEFAULT_ACCURACY,
+            |t: f64| t,
+            DistanceUnit::Length,
+            Orientation::ParallelTransport { up: DVec3::Y },
+        )
+        .unwrap();
+        let fr = PathFollower::new(
+            &path,
+            DEFAULT_ACCURACY,
+            |t: f64| t,
+            DistanceUnit::Length,
+            Orientation::Frenet,
+        )
+        .unwrap();
+        let h = 1e-3;
+        let len = pt.table().length();
+        let mut frenet_twist: f64 = 0.0;
+        for k in 1..40 {
+            let s = len * f64::from(k) / 40.0;
+            let (a, b, c) =
+                (pt.frame_at_distance(s - h), pt.frame_at_distance(s), pt.frame_at_distance(s + h));
+            let twist = (c.up - a.up).dot(b.right) / (2.0 * h);
+            assert!(twist.abs() < 1e-4, "s {s}: twist {twist}");
+            let (a, b, c) =
+                (fr.frame_at_distance(s - h), fr.frame_at_distance(s), fr.frame_at_distance(s + h));
+            frenet_twist = frenet_twist.max(((c.up - a.up).dot(b.right) / (2.0 * h)).abs());
+        }
+        // Helix of radius r = 3 rising c = 0.4 per radian: τ = c/(r² + c²) ≈ 0.044.
+        assert!(frenet_twist > 0.02, "{frenet_twist}");
+    }
+
+    #[test]
     fn ease_channel_drives_the_distance() {
         // An ordinary channel as the distance–time curve: Blender-default auto-clamped keys
         // give ease-in/ease-out (zero speed at both keys).
