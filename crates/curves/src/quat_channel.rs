@@ -477,6 +477,58 @@ impl QuatChannel {
         }
     }
 
+    /// Body-frame angular velocity at time `t`: the rotation vector per frame `ω` with
+    /// `q′ = ½·q·ω` (radians per frame, in the rotating frame; `q·ω·q⁻¹` is the world-frame
+    /// one). Zero outside the key range and for step interpolation; at a key, the velocity of
+    /// the segment starting there.
+    ///
+    /// Exact for the slerp modes (`ω = 2·log(q_k⁻¹·q_{k+1})/Δ`, constant per segment); for
+    /// squad, Bezier and log-Hermite a second-order difference inside the segment with step
+    /// `10⁻⁵·Δ` (central, one-sided near the segment's ends; relative error about 1e-9).
+    pub fn angular_velocity(&self, t: f64) -> DVec3 {
+        let n = self.times.len();
+        if n < 2 || t.is_nan() || t < self.times[0] || t >= self.times[n - 1] {
+            return DVec3::ZERO;
+        }
+        let k = self.times.partition_point(|&x| x <= t) - 1;
+        let (t0, t1) = (self.times[k], self.times[k + 1]);
+        let d = t1 - t0;
+        let (q0, q1) = (self.values[k], self.values[k + 1]);
+        let slerp_target = |b: DQuat| quat_log(q0.conjugate() * b) * (2.0 / d);
+        match self.interpolation {
+            QuatInterpolation::Step => DVec3::ZERO,
+            QuatInterpolation::Slerp => slerp_target(if q0.dot(q1) < 0.0 { -q1 } else { q1 }),
+            QuatInterpolation::SlerpLong => slerp_target(if q0.dot(q1) >= 0.0 { -q1 } else { q1 }),
+            QuatInterpolation::SlerpAsAuthored => {
+                if crate::rotation::arc_angle(q0, q1) > std::f64::consts::PI - 1e-8 {
+                    self.numeric_angular_velocity(t, t0, t1)
+                } else {
+                    slerp_target(q1)
+                }
+            }
+            _ => self.numeric_angular_velocity(t, t0, t1),
+        }
+    }
+
+    /// Second-order difference inside `[t0, t1]`: central where both neighbours fit, else
+    /// one-sided `(4·r(h) − r(2h)) / 2h` with `r(x) = 2·log(q(t)⁻¹·q(t + x))`.
+    fn numeric_angular_velocity(&self, t: f64, t0: f64, t1: f64) -> DVec3 {
+        let h = 1e-5 * (t1 - t0);
+        let q = self.eval(t);
+        let rel = |x: f64| {
+            let b = self.eval(x);
+            let b = if q.dot(b) < 0.0 { -b } else { b };
+            quat_log(q.conjugate() * b) * 2.0
+        };
+        if t - h >= t0 && t + h <= t1 {
+            (rel(t + h) - rel(t - h)) / (2.0 * h)
+        } else if t + 2.0 * h <= t1 {
+            (rel(t + h) * 4.0 - rel(t + 2.0 * h)) / (2.0 * h)
+        } else {
+            (rel(t - 2.0 * h) - rel(t - h) * 4.0) / (2.0 * h)
+        }
+    }
+
     /// Evaluates at every time of `times` into `out` (cleared first).
     pub fn eval_many(&self, times: &[f64], out: &mut Vec<DQuat>) {
         out.clear();
@@ -698,6 +750,43 @@ mod tests {
         let r = unwrap_rotation_vectors(&qs);
         for (i, v) in r.iter().enumerate() {
             assert_close!(v.to_array(), [0.0, 2.0 * PI / 3.0 * i as f64, 0.0], 1e-12);
+        }
+    }
+
+    #[test]
+    fn angular_velocity_closed_form_and_finite_differences() {
+        // Slerp: constant ω = angle/Δ about the axis.
+        let keys = keys_from(&[0.0, 4.0], &[DQuat::IDENTITY, DQuat::from_rotation_y(2.0)]);
+        let ch = QuatChannel::new(&keys, QuatInterpolation::Slerp).unwrap();
+        for t in [0.0, 1.3, 3.99] {
+            assert_close!(ch.angular_velocity(t).to_array(), [0.0, 0.5, 0.0], 1e-15);
+        }
+        let long = QuatChannel::new(&keys, QuatInterpolation::SlerpLong).unwrap();
+        assert_close!(long.angular_velocity(2.0).y, -(2.0 * PI - 2.0) / 4.0, 1e-14);
+        assert_eq!(ch.angular_velocity(-1.0), DVec3::ZERO);
+        assert_eq!(ch.angular_velocity(4.0), DVec3::ZERO);
+        // Cubic modes: against a wide independent difference of eval().
+        let keys = sample_keys();
+        for mode in
+            [QuatInterpolation::Squad, QuatInterpolation::Bezier, QuatInterpolation::LogHermite]
+        {
+            let ch = QuatChannel::new(&keys, mode).unwrap();
+            // Keys (one-sided differences) and interior times (central).
+            for t in [0.7, 4.0, 5.0, 8.8, 12.0, 12.5] {
+                let w = ch.angular_velocity(t);
+                let h = 1e-4;
+                let reference = omega(&ch, t + 1e-9, h);
+                assert!(
+                    (w - reference).length() < 1e-3 * (1.0 + w.length()),
+                    "{mode:?} {t}: {w} vs {reference}"
+                );
+                // C¹: the velocity just before a key equals the one at the key.
+                if keys.iter().any(|k| k.time == t) {
+                    let before = ch.angular_velocity(t - 1e-9);
+                    let e = (before - w).length();
+                    assert!(e < 1e-6 * (1.0 + w.length()), "{mode:?} {t}: {before} vs {w}");
+                }
+            }
         }
     }
 
