@@ -141,6 +141,10 @@ fn main() {
     let cache =
         PointCache { name: "cube", mesh: &cube, frames: &fr, positions: &positions, fps: 24.0 };
     save_point_cache(&dir.join("cache.usda"), &cache).expect("usda");
+    export::baked_morph_document("cube", &cube, &fr, &positions, 24.0)
+        .expect("baked")
+        .save_glb(&dir.join("baked.glb"))
+        .expect("glb");
     let images: Vec<Raster> = (0..6)
         .map(|i| {
             let mut r = Raster::new(32, 24, [0.1, 0.1, 0.2, 1.0]).expect("size");

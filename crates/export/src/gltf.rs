@@ -890,3 +890,67 @@ impl Builder {
         })
     }
 }
+
+/// A document that plays a baked point cache: the first frame's positions are the mesh, every
+/// later frame is a morph target named `frame_<N>` (N the frame, shortest decimal), and one
+/// LINEAR weight track makes target `k` weigh 1 at its frame and 0 at the others, so a viewer
+/// shows each frame exactly at its time and blends linearly in between (as a point cache
+/// interpolates). The node is named `name`; time 0 is `frames[0]`.
+pub fn baked_morph_document(
+    name: &str,
+    mesh: &Mesh,
+    frames: &[f64],
+    positions: &[Vec<DVec3>],
+    fps: f64,
+) -> Result<GltfDocument, ExportError> {
+    if frames.len() != positions.len() {
+        return Err(ExportError::LengthMismatch {
+            what: "frames and position lists",
+            expected: frames.len(),
+            got: positions.len(),
+        });
+    }
+    let first = positions.first().ok_or(ExportError::NoSamples)?;
+    let mut base = mesh.clone();
+    if first.len() != base.positions.len() {
+        return Err(ExportError::LengthMismatch {
+            what: "points of a frame",
+            expected: base.positions.len(),
+            got: first.len(),
+        });
+    }
+    base.positions = first.clone();
+    let targets: Vec<MorphTarget> = frames[1..]
+        .iter()
+        .zip(&positions[1..])
+        .map(|(f, p)| MorphTarget {
+            name: format!("frame_{}", crate::num::fmt_f64(*f)),
+            positions: p.clone(),
+        })
+        .collect();
+    let n = targets.len();
+    let mut doc = GltfDocument::new(fps, frames[0]);
+    doc.meshes.push(GltfMesh {
+        name: name.to_string(),
+        mesh: base,
+        normals: true,
+        weights: vec![0.0; n],
+        targets,
+    });
+    let mut node = GltfNode::new(name);
+    node.mesh = Some(0);
+    doc.nodes.push(node);
+    doc.roots.push(0);
+    if n > 0 {
+        let mut values = vec![0.0; frames.len() * n];
+        for k in 1..frames.len() {
+            values[k * n + (k - 1)] = 1.0;
+        }
+        doc.tracks.push(Track {
+            node: 0,
+            target: TrackTarget::Weights,
+            sampler: Sampler::linear(frames.to_vec(), values),
+        });
+    }
+    Ok(doc)
+}

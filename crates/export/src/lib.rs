@@ -28,7 +28,7 @@ pub use anim::{apng_delay, encode_apng, encode_gif, gif_delays, save_apng, save_
 pub use atomic::{part_path, write_atomic, write_bytes_atomic};
 pub use gltf::{
     BezierKey, GltfCamera, GltfDocument, GltfMesh, GltfNode, Interp, MorphTarget, Sampler, Track,
-    TrackTarget, write_glb,
+    TrackTarget, baked_morph_document, write_glb,
 };
 pub use num::{fmt_f32, fmt_f64};
 pub use obj::{save_obj, save_obj_sequence, write_obj};

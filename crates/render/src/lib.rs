@@ -21,6 +21,20 @@
 //! computed in linear light, and the output [`Raster`](geom::Raster) is sRGB with straight alpha
 //! (background pixels keep the background's alpha). `Raster::to_rgba8` gives 8-bit bytes.
 //!
+//! # Testing oracle
+//! The golden images under `tests/golden/` (64 × 64: a flat-shaded cube, a wireframe UV sphere,
+//! a lattice cage with control points around a cube, 2D strokes and fills) are made by
+//! `tests/reference/render_ref.py`, an independent numpy renderer that casts one ray per pixel
+//! centre against the analytic scene (Möller–Trumbore triangles, capsules for lines, discs for
+//! points, point-in-polygon and distance-to-curve for 2D) and applies the documented shading
+//! formula; it shares no code with this crate. Pixels whose reference value changes when the
+//! sample point moves by 1/100 px (1/4 px for tiny-skia's flattened 2D curves) are listed in
+//! `*.unstable.png` and skipped; every other pixel must match within 2/255 per channel.
+//! Blender was not used as the oracle: Workbench's studio lighting and colour management cannot
+//! be matched to a documented formula exactly. Analytic tests cover the rest: projected area of
+//! a square, the silhouette of a sphere, smooth shading against the exact sphere normal,
+//! depth order, watertight shared edges, determinism across thread counts.
+//!
 //! # Example
 //! ```
 //! use geom::{DAffine3, DVec3, Mesh};
@@ -50,7 +64,7 @@ pub use scene::{
     DrawList, Light, LightSpace, Lights, Line3, Line3Style, Material, MeshItem, Point3,
     RenderSettings, Shading, Wireframe, lattice_lines,
 };
-pub use sheet::{SheetOptions, contact_sheet};
+pub use sheet::{SheetOptions, contact_sheet, turntable};
 
 use std::fmt;
 

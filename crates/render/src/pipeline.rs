@@ -48,6 +48,11 @@ pub fn render(
 pub struct Renderer {
     gbuf: Vec<GSample>,
     color: Vec<[f32; 4]>,
+    geo: Geometry,
+    stris: Vec<ScreenTri>,
+    clip_bary: Vec<[DVec3; 3]>,
+    snapped: Vec<Option<(i64, i64, f32)>>,
+    bins: Vec<Vec<u32>>,
 }
 
 impl std::fmt::Debug for Renderer {
@@ -105,7 +110,11 @@ fn render_with(
     let dir_to_view = |v: DVec3| DVec3::new(r.dot(v), u.dot(v), -f.dot(v));
 
     // --- geometry to view space ------------------------------------------------------------
-    let mut geo = Geometry::default();
+    let Renderer { gbuf, color, geo, stris, clip_bary, snapped, bins } = buffers;
+    geo.pos.clear();
+    geo.nrm.clear();
+    geo.tris.clear();
+    geo.view_lines.clear();
     for (mi, item) in list.meshes.iter().enumerate() {
         if !item.transform.is_finite() {
             return Err(RenderError::NonFinite { what: "mesh transform", index: mi });
@@ -173,10 +182,11 @@ fn render_with(
     // --- clip, project and set up triangles ------------------------------------------------
     let clip = ClipPlanes { near: camera.near, ta: proj.ta * GUARD, t: proj.t * GUARD };
     let inv_far = (1.0 / camera.far) as f32;
-    let mut stris: Vec<ScreenTri> = Vec::with_capacity(geo.tris.len());
+    stris.clear();
+    clip_bary.clear();
     // Vertices inside every clip plane are projected and snapped once.
-    let snapped: Vec<Option<(i64, i64, f32)>> = geo
-        .pos
+    snapped.clear();
+    geo.pos
         .par_iter()
         .map(|&q| {
             clip.inside_all(q).then(|| {
@@ -188,7 +198,7 @@ fn render_with(
                 )
             })
         })
-        .collect();
+        .collect_into_vec(snapped);
     for (ti, tri) in geo.tris.iter().enumerate() {
         let p = tri.v.map(|i| geo.pos[i as usize]);
         let facing = (p[1] - p[0]).cross(p[2] - p[0]).dot(-p[0]) >= 0.0;
@@ -198,17 +208,18 @@ fn render_with(
         if p.iter().all(|q| -q.z > camera.far) {
             continue;
         }
-        let bary = [DVec3::X, DVec3::Y, DVec3::Z];
         if let [Some(a), Some(b), Some(c)] = tri.v.map(|i| snapped[i as usize]) {
             let x = [a.0, b.0, c.0];
             let y = [a.1, b.1, c.1];
             let iw = [a.2, b.2, c.2];
-            setup_snapped(&mut stris, x, y, iw, bary, ti as u32, facing, sw, sh);
+            setup_snapped(stris, clip_bary, x, y, iw, None, ti as u32, facing, sw, sh);
         } else {
+            let bary = [DVec3::X, DVec3::Y, DVec3::Z];
             let poly = clip.clip_polygon(&p, &bary);
             for k in 1..poly.len().saturating_sub(1) {
                 setup_triangle(
-                    &mut stris,
+                    stris,
+                    clip_bary,
                     &proj,
                     [poly[0].0, poly[k].0, poly[k + 1].0],
                     [poly[0].1, poly[k].1, poly[k + 1].1],
@@ -223,9 +234,10 @@ fn render_with(
 
     // --- bin into bands --------------------------------------------------------------------
     let nbands = sh.div_ceil(BAND_ROWS);
-    let mut bins: Vec<Vec<u32>> = vec![Vec::new(); nbands];
+    bins.resize_with(nbands.max(bins.len()), Vec::new);
+    bins.iter_mut().for_each(Vec::clear);
     for (i, t) in stris.iter().enumerate() {
-        for bin in &mut bins[t.y0 / BAND_ROWS..=t.y1 / BAND_ROWS] {
+        for bin in &mut bins[t.y0 as usize / BAND_ROWS..=t.y1 as usize / BAND_ROWS] {
             bin.push(i as u32);
         }
     }
@@ -295,7 +307,6 @@ fn render_with(
     let bias = 1.0 + settings.line_depth_bias;
 
     // --- per band: rasterize, shade, lines/points -----------------------------------------
-    let Renderer { gbuf, color } = buffers;
     color.resize(sw * sh, [0.0; 4]);
     gbuf.resize(sw * sh, GSample::EMPTY);
     let color = &mut color[..sw * sh];
@@ -314,7 +325,7 @@ fn render_with(
                     bg_premul
                 } else {
                     let st = &stris[s.id as usize];
-                    let c = shade.color(st, s, &geo);
+                    let c = shade.color(st, s, geo, clip_bary);
                     [c[0], c[1], c[2], 1.0]
                 };
             }
@@ -399,19 +410,21 @@ struct ViewLine {
 
 /// A snapped screen triangle, counter-clockwise in the integer edge-function sense.
 struct ScreenTri {
-    x: [i64; 3],
-    y: [i64; 3],
+    x: [i32; 3],
+    y: [i32; 3],
     /// `1/d` at the three vertices.
     iw: [f32; 3],
-    /// Barycentric coordinates of the three vertices with respect to the original triangle.
-    bary: [DVec3; 3],
+    inv_area: f32,
+    x0: u32,
+    x1: u32,
+    y0: u32,
+    y1: u32,
     tri: u32,
+    /// Index into the clipped triangles' barycentric table (`u32::MAX`: not clipped, the
+    /// vertices are the original triangle's, in order or with 1 and 2 swapped).
+    bary: u32,
     facing: bool,
-    inv_area: f64,
-    x0: usize,
-    x1: usize,
-    y0: usize,
-    y1: usize,
+    swapped: bool,
 }
 
 #[derive(Clone, Copy)]
@@ -497,6 +510,7 @@ impl ClipPlanes {
 #[expect(clippy::too_many_arguments, reason = "internal setup step with plain inputs")]
 fn setup_triangle(
     out: &mut Vec<ScreenTri>,
+    clip_bary: &mut Vec<[DVec3; 3]>,
     proj: &Projection,
     p: [DVec3; 3],
     bary: [DVec3; 3],
@@ -509,16 +523,17 @@ fn setup_triangle(
     let x = s.map(|v| (v.x * SUB as f64).round() as i64);
     let y = s.map(|v| (v.y * SUB as f64).round() as i64);
     let iw = p.map(|q| (1.0 / -q.z) as f32);
-    setup_snapped(out, x, y, iw, bary, tri, facing, sw, sh);
+    setup_snapped(out, clip_bary, x, y, iw, Some(bary), tri, facing, sw, sh);
 }
 
 #[expect(clippy::too_many_arguments, reason = "internal setup step with plain inputs")]
 fn setup_snapped(
     out: &mut Vec<ScreenTri>,
+    clip_bary: &mut Vec<[DVec3; 3]>,
     mut x: [i64; 3],
     mut y: [i64; 3],
     mut iw: [f32; 3],
-    mut bary: [DVec3; 3],
+    mut bary: Option<[DVec3; 3]>,
     tri: u32,
     facing: bool,
     sw: usize,
@@ -528,11 +543,14 @@ fn setup_snapped(
     if area == 0 {
         return;
     }
-    if area < 0 {
+    let swapped = area < 0;
+    if swapped {
         x.swap(1, 2);
         y.swap(1, 2);
         iw.swap(1, 2);
-        bary.swap(1, 2);
+        if let Some(b) = bary.as_mut() {
+            b.swap(1, 2);
+        }
     }
     // Sample (i, j) has its centre at ((i + ½)·SUB, (j + ½)·SUB): the first centre at or after
     // `lo` and the last at or before `hi`.
@@ -545,18 +563,26 @@ fn setup_snapped(
     if x1 < x0 || y1 < y0 {
         return;
     }
+    let bary = match bary {
+        Some(b) => {
+            clip_bary.push(b);
+            clip_bary.len() as u32 - 1
+        }
+        None => u32::MAX,
+    };
     out.push(ScreenTri {
-        x,
-        y,
+        x: x.map(|v| v as i32),
+        y: y.map(|v| v as i32),
         iw,
-        bary,
+        inv_area: (1.0 / area.abs() as f64) as f32,
+        x0: x0 as u32,
+        x1: x1 as u32,
+        y0: y0 as u32,
+        y1: y1 as u32,
         tri,
+        bary,
         facing,
-        inv_area: 1.0 / area.abs() as f64,
-        x0: x0 as usize,
-        x1: x1 as usize,
-        y0: y0 as usize,
-        y1: y1 as usize,
+        swapped,
     });
 }
 
@@ -574,13 +600,13 @@ fn raster_triangle(
     rows: usize,
     inv_far: f32,
 ) {
-    let ya = t.y0.max(y_start);
-    let yb = t.y1.min(y_start + rows - 1);
+    let ya = (t.y0 as usize).max(y_start);
+    let yb = (t.y1 as usize).min(y_start + rows - 1);
     if yb < ya {
         return;
     }
     // Edge k is opposite vertex k: e0 = (v1 → v2), e1 = (v2 → v0), e2 = (v0 → v1).
-    let (x, y) = (&t.x, &t.y);
+    let (x, y) = (t.x.map(i64::from), t.y.map(i64::from));
     let e = [(1, 2), (2, 0), (0, 1)];
     let px0 = t.x0 as i64 * SUB + SUB / 2;
     let py0 = ya as i64 * SUB + SUB / 2;
@@ -595,12 +621,12 @@ fn raster_triangle(
         step_x[k] = -dy * SUB;
         step_y[k] = dx * SUB;
     }
-    let inv_area = t.inv_area as f32;
+    let inv_area = t.inv_area;
     let (iw0, diw1, diw2) = (t.iw[0], t.iw[1] - t.iw[0], t.iw[2] - t.iw[0]);
     for yy in ya..=yb {
         let mut w = row;
         let base = (yy - y_start) * sw;
-        for xx in t.x0..=t.x1 {
+        for xx in t.x0 as usize..=t.x1 as usize {
             if (w[0] | w[1] | w[2]) >= 0 {
                 // The bias of −1 on non-owned edges is far below the float resolution here.
                 let l1 = w[1] as f32 * inv_area;
@@ -631,14 +657,29 @@ struct Shade {
 }
 
 impl Shade {
-    fn color(&self, st: &ScreenTri, s: &GSample, geo: &Geometry) -> [f32; 3] {
+    fn color(
+        &self,
+        st: &ScreenTri,
+        s: &GSample,
+        geo: &Geometry,
+        clip_bary: &[[DVec3; 3]],
+    ) -> [f32; 3] {
         let tri = &geo.tris[st.tri as usize];
         let mut n = if tri.smooth {
             // Perspective-correct barycentrics in the clipped triangle, then in the original.
             let l = [1.0 - s.l1 as f64 - s.l2 as f64, s.l1 as f64, s.l2 as f64];
             let q = [0, 1, 2].map(|i| l[i] * st.iw[i] as f64);
             let sum = q[0] + q[1] + q[2];
-            let b = (st.bary[0] * q[0] + st.bary[1] * q[1] + st.bary[2] * q[2]) / sum;
+            let b = if st.bary == u32::MAX {
+                if st.swapped {
+                    DVec3::new(q[0], q[2], q[1]) / sum
+                } else {
+                    DVec3::new(q[0], q[1], q[2]) / sum
+                }
+            } else {
+                let cb = &clip_bary[st.bary as usize];
+                (cb[0] * q[0] + cb[1] * q[1] + cb[2] * q[2]) / sum
+            };
             let nv = tri.v.map(|i| geo.nrm[i as usize]);
             (nv[0] * b.x + nv[1] * b.y + nv[2] * b.z).normalize_or(tri.flat_normal)
         } else {
@@ -734,7 +775,8 @@ mod tests {
             let x = t.map(|p| p.0);
             let y = t.map(|p| p.1);
             let bary = [DVec3::X, DVec3::Y, DVec3::Z];
-            setup_snapped(&mut st, x, y, [1.0; 3], bary, 0, true, w, h);
+            let mut cb = Vec::new();
+            setup_snapped(&mut st, &mut cb, x, y, [1.0; 3], Some(bary), 0, true, w, h);
             for s in &st {
                 let mut g = vec![GSample::EMPTY; w * h];
                 raster_triangle(s, 0, &mut g, w, 0, h, 0.0);

@@ -86,3 +86,43 @@ pub fn contact_sheet(
     }
     Ok(sheet)
 }
+
+/// Renders a turntable: `n` frames with [`Camera::turntable`](crate::Camera::turntable)
+/// around the bounds of `list`'s meshes (in world space), `fov_y` and `elevation` in radians,
+/// each frame labelled with its 1-based number (`0001`, …) in the top-left corner when
+/// `label` is set. The same [`Renderer`](crate::Renderer) is reused for every frame.
+pub fn turntable(
+    list: &crate::DrawList<'_>,
+    n: u32,
+    fov_y: f64,
+    elevation: f64,
+    settings: &crate::RenderSettings,
+    label: bool,
+) -> Result<Vec<Raster>, RenderError> {
+    let mut bounds = geom::Aabb::EMPTY;
+    for m in &list.meshes {
+        for p in &m.mesh.positions {
+            bounds = bounds.grow(m.transform.transform_point3(*p));
+        }
+    }
+    for l in &list.lines {
+        bounds = bounds.grow(l.a).grow(l.b);
+    }
+    for p in &list.points {
+        bounds = bounds.grow(p.p);
+    }
+    if bounds.is_empty() {
+        bounds = geom::Aabb { min: geom::DVec3::splat(-0.5), max: geom::DVec3::splat(0.5) };
+    }
+    let mut renderer = crate::Renderer::new();
+    (0..n)
+        .map(|i| {
+            let cam = crate::Camera::turntable(&bounds, i, n, fov_y, elevation);
+            let mut img = renderer.render(list, &cam, settings)?;
+            if label {
+                draw_text(&mut img, (3, 3), &format!("{:04}", i + 1), [1.0, 1.0, 1.0, 1.0], 1);
+            }
+            Ok(img)
+        })
+        .collect()
+}

@@ -554,3 +554,26 @@ fn antialiased_fills_cover_their_analytic_area() {
     let got = coverage(&img);
     assert!((got - 3.0 * len).abs() < 0.01 * 3.0 * len, "{got} vs {}", 3.0 * len);
 }
+
+#[test]
+fn turntable_shows_the_cube_symmetry() {
+    // A cube has a 4-fold symmetry about Y and the default lights turn with the camera, so
+    // frames a quarter turn apart look the same (up to edge pixels), an eighth apart do not.
+    let cube = Mesh::unit_cube();
+    let mut list = DrawList::new();
+    list.mesh(&cube, DAffine3::from_rotation_y(0.3), Material::DEFAULT);
+    let s = RenderSettings::DEFAULT.with_size(48, 36).with_supersample(1);
+    let frames = render::turntable(&list, 8, 0.7, 0.3, &s, false).unwrap();
+    assert_eq!(frames.len(), 8);
+    let differing = |a: &Raster, b: &Raster| {
+        a.pixels()
+            .iter()
+            .zip(b.pixels())
+            .filter(|(p, q)| (0..3).any(|c| (p[c] - q[c]).abs() > 0.02))
+            .count()
+    };
+    assert!(differing(&frames[0], &frames[2]) <= 8, "{}", differing(&frames[0], &frames[2]));
+    assert!(differing(&frames[0], &frames[1]) > 50);
+    let labelled = render::turntable(&list, 2, 0.7, 0.3, &s, true).unwrap();
+    assert_ne!(labelled[0], frames[0]);
+}
