@@ -22,7 +22,11 @@
 //! rotations and weights, decoded per the spec) and evaluated in `f64`; rotations are
 //! `[x, y, z, w]`.
 
-use crate::rotation::UNIT_TOLERANCE;
+use crate::channel::{Channel, ChannelError, ChannelOptions};
+use crate::key::Key;
+use crate::quat_channel::{QuatChannel, QuatChannelError, QuatInterpolation, QuatKey};
+use crate::rotation::{UNIT_TOLERANCE, try_normalize};
+use geom::{DQuat, DVec2};
 use std::fmt;
 #[cfg(feature = "gltf")]
 use std::path::Path;
@@ -183,6 +187,25 @@ pub enum GltfAnimError {
         /// What is wrong.
         error: Box<GltfAnimError>,
     },
+    /// This conversion does not exist exactly (`what` says which).
+    NotRepresentable {
+        /// The conversion asked for.
+        what: &'static str,
+    },
+    /// Frames per second must be positive and finite.
+    BadFps {
+        /// The value given.
+        fps: f64,
+    },
+    /// Building a scalar channel failed (component `component`).
+    ToChannel {
+        /// Output component.
+        component: usize,
+        /// The channel's error.
+        error: ChannelError,
+    },
+    /// Building a quaternion channel failed.
+    ToQuatChannel(QuatChannelError),
     /// A channel's accessor has no data to read (missing buffer view, or a property this
     /// reader does not animate).
     MissingData {
@@ -227,6 +250,10 @@ impl fmt::Display for GltfAnimError {
             Self::Channel { animation, channel, error } => {
                 write!(f, "animation {animation}, channel {channel}: {error}")
             }
+            Self::NotRepresentable { what } => write!(f, "cannot convert exactly: {what}"),
+            Self::BadFps { fps } => write!(f, "fps {fps} must be positive and finite"),
+            Self::ToChannel { component, error } => write!(f, "component {component}: {error}"),
+            Self::ToQuatChannel(e) => write!(f, "{e}"),
             Self::MissingData { animation, channel, what } => {
                 write!(f, "animation {animation}, channel {channel}: no {what} data to read")
             }
@@ -421,6 +448,93 @@ impl GltfSampler {
         let mut out = vec![0.0; self.stride];
         self.eval_into(t, &mut out);
         out
+    }
+}
+
+impl GltfSampler {
+    /// The sampler as one scalar [`Channel`] per output component (translation, scale,
+    /// weights), with time in frames (`frame = second · fps`). Exact: STEP becomes constant
+    /// keys, LINEAR linear keys, and CUBICSPLINE Bezier keys with free handles at ⅓ of each
+    /// interval, which is the same cubic Hermite (`b_k·Δ/3` and `a_{k+1}·Δ/3` handle heights,
+    /// `Δ` in seconds); the channels extrapolate constantly, as glTF clamps.
+    ///
+    /// Rotations are not independent components: use
+    /// [`to_quat_channel`](Self::to_quat_channel).
+    pub fn to_channels(&self, fps: f64) -> Result<Vec<Channel>, GltfAnimError> {
+        if !(fps > 0.0 && fps.is_finite()) {
+            return Err(GltfAnimError::BadFps { fps });
+        }
+        if self.path == GltfPath::Rotation {
+            return Err(GltfAnimError::NotRepresentable {
+                what: "rotation components as scalar channels (use to_quat_channel)",
+            });
+        }
+        let n = self.inputs.len();
+        let frames: Vec<f64> = self.inputs.iter().map(|t| t * fps).collect();
+        (0..self.stride)
+            .map(|c| {
+                let keys = (0..n)
+                    .map(|k| {
+                        let (f, v) = (frames[k], self.value(k)[c]);
+                        match self.interpolation {
+                            GltfInterpolation::Step => Key::constant(f, v),
+                            GltfInterpolation::Linear => Key::linear(f, v),
+                            GltfInterpolation::CubicSpline => {
+                                let a = self.element(3 * k)[c];
+                                let b = self.element(3 * k + 2)[c];
+                                // Interval before and after the key (the first and last key
+                                // mirror their only neighbour; those handles are unused).
+                                let before = if k > 0 { k - 1 } else { 0 };
+                                let after = if k + 1 < n { k } else { n - 2 };
+                                let (dl, dr) = (
+                                    self.inputs[before + 1] - self.inputs[before],
+                                    self.inputs[after + 1] - self.inputs[after],
+                                );
+                                let left = DVec2::new(f - dl * fps / 3.0, v - a * dl / 3.0);
+                                let right = DVec2::new(f + dr * fps / 3.0, v + b * dr / 3.0);
+                                Key::new(f, v).with_free_handles(left, right)
+                            }
+                        }
+                    })
+                    .collect();
+                Channel::new(keys, ChannelOptions::DEFAULT)
+                    .map_err(|error| GltfAnimError::ToChannel { component: c, error })
+            })
+            .collect()
+    }
+
+    /// A rotation sampler as a [`QuatChannel`] with time in frames: STEP becomes
+    /// [`QuatInterpolation::Step`], LINEAR [`QuatInterpolation::Slerp`] (the spec's shortest
+    /// arc). Keys are normalised first (file data is unit to `f32` precision, or to the
+    /// quantisation step of integer data). CUBICSPLINE (a normalised Hermite in ℝ⁴) has no
+    /// exact quaternion-channel equivalent and is an error.
+    pub fn to_quat_channel(&self, fps: f64) -> Result<QuatChannel, GltfAnimError> {
+        if !(fps > 0.0 && fps.is_finite()) {
+            return Err(GltfAnimError::BadFps { fps });
+        }
+        if self.path != GltfPath::Rotation {
+            return Err(GltfAnimError::NotRepresentable {
+                what: "a non-rotation sampler as rotations",
+            });
+        }
+        let interpolation = match self.interpolation {
+            GltfInterpolation::Step => QuatInterpolation::Step,
+            GltfInterpolation::Linear => QuatInterpolation::Slerp,
+            GltfInterpolation::CubicSpline => {
+                return Err(GltfAnimError::NotRepresentable {
+                    what: "CUBICSPLINE rotations as a quaternion channel",
+                });
+            }
+        };
+        let mut keys = Vec::with_capacity(self.inputs.len());
+        for (k, &t) in self.inputs.iter().enumerate() {
+            let q = DQuat::from_slice(self.value(k));
+            let q = try_normalize(q, k).map_err(|error| {
+                GltfAnimError::ToQuatChannel(QuatChannelError::Value { index: k, error })
+            })?;
+            keys.push(QuatKey::new(t * fps, q));
+        }
+        QuatChannel::new(&keys, interpolation).map_err(GltfAnimError::ToQuatChannel)
     }
 }
 
@@ -767,6 +881,67 @@ mod tests {
             read_gltf_channels_from_slice(&ext, None),
             Err(GltfAnimError::Parse { .. })
         ));
+    }
+
+    /// The 06 samplers as key-frame channels (frames at 24 fps): identical values.
+    #[test]
+    fn samplers_convert_exactly_to_channels() {
+        let spec = json("06_gltf_samplers.json");
+        let gold = goldens();
+        let fps = 24.0;
+        let mut converted = 0;
+        for s in spec["samplers"].as_array().unwrap() {
+            let name = s["name"].as_str().unwrap();
+            let interp =
+                GltfInterpolation::from_name(s["interpolation"].as_str().unwrap()).unwrap();
+            let path = GltfPath::from_name(s["path"].as_str().unwrap()).unwrap();
+            let inputs = s["input"].as_array().unwrap().iter().map(f32r).collect();
+            let outputs = s["output"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .flat_map(|row| match row {
+                    Value::Array(a) => a.iter().map(f32r).collect::<Vec<_>>(),
+                    x => vec![f32r(x)],
+                })
+                .collect();
+            let sampler = GltfSampler::new(interp, path, inputs, outputs).unwrap();
+            if path == GltfPath::Rotation {
+                match sampler.to_quat_channel(fps) {
+                    Ok(ch) => {
+                        for (t, want) in &gold[name] {
+                            let q = ch.eval(t * fps);
+                            let w = DQuat::from_slice(want);
+                            // Keys normalised from f32 (the golden is not): ≤ 1e-7 apart.
+                            let d = (q - w).length().min((q + w).length());
+                            assert!(d < 1e-6, "{name} {t}: {d:e}");
+                        }
+                        converted += 1;
+                    }
+                    Err(e) => {
+                        assert_eq!(interp, GltfInterpolation::CubicSpline, "{e}");
+                        assert!(matches!(e, GltfAnimError::NotRepresentable { .. }));
+                    }
+                }
+                assert!(sampler.to_channels(fps).is_err());
+                continue;
+            }
+            let channels = sampler.to_channels(fps).unwrap();
+            assert_eq!(channels.len(), sampler.stride());
+            let mut worst: f64 = 0.0;
+            for (t, want) in &gold[name] {
+                let got: Vec<f64> = channels.iter().map(|c| c.eval(t * fps)).collect();
+                worst = worst.max(max_diff(&got, want));
+            }
+            assert!(worst <= 1e-9, "{name}: {worst:e}");
+            converted += 1;
+        }
+        assert_eq!(converted, 9);
+        let s =
+            GltfSampler::new(GltfInterpolation::Linear, GltfPath::Scale, vec![0.0], vec![1.0; 3])
+                .unwrap();
+        assert!(matches!(s.to_channels(0.0), Err(GltfAnimError::BadFps { .. })));
+        assert!(matches!(s.to_quat_channel(24.0), Err(GltfAnimError::NotRepresentable { .. })));
     }
 
     #[test]
