@@ -8,6 +8,7 @@
 //! | 4.4.1 | matching topology: vertex-by-vertex interpolation over two or more keys | [`KeyShapes`] |
 //! | 4.4.1 | rotation-aware, as-rigid-as-possible interpolation (Alexa et al. 2000) | [`ArapInterpolator`] |
 //! | 4.4.2 | star-shaped polyhedra: kernel point by LP, rays, hits | [`kernel_point`], [`StarSampling`] |
+//! | 4.4.3 | axial slices (Chen 1989), single or segmented axis | [`axial_sample`] |
 //! | 4.4.4 | map to sphere (certified) and merged topology (Kent et al. 1992) | [`SphereMap`], [`merge`] |
 //!
 //! Terms used throughout: the *kernel* of a polyhedron is the set of points from which the whole
@@ -21,6 +22,7 @@
 //! reproduces its input keys bitwise at the key times.
 
 mod arap;
+mod axial;
 mod input;
 mod kernel;
 mod matching;
@@ -32,6 +34,7 @@ mod sphere;
 mod star;
 
 pub use arap::{ArapError, ArapInterpolator};
+pub use axial::{AxialError, Axis, axial_sample, axial_triangles};
 pub use input::{InputError, check_closed_genus0};
 pub use kernel::{Kernel, KernelError, kernel_point};
 pub use matching::{Interpolation, KeyShapes, MatchingError};

@@ -1,4 +1,4 @@
-//! `inbetween shape A B --method matching|star|sphere --frames N -o DIR`: 3D shape
+//! `inbetween shape A B --method matching|star|axial|sphere --frames N -o DIR`: 3D shape
 //! interpolation (§4.4) written as an OBJ sequence with one topology.
 
 use std::path::{Path, PathBuf};
@@ -7,8 +7,8 @@ use std::time::Instant;
 use clap::{Args, ValueEnum};
 use geom::{DVec3, Mesh};
 use shape::{
-    ArapInterpolator, Interpolation, KeyShapes, SphereMap, SphereMapOptions, StarOptions,
-    StarSampling, merge,
+    ArapInterpolator, Axis, Interpolation, KeyShapes, SphereMap, SphereMapOptions, StarOptions,
+    StarSampling, axial_sample, axial_triangles, merge,
 };
 
 use crate::{Ctx, Failure};
@@ -20,6 +20,8 @@ pub(crate) enum Method {
     Matching,
     /// Both are star-shaped: rays from a kernel point (§4.4.2); the ends are approximated.
     Star,
+    /// Axial slices along each object's automatic axis (§4.4.3); the ends are approximated.
+    Axial,
     /// Certified sphere maps and the exact merged topology (§4.4.4); exact ends.
     Sphere,
 }
@@ -55,6 +57,12 @@ pub(crate) struct ShapeCommand {
     /// Star method: icosahedron subdivision level of the rays (10·4^L + 2 rays).
     #[arg(long, default_value_t = 5)]
     level: u32,
+    /// Axial method: number of slices.
+    #[arg(long, default_value_t = 64)]
+    slices: usize,
+    /// Axial method: rays per slice.
+    #[arg(long, default_value_t = 64)]
+    rays: usize,
 }
 
 fn read(path: &Path) -> Result<Mesh, Failure> {
@@ -89,8 +97,10 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
         }
         Method::Star => {
             let rays = StarSampling::new(StarOptions::DEFAULT.with_level(cmd.level));
-            let (ha, ka) = rays.sample(&a).map_err(|e| Failure::input(format!("{}: {e}", name(&cmd.a))))?;
-            let (hb, kb) = rays.sample(&b).map_err(|e| Failure::input(format!("{}: {e}", name(&cmd.b))))?;
+            let (ha, ka) =
+                rays.sample(&a).map_err(|e| Failure::input(format!("{}: {e}", name(&cmd.a))))?;
+            let (hb, kb) =
+                rays.sample(&b).map_err(|e| Failure::input(format!("{}: {e}", name(&cmd.b))))?;
             ctx.info(format!(
                 "star: {} rays; kernel points {:?} (margin {:.3e}) and {:?} (margin {:.3e})",
                 rays.rays.len(),
@@ -101,13 +111,30 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
             ));
             (rays.triangles.clone(), ha, hb)
         }
+        Method::Axial => {
+            let slice = |m: &Mesh, p: &Path| {
+                Axis::automatic(m)
+                    .and_then(|axis| axial_sample(m, &axis, cmd.slices, cmd.rays))
+                    .map_err(|e| Failure::input(format!("{}: {e}", name(p))))
+            };
+            let sa = slice(&a, &cmd.a)?;
+            let sb = slice(&b, &cmd.b)?;
+            ctx.info(format!("axial: {} slices × {} rays", cmd.slices, cmd.rays));
+            (axial_triangles(cmd.slices, cmd.rays), sa, sb)
+        }
         Method::Sphere => {
             let map = |m: &Mesh, p: &Path| {
-                SphereMap::new(m, SphereMapOptions::DEFAULT).map_err(|e| Failure::input(format!("{}: {e}", name(p))))
+                SphereMap::new(m, SphereMapOptions::DEFAULT)
+                    .map_err(|e| Failure::input(format!("{}: {e}", name(p))))
             };
             let sa = map(&a, &cmd.a)?;
             let sb = map(&b, &cmd.b)?;
-            ctx.debug(format!("sphere maps certified ({:?}, {:?}) after {:.2} s", sa.method, sb.method, start.elapsed().as_secs_f64()));
+            ctx.debug(format!(
+                "sphere maps certified ({:?}, {:?}) after {:.2} s",
+                sa.method,
+                sb.method,
+                start.elapsed().as_secs_f64()
+            ));
             let m = merge(&a, &sa, &b, &sb).map_err(|e| Failure::internal(e.to_string()))?;
             ctx.info(format!(
                 "merged topology: {} vertices, {} triangles, {} edge crossings",
@@ -121,14 +148,16 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
     let nv = pa.len();
     let keys = KeyShapes::from_triangles(triangles.clone(), nv, vec![pa, pb], vec![0.0, 1.0])
         .map_err(|e| Failure::internal(e.to_string()))?;
-    let arap = match cmd.interp {
-        Interp::Linear => None,
-        Interp::Arap => Some(ArapInterpolator::new(keys.clone()).map_err(|e| {
-            Failure::input(format!("{}: {e}; use --interp linear", name(&cmd.a)))
-        })?),
-    };
-    std::fs::create_dir_all(&cmd.output)
-        .map_err(|e| Failure::input(format!("{}: cannot create the directory: {e}", cmd.output.display())))?;
+    let arap =
+        match cmd.interp {
+            Interp::Linear => None,
+            Interp::Arap => Some(ArapInterpolator::new(keys.clone()).map_err(|e| {
+                Failure::input(format!("{}: {e}; use --interp linear", name(&cmd.a)))
+            })?),
+        };
+    std::fs::create_dir_all(&cmd.output).map_err(|e| {
+        Failure::input(format!("{}: cannot create the directory: {e}", cmd.output.display()))
+    })?;
     let times: Vec<f64> = (0..cmd.frames)
         .map(|i| if i + 1 == cmd.frames { 1.0 } else { i as f64 / (cmd.frames - 1) as f64 })
         .collect();
@@ -138,7 +167,8 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
             None => keys.eval(t, Interpolation::Linear),
             Some(frames) => frames[i].clone(),
         };
-        let mesh = Mesh::from_triangles(p, &triangles).map_err(|e| Failure::internal(e.to_string()))?;
+        let mesh =
+            Mesh::from_triangles(p, &triangles).map_err(|e| Failure::internal(e.to_string()))?;
         let path = cmd.output.join(format!("frame_{:04}.obj", i + 1));
         inbetween_io::obj::write(&path, &mesh)?;
     }

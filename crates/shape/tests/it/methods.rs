@@ -126,3 +126,27 @@ fn arap_three_keys_catmull_rom_passes_keys() {
     let d = a.iter().zip(&k1).map(|(a, b)| (*a - *b).length()).fold(0.0, f64::max);
     assert!(d < 1e-4, "{d}");
 }
+
+#[test]
+fn axial_slices_sample_cylinder_and_refuse_u_tube() {
+    use shape::{AxialError, Axis, axial_sample, axial_triangles};
+    let d = load("blender_cylinder_fan_256");
+    let axis = Axis::automatic(&d).unwrap();
+    let p = axial_sample(&d, &axis, 40, 32).unwrap();
+    let g = Mesh::from_triangles(p.clone(), &axial_triangles(40, 32)).unwrap();
+    check_closed_genus0(&g).unwrap();
+    // The loft approximates the cylinder: same volume within a few percent (the caps are
+    // cones to the axis ends, which lose at most 1/(2·41) of the length each).
+    let (vg, vd) = (g.signed_volume(), d.signed_volume());
+    assert!((vg - vd).abs() < 0.05 * vd, "{vg} vs {vd}");
+    // Every sample lies on the input surface (it is a point of a face cut).
+    let bb = d.aabb();
+    assert!(p.iter().all(|q| bb.contains(*q)));
+    let u = load("u_tube_small");
+    let axis = Axis::automatic(&u).unwrap();
+    match axial_sample(&u, &axis, 20, 16) {
+        Err(AxialError::Contours { slice, count }) => assert!(slice >= 1 && count != 1),
+        Err(AxialError::NotStar { slice }) => assert!(slice >= 1),
+        other => panic!("the U tube must be refused: {other:?}"),
+    }
+}
