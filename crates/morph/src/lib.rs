@@ -16,19 +16,23 @@
 mod canvas;
 mod dissolve;
 mod field;
+mod fold;
 mod grid;
 pub mod import;
 mod line;
+mod mls;
 mod morph;
 pub mod project;
 mod sample;
 mod sequence;
+mod tri;
 
 pub use canvas::{Fit, FitError, fit_to};
 pub use dissolve::{BlendSpace, Curve, CurveError, Dissolve, DissolveError, DissolveMap};
 pub use morph::{FeatureMorph, MorphError, MorphFrame};
 
 pub use field::{Antialias, FieldError, FieldOptions, FieldWarp};
+pub use fold::{fold_mask, fold_overlay};
 pub use grid::{
     CoverageFilter, Grid, GridError, GridFrame, GridIssue, GridKeys, GridMorph, GridOptions,
     GridSpline, GridWarp,
@@ -37,5 +41,7 @@ pub use line::{
     FeatureLine, LineError, LineInterpolation, LineIssue, LinePair, LineWeights, check_pairs,
     interpolate_line, interpolate_pairs, segments_cross,
 };
+pub use mls::{MlsError, MlsKind, MlsMap, MlsWarp};
 pub use sample::{Border, Sampling};
 pub use sequence::{KeyError, Keys, LineKeys};
+pub use tri::{TriError, TriFrame, TriangleMorph, delaunay};

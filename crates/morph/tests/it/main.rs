@@ -7,4 +7,5 @@ extern crate inbetween_morph as morph;
 mod common;
 mod feature;
 mod mesh;
+mod properties;
 mod sequence;
