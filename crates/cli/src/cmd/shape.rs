@@ -63,6 +63,20 @@ pub(crate) struct ShapeCommand {
     /// Axial method: rays per slice.
     #[arg(long, default_value_t = 64)]
     rays: usize,
+    /// Outputs, comma-separated: `obj` (the frame sequence) and/or `glb` (`morph.glb`: the
+    /// first frame with one morph target to the last and a weight animation over the frames
+    /// at 24 fps; positions as 32-bit floats, as glTF requires).
+    #[arg(long, default_value = "obj", value_delimiter = ',')]
+    format: Vec<OutFormat>,
+}
+
+/// An output format of `inbetween shape`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub(crate) enum OutFormat {
+    /// `frame_0001.obj` … (lossless coordinates).
+    Obj,
+    /// `morph.glb` with a morph target.
+    Glb,
 }
 
 fn read(path: &Path) -> Result<Mesh, Failure> {
@@ -158,6 +172,15 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
     std::fs::create_dir_all(&cmd.output).map_err(|e| {
         Failure::input(format!("{}: cannot create the directory: {e}", cmd.output.display()))
     })?;
+    if cmd.format.contains(&OutFormat::Glb) {
+        let path = cmd.output.join("morph.glb");
+        let bytes = morph_glb(&triangles, &keys.key(0), &keys.key(1), cmd.frames)?;
+        inbetween_io::write_atomic_bytes(&path, &bytes)?;
+        ctx.info(format!("wrote {}", path.display()));
+        if !cmd.format.contains(&OutFormat::Obj) {
+            return Ok(());
+        }
+    }
     let times: Vec<f64> = (0..cmd.frames)
         .map(|i| if i + 1 == cmd.frames { 1.0 } else { i as f64 / (cmd.frames - 1) as f64 })
         .collect();
@@ -181,4 +204,103 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
         start.elapsed().as_secs_f64()
     ));
     Ok(())
+}
+
+/// A binary glTF 2.0 file: one mesh (`base` positions, `triangles`), one morph target with
+/// the displacements `target − base`, and an animation of its weight from 0 to 1 over
+/// `frames` frames at 24 fps (linear).
+fn morph_glb(
+    triangles: &[[u32; 3]],
+    base: &[DVec3],
+    target: &[DVec3],
+    frames: usize,
+) -> Result<Vec<u8>, Failure> {
+    let mut bin: Vec<u8> = Vec::new();
+    let push_vec3 = |bin: &mut Vec<u8>, v: &[[f32; 3]]| {
+        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+        for p in v {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+                bin.extend_from_slice(&p[k].to_le_bytes());
+            }
+        }
+        (lo, hi)
+    };
+    let pos: Vec<[f32; 3]> = base.iter().map(|p| p.as_vec3().to_array()).collect();
+    let delta: Vec<[f32; 3]> =
+        base.iter().zip(target).map(|(a, b)| (*b - *a).as_vec3().to_array()).collect();
+    let (pmin, pmax) = push_vec3(&mut bin, &pos);
+    let off_delta = bin.len();
+    let (dmin, dmax) = push_vec3(&mut bin, &delta);
+    let off_idx = bin.len();
+    for t in triangles {
+        for &i in t {
+            bin.extend_from_slice(&i.to_le_bytes());
+        }
+    }
+    let off_time = bin.len();
+    let end = (frames.max(2) - 1) as f32 / 24.0;
+    for x in [0.0f32, end] {
+        bin.extend_from_slice(&x.to_le_bytes());
+    }
+    let off_w = bin.len();
+    for x in [0.0f32, 1.0] {
+        bin.extend_from_slice(&x.to_le_bytes());
+    }
+    let total = bin.len();
+    let n = base.len();
+    let json = serde_json::json!({
+        "asset": { "version": "2.0", "generator": concat!("inbetween ", env!("CARGO_PKG_VERSION")) },
+        "scene": 0,
+        "scenes": [{ "nodes": [0] }],
+        "nodes": [{ "mesh": 0, "name": "shape" }],
+        "meshes": [{
+            "primitives": [{ "attributes": { "POSITION": 0 }, "indices": 2, "targets": [{ "POSITION": 1 }], "mode": 4 }],
+            "weights": [0.0],
+            "extras": { "targetNames": ["B"] }
+        }],
+        "buffers": [{ "byteLength": total }],
+        "bufferViews": [
+            { "buffer": 0, "byteOffset": 0, "byteLength": off_delta, "target": 34962 },
+            { "buffer": 0, "byteOffset": off_delta, "byteLength": off_idx - off_delta, "target": 34962 },
+            { "buffer": 0, "byteOffset": off_idx, "byteLength": off_time - off_idx, "target": 34963 },
+            { "buffer": 0, "byteOffset": off_time, "byteLength": 8 },
+            { "buffer": 0, "byteOffset": off_w, "byteLength": 8 }
+        ],
+        "accessors": [
+            { "bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3", "min": pmin, "max": pmax },
+            { "bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3", "min": dmin, "max": dmax },
+            { "bufferView": 2, "componentType": 5125, "count": triangles.len() * 3, "type": "SCALAR" },
+            { "bufferView": 3, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [end] },
+            { "bufferView": 4, "componentType": 5126, "count": 2, "type": "SCALAR" }
+        ],
+        "animations": [{
+            "name": "morph",
+            "samplers": [{ "input": 3, "output": 4, "interpolation": "LINEAR" }],
+            "channels": [{ "sampler": 0, "target": { "node": 0, "path": "weights" } }]
+        }]
+    });
+    let mut js = serde_json::to_vec(&json).map_err(|e| Failure::internal(e.to_string()))?;
+    while js.len() % 4 != 0 {
+        js.push(b' ');
+    }
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let len = 12 + 8 + js.len() + 8 + bin.len();
+    let len32 = u32::try_from(len).map_err(|_| {
+        Failure::input(format!("morph.glb would be {len} bytes; glTF files are limited to 4 GiB"))
+    })?;
+    let mut out = Vec::with_capacity(len);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&len32.to_le_bytes());
+    out.extend_from_slice(&(js.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&js);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&bin);
+    Ok(out)
 }
