@@ -595,6 +595,18 @@ pub struct GltfChannelValues {
 
 /// Evaluates every channel at every time (seconds): one [`GltfChannelValues`] per channel, in
 /// document order.
+///
+/// ```
+/// # #[cfg(feature = "gltf")] {
+/// use inbetween_curves::{GltfPath, evaluate_channels, read_gltf_channels};
+/// let file = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/gltf/06_gltf_samplers.glb");
+/// let channels = read_gltf_channels(file).unwrap();
+/// let values = evaluate_channels(&channels, &[0.0, 0.5, 1.0]);
+/// let linear = values.iter().find(|v| v.name == "linear_translation.translation").unwrap();
+/// assert_eq!(linear.path, GltfPath::Translation);
+/// assert_eq!(linear.values[0], vec![0.0, 0.0, 0.0]); // first key, as stored
+/// # }
+/// ```
 pub fn evaluate_channels(channels: &[GltfChannel], times: &[f64]) -> Vec<GltfChannelValues> {
     let multi = channels.iter().any(|c| c.animation != channels[0].animation);
     channels
