@@ -10,6 +10,7 @@
 //! | 4.4.2 | star-shaped polyhedra: kernel point by LP, rays, hits | [`kernel_point`], [`StarSampling`] |
 //! | 4.4.3 | axial slices (Chen 1989), single or segmented axis | [`axial_sample`] |
 //! | 4.4.4 | map to sphere (certified) and merged topology (Kent et al. 1992) | [`SphereMap`], [`merge`] |
+//! | — | compatible remeshing through the sphere maps (A's mesh carried onto B) | [`resample`] |
 //!
 //! Terms used throughout: the *kernel* of a polyhedron is the set of points from which the whole
 //! boundary is visible; a *kernel point* is one of them. A *sphere point* is a non-zero `f64`
@@ -38,7 +39,7 @@ pub use axial::{AxialError, Axis, axial_sample, axial_triangles};
 pub use input::{InputError, check_closed_genus0};
 pub use kernel::{Kernel, KernelError, kernel_point};
 pub use matching::{Interpolation, KeyShapes, MatchingError};
-pub use merge::{MergeError, MergedMesh, Provenance, merge};
+pub use merge::{MergeError, MergedMesh, Provenance, merge, resample};
 pub use polar::polar_decomposition;
 pub use sos::{SphereSide, det3_sign, side_of_arc_sos};
 pub use sphere::{SphereMap, SphereMapError, SphereMapOptions, certify_embedding};

@@ -495,6 +495,38 @@ fn relax(tris: &[[u32; 3]], pos: &mut [DVec3], constraint: impl Fn(usize) -> Con
     }
 }
 
+/// Compatible remeshing through the sphere maps, in its simplest form: the common mesh is A
+/// itself, and every A vertex is carried to B through the maps (located exactly in B's map,
+/// then placed by gnomonic barycentrics on B's face). Returns one B position per A vertex, so
+/// `(A's triangles, A's positions)` and `(A's triangles, result)` are matching-topology keys.
+///
+/// Frame 0 is A bitwise; the last frame only *approximates* B (B's vertices and edges are
+/// not in the common mesh, and straight A edges cut B's faces), far more compactly than
+/// [`merge`].
+pub fn resample(
+    a: &Mesh,
+    map_a: &SphereMap,
+    b: &Mesh,
+    map_b: &SphereMap,
+) -> Result<Vec<DVec3>, MergeError> {
+    if map_a.points.len() != a.vertex_count() {
+        return Err(MergeError::MapMismatch { object: "A" });
+    }
+    if map_b.points.len() != b.vertex_count() || map_b.triangles.len() != b.face_count() {
+        return Err(MergeError::MapMismatch { object: "B" });
+    }
+    let sb = Side::new(&map_b.points, &map_b.triangles, SphereSide::B);
+    let mut f = 0usize;
+    let mut out = Vec::with_capacity(map_a.points.len());
+    for (i, &p) in map_a.points.iter().enumerate() {
+        f = sb
+            .locate(f, p)
+            .ok_or_else(|| MergeError::Internal { what: format!("vertex {i} not located") })?;
+        out.push(bary(sb.pts, sb.tris[f], p, &b.positions));
+    }
+    Ok(out)
+}
+
 /// Self-check of the output: every directed edge once, with its twin; χ = 2.
 fn check_closed_surface(tris: &[[u32; 3]], nv: usize) -> Result<(), MergeError> {
     // Key (min, max, direction): a closed oriented surface has each undirected edge exactly

@@ -106,3 +106,22 @@ fn merge_of_non_star_meshes_through_tutte_maps_is_valid() {
         assert!(da + db < m.triangles.len() / 100, "{x} × {y}: {da} + {db} degenerate");
     }
 }
+
+#[test]
+fn resample_carries_a_onto_b_surface() {
+    use shape::resample;
+    let a = load("icosphere_l3");
+    let b = load("cube");
+    let o = SphereMapOptions::DEFAULT;
+    let (sa, sb) = (SphereMap::new(&a, o).unwrap(), SphereMap::new(&b, o).unwrap());
+    let p = resample(&a, &sa, &b, &sb).unwrap();
+    assert_eq!(p.len(), a.vertex_count());
+    // Every carried vertex lies on the cube's surface (max-norm = half side about its centre).
+    let c = b.aabb().center();
+    let h = 0.5 * b.aabb().size().x;
+    for q in &p {
+        let d = *q - c;
+        let linf = d.x.abs().max(d.y.abs()).max(d.z.abs());
+        assert!((linf - h).abs() < 1e-12 * h, "{q:?}");
+    }
+}
