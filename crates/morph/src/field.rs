@@ -644,7 +644,7 @@ fn map_chunk(
             return;
         }
     }
-    map_chunk_generic::<false>(lines, cutoff, y, xs, mx, my, s);
+    map_chunk_generic::<false, false>(lines, cutoff, y, xs, mx, my, s);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -658,7 +658,7 @@ fn map_chunk_avx512(
     my: &mut [f32],
     s: &mut ChunkScratch,
 ) {
-    map_chunk_generic::<true>(lines, cutoff, y, xs, mx, my, s);
+    map_chunk_generic::<true, true>(lines, cutoff, y, xs, mx, my, s);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -672,7 +672,104 @@ fn map_chunk_avx2(
     my: &mut [f32],
     s: &mut ChunkScratch,
 ) {
-    map_chunk_generic::<true>(lines, cutoff, y, xs, mx, my, s);
+    map_chunk_generic::<true, false>(lines, cutoff, y, xs, mx, my, s);
+}
+
+/// Per-line constants of the `b = 2` kernel.
+#[cfg(target_arch = "x86_64")]
+struct B2Consts {
+    ux: f32,
+    urow: f32,
+    px: f32,
+    dx: f32,
+    dy: f32,
+    yr: f32,
+    a: f32,
+    lpb: f32,
+    cut2: f32,
+    e00: f32,
+    rowx: f32,
+    e10: f32,
+    rowy: f32,
+}
+
+/// The `b = 2` line loop with AVX-512 intrinsics, 16 pixels at a time; returns how many
+/// pixels it did (the rest is left to the portable loop). The square root and the division
+/// use the 14-bit hardware estimates refined by one Newton step (relative error ≈ 1e−7, as
+/// the f32 rounding of the portable loop), which frees the divider — the bottleneck of the
+/// IEEE path.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx2,fma")]
+#[allow(
+    clippy::incompatible_msrv,
+    reason = "AVX-512 intrinsics need Rust 1.89; the toolchain is 1.95 (workspace rust-version to be raised)"
+)]
+fn b2_avx512(k: &B2Consts, xs: &[f32], sw: &mut [f32], sx: &mut [f32], sy: &mut [f32]) -> usize {
+    use std::arch::x86_64::*;
+    let n = xs.len() / 16 * 16;
+    let (ux, urow, px, dx, dy) = (
+        _mm512_set1_ps(k.ux),
+        _mm512_set1_ps(k.urow),
+        _mm512_set1_ps(k.px),
+        _mm512_set1_ps(k.dx),
+        _mm512_set1_ps(k.dy),
+    );
+    let (yr, a, lpb, cut2) =
+        (_mm512_set1_ps(k.yr), _mm512_set1_ps(k.a), _mm512_set1_ps(k.lpb), _mm512_set1_ps(k.cut2));
+    let (e00, rowx, e10, rowy) = (
+        _mm512_set1_ps(k.e00),
+        _mm512_set1_ps(k.rowx),
+        _mm512_set1_ps(k.e10),
+        _mm512_set1_ps(k.rowy),
+    );
+    let (zero, one, half, three_half, two) = (
+        _mm512_setzero_ps(),
+        _mm512_set1_ps(1.0),
+        _mm512_set1_ps(0.5),
+        _mm512_set1_ps(1.5),
+        _mm512_set1_ps(2.0),
+    );
+    let (tiny_d2, tiny_t) = (_mm512_set1_ps(1e-30), _mm512_set1_ps(1e-6));
+    for i in (0..n).step_by(16) {
+        // SAFETY: i + 16 ≤ n ≤ the length of every slice.
+        unsafe {
+            let x = _mm512_loadu_ps(xs.as_ptr().add(i));
+            let u = _mm512_fmadd_ps(x, ux, urow);
+            let uc = _mm512_min_ps(_mm512_max_ps(u, zero), one);
+            let ox = _mm512_fnmadd_ps(uc, dx, _mm512_sub_ps(x, px));
+            let oy = _mm512_fnmadd_ps(uc, dy, yr);
+            let d2 = _mm512_fmadd_ps(ox, ox, _mm512_mul_ps(oy, oy));
+            let d2c = _mm512_max_ps(d2, tiny_d2);
+            // d = d2 · rsqrt(d2), one Newton step: r ← r (3/2 − ½ d2 r²).
+            let r = _mm512_rsqrt14_ps(d2c);
+            let r = _mm512_mul_ps(
+                r,
+                _mm512_fnmadd_ps(_mm512_mul_ps(half, d2c), _mm512_mul_ps(r, r), three_half),
+            );
+            let d = _mm512_mul_ps(d2c, r);
+            let t = _mm512_max_ps(_mm512_add_ps(a, d), tiny_t);
+            let t2 = _mm512_mul_ps(t, t);
+            // 1/t², one Newton step: q ← q (2 − t² q).
+            let q = _mm512_rcp14_ps(t2);
+            let q = _mm512_mul_ps(q, _mm512_fnmadd_ps(t2, q, two));
+            let w = _mm512_mul_ps(lpb, q);
+            let keep = _mm512_cmp_ps_mask::<_CMP_LE_OQ>(d2, cut2);
+            let w = _mm512_maskz_mov_ps(keep, w);
+            let pw = sw.as_mut_ptr().add(i);
+            _mm512_storeu_ps(pw, _mm512_add_ps(_mm512_loadu_ps(pw), w));
+            let pxs = sx.as_mut_ptr().add(i);
+            _mm512_storeu_ps(
+                pxs,
+                _mm512_fmadd_ps(w, _mm512_fmadd_ps(x, e00, rowx), _mm512_loadu_ps(pxs)),
+            );
+            let pys = sy.as_mut_ptr().add(i);
+            _mm512_storeu_ps(
+                pys,
+                _mm512_fmadd_ps(w, _mm512_fmadd_ps(x, e10, rowy), _mm512_loadu_ps(pys)),
+            );
+        }
+    }
+    n
 }
 
 #[inline(always)]
@@ -681,7 +778,7 @@ fn fma<const F: bool>(a: f32, b: f32, c: f32) -> f32 {
 }
 
 #[inline(always)]
-fn map_chunk_generic<const F: bool>(
+fn map_chunk_generic<const F: bool, const AVX512: bool>(
     lines: &[KLine],
     cutoff: Option<f32>,
     y: f32,
@@ -713,13 +810,9 @@ fn map_chunk_generic<const F: bool>(
         let (e00, e10) = (l.e00, l.e10);
         // t = a + dist for every pixel, then the fall-off.
         macro_rules! dist_loop {
-            ($wexpr:expr) => {
-                for ((((&x, w), ax), ay), _t) in xs
-                    .iter()
-                    .zip(sw.iter_mut())
-                    .zip(sx.iter_mut())
-                    .zip(sy.iter_mut())
-                    .zip(tb.iter_mut())
+            ($xs:expr, $sw:expr, $sx:expr, $sy:expr, $wexpr:expr) => {
+                for (((&x, w), ax), ay) in
+                    $xs.iter().zip($sw.iter_mut()).zip($sx.iter_mut()).zip($sy.iter_mut())
                 {
                     let u = fma::<F>(x, ux, urow);
                     let uc = if u > 0.0 { if u < 1.0 { u } else { 1.0 } } else { 0.0 };
@@ -737,9 +830,17 @@ fn map_chunk_generic<const F: bool>(
             };
         }
         match l.falloff {
-            Falloff::Two => dist_loop!(|t: f32| lpb / (t * t)),
-            Falloff::One => dist_loop!(|t: f32| lpb / t),
-            Falloff::Zero => dist_loop!(|_t: f32| lpb),
+            #[cfg(target_arch = "x86_64")]
+            Falloff::Two if AVX512 => {
+                let k = B2Consts { ux, urow, px, dx, dy, yr, a, lpb, cut2, e00, rowx, e10, rowy };
+                // SAFETY: AVX512 is only true in `map_chunk_avx512`, called after the CPU
+                // features were detected.
+                let done = unsafe { b2_avx512(&k, xs, sw, sx, sy) };
+                dist_loop!(xs[done..], sw[done..], sx[done..], sy[done..], |t: f32| lpb / (t * t))
+            }
+            Falloff::Two => dist_loop!(xs, sw, sx, sy, |t: f32| lpb / (t * t)),
+            Falloff::One => dist_loop!(xs, sw, sx, sy, |t: f32| lpb / t),
+            Falloff::Zero => dist_loop!(xs, sw, sx, sy, |_t: f32| lpb),
             Falloff::General(b) => {
                 // Distances first (vectorised), then the power (scalar libm).
                 for (&x, t) in xs.iter().zip(tb.iter_mut()) {
