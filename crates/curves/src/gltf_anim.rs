@@ -17,6 +17,10 @@
 //! last value (the spec's clamping: no extrapolation), and a time equal to a key time gives
 //! that key's value as stored.
 //!
+//! [`GltfSampler::to_channels`] turns translation, scale and weight samplers into exact
+//! key-frame [`Channel`]s (time in frames), [`GltfSampler::to_quat_channel`] STEP and LINEAR
+//! rotations into [`QuatChannel`]s.
+//!
 //! Times are in **seconds** here, as glTF stores them (multiply frames by `1/fps` before
 //! asking). Values are read as the file stores them (`f32`, or normalised integers for
 //! rotations and weights, decoded per the spec) and evaluated in `f64`; rotations are
