@@ -495,6 +495,57 @@ fn relax(tris: &[[u32; 3]], pos: &mut [DVec3], constraint: impl Fn(usize) -> Con
     }
 }
 
+/// Largest angle (radians) between an A and a B sphere point that are snapped together.
+const SNAP_ANGLE: f64 = 1e-7;
+
+/// Step 0 of [`merge`]: a B vertex whose sphere point lies within [`SNAP_ANGLE`] of an A
+/// vertex's is moved onto it (bitwise), if every B face around it stays positively oriented
+/// (exact check; each A vertex takes at most one B vertex). Nearly coincident vertices —
+/// the poles of two fans, say — would otherwise produce thousands of crossings within a tiny
+/// disc and as many slivers; coincident ones become one shared vertex.
+fn snap_near_coincident(sa: &Side<'_>, pts_b: &[DVec3], tris_b: &[[u32; 3]]) -> Vec<DVec3> {
+    let mut out = pts_b.to_vec();
+    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); pts_b.len()];
+    for (f, t) in tris_b.iter().enumerate() {
+        for &v in t {
+            faces_of[v as usize].push(f as u32);
+        }
+    }
+    let mut taken = vec![false; sa.pts.len()];
+    let mut f = 0usize;
+    for j in 0..pts_b.len() {
+        let p = out[j];
+        let Some(g) = sa.locate(f, p) else { continue };
+        f = g;
+        let pu = p.normalize();
+        let best = sa.tris[g]
+            .iter()
+            .map(|&i| {
+                let q = sa.pts[i as usize].normalize();
+                (pu.cross(q).length().atan2(pu.dot(q)), i)
+            })
+            .min_by(|x, y| x.0.total_cmp(&y.0));
+        let Some((angle, i)) = best else { continue };
+        if angle > SNAP_ANGLE || angle == 0.0 || taken[i as usize] {
+            if angle == 0.0 {
+                taken[i as usize] = true;
+            }
+            continue;
+        }
+        let cand = sa.pts[i as usize];
+        let ok = faces_of[j].iter().all(|&fb| {
+            let t =
+                tris_b[fb as usize].map(|k| if k as usize == j { cand } else { out[k as usize] });
+            crate::sos::det3_sign(t[0], t[1], t[2]) > 0
+        });
+        if ok {
+            out[j] = cand;
+            taken[i as usize] = true;
+        }
+    }
+    out
+}
+
 /// Compatible remeshing through the sphere maps, in its simplest form: the common mesh is A
 /// itself, and every A vertex is carried to B through the maps (located exactly in B's map,
 /// then placed by gnomonic barycentrics on B's face). Returns one B position per A vertex, so
@@ -575,7 +626,8 @@ pub fn merge(
         return Err(MergeError::MapMismatch { object: "B" });
     }
     let sa = Side::new(&map_a.points, &map_a.triangles, SphereSide::A);
-    let sb = Side::new(&map_b.points, &map_b.triangles, SphereSide::B);
+    let pts_b = snap_near_coincident(&sa, &map_b.points, &map_b.triangles);
+    let sb = Side::new(&pts_b, &map_b.triangles, SphereSide::B);
     let (na, nb) = (sa.pts.len(), sb.pts.len());
     // 1. Point location (walk from the previous vertex's face).
     let locate_all = |pts: &[DVec3], on: &Side<'_>| -> Result<Vec<u32>, MergeError> {

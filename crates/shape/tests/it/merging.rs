@@ -125,3 +125,24 @@ fn resample_carries_a_onto_b_surface() {
         assert!((linf - h).abs() < 1e-12 * h, "{q:?}");
     }
 }
+
+#[test]
+fn nearly_coincident_vertices_are_snapped_into_shared_vertices() {
+    // B is A with every vertex moved by ~1e-10 of the radius: without snapping, each vertex
+    // pair would produce a cloud of crossings within 1e-10 and as many slivers.
+    let a = load("icosphere_l3");
+    let b = Mesh::from_triangles(
+        a.positions
+            .iter()
+            .enumerate()
+            .map(|(i, p)| *p * (1.0 + 1e-10 * ((i % 7) as f64 - 3.0)))
+            .collect(),
+        &a.triangles(),
+    )
+    .unwrap();
+    let m = merged(&a, &b, true);
+    let both =
+        m.provenance.iter().filter(|p| matches!(p, Provenance::Both(i, j) if i == j)).count();
+    assert_eq!(both, a.vertex_count());
+    assert_eq!(check_ends(&m, &a, &b), (0, 0));
+}
