@@ -24,7 +24,8 @@
 //!   `φ = clamp(atan(gain · κ_up), ±max_roll)`, where `κ_up = (T × dT/ds)·up` is the signed
 //!   curvature of the turn about the up axis (positive for a left turn seen from above). The
 //!   frame leans into the turn: U tilts toward the centre of curvature. With
-//!   `gain = v²/g` this is the bank angle of a coordinated turn at speed `v`.
+//!   `gain = v²/g` this is the bank angle of a coordinated turn at speed `v`;
+//!   [`Orientation::CoordinatedTurn`] takes `v` from the distance–time curve at each time.
 //! - [`Orientation::ParallelTransport`]: the rotation-minimizing frame, by the double
 //!   reflection method (Wang, Jüttler, Zheng, Liu 2008) on a table of
 //!   [`PARALLEL_TRANSPORT_STEPS_PER_SEGMENT`] steps per segment, starting from the `Tangent`
@@ -103,6 +104,17 @@ pub enum Orientation {
         /// Largest roll (radians, ≥ 0).
         max_roll: f64,
     },
+    /// [`Banked`](Self::Banked) with the gain of a coordinated turn at the follower's speed:
+    /// `φ = atan(v²·κ_up/g)`, `v = ds/dt` from the distance–time curve.
+    CoordinatedTurn {
+        /// World up direction.
+        up: DVec3,
+        /// Gravitational acceleration `g` in length units per frame² (9.81 m/s² at 24 fps is
+        /// 9.81/576 m per frame²), > 0.
+        gravity: f64,
+        /// Largest roll (radians, ≥ 0).
+        max_roll: f64,
+    },
     /// Rotation-minimizing (parallel-transport) frame starting from the tangent frame with
     /// this world `up`.
     ParallelTransport {
@@ -118,7 +130,8 @@ pub enum PathFollowError {
     ArcLength(ArcLengthError),
     /// The up vector is zero or not finite.
     BadUp,
-    /// `gain` or `max_roll` of [`Orientation::Banked`] is NaN, infinite, or `max_roll` < 0.
+    /// `gain`, `gravity` or `max_roll` of [`Orientation::Banked`] or
+    /// [`Orientation::CoordinatedTurn`] is NaN or infinite, `max_roll` < 0 or `gravity` ≤ 0.
     BadBanking,
 }
 
@@ -127,9 +140,10 @@ impl fmt::Display for PathFollowError {
         match self {
             Self::ArcLength(e) => write!(f, "path: {e}"),
             Self::BadUp => write!(f, "up vector must be finite and non-zero"),
-            Self::BadBanking => {
-                write!(f, "banking gain must be finite and max_roll finite and ≥ 0")
-            }
+            Self::BadBanking => write!(
+                f,
+                "banking gain must be finite, gravity finite and > 0, max_roll finite and ≥ 0"
+            ),
         }
     }
 }
@@ -269,6 +283,17 @@ impl<C: TimeCurve> PathFollower<C> {
                     return Err(PathFollowError::BadBanking);
                 }
             }
+            Orientation::CoordinatedTurn { up, gravity, max_roll } => {
+                if !up_ok(up) {
+                    return Err(PathFollowError::BadUp);
+                }
+                if !(gravity > 0.0 && gravity.is_finite())
+                    || !max_roll.is_finite()
+                    || max_roll < 0.0
+                {
+                    return Err(PathFollowError::BadBanking);
+                }
+            }
             _ => {}
         }
         let table = ArcLengthTable::new(path, accuracy)?;
@@ -328,11 +353,16 @@ impl<C: TimeCurve> PathFollower<C> {
 
     /// The frame at time `t`.
     pub fn eval(&self, t: f64) -> PathFrame {
-        self.frame_at_distance(self.distance_at(t))
+        self.frame(self.distance_at(t), self.speed_at(t))
     }
 
-    /// The frame at distance `s` along the path.
+    /// The frame at distance `s` along the path. Without a time there is no speed, so an
+    /// [`Orientation::CoordinatedTurn`] frame is level here (use [`eval`](Self::eval)).
     pub fn frame_at_distance(&self, s: f64) -> PathFrame {
+        self.frame(s, 0.0)
+    }
+
+    fn frame(&self, s: f64, speed: f64) -> PathFrame {
         let path = self.table.path();
         let u = self.table.param_at(s);
         let position = path.eval(u);
@@ -354,7 +384,14 @@ impl<C: TimeCurve> PathFollower<C> {
                     curvature,
                 ),
             },
-            Orientation::Banked { up, gain, max_roll } => {
+            Orientation::Banked { up, .. } | Orientation::CoordinatedTurn { up, .. } => {
+                let (gain, max_roll) = match self.orientation {
+                    Orientation::Banked { gain, max_roll, .. } => (gain, max_roll),
+                    Orientation::CoordinatedTurn { gravity, max_roll, .. } => {
+                        (speed * speed / gravity, max_roll)
+                    }
+                    _ => (0.0, 0.0),
+                };
                 let up = up.normalize();
                 let base = perpendicular_up(tangent, up);
                 // κ_up = (T × dT/ds)·up = ((P′ × P″)·up)/|P′|³
@@ -362,8 +399,8 @@ impl<C: TimeCurve> PathFollower<C> {
                 let sp = d1.length();
                 let k_up = if sp > 0.0 { d1.cross(d2).dot(up) / (sp * sp * sp) } else { 0.0 };
                 let roll = (gain * k_up).atan().clamp(-max_roll, max_roll);
-                // Rotating about T by −roll tilts U toward −R = T × ... (the left for a left
-                // turn), i.e. toward the centre of curvature.
+                // Rotating about T by −roll turns U toward −R, the inside of a left turn
+                // (κ_up > 0), i.e. toward the centre of curvature.
                 let q = DQuat::from_axis_angle(tangent, -roll);
                 PathFrame::from_axes(position, tangent, (q * base).normalize(), curvature)
             }
@@ -542,6 +579,35 @@ mod tests {
         .unwrap();
         let fr = g.eval(3.0);
         assert_close!(fr.up.dot(DVec3::Y).acos(), FRAC_PI_4, 1e-12);
+    }
+
+    #[test]
+    fn coordinated_turn_uses_the_speed() {
+        // v = 0.5 per frame on a left circle of radius 4, g = 0.1: tan φ = v²/(g r) = 0.625.
+        let path = circle(4.0, 96);
+        let f = PathFollower::new(
+            &path,
+            DEFAULT_ACCURACY,
+            |t: f64| 0.5 * t,
+            DistanceUnit::Length,
+            Orientation::CoordinatedTurn { up: DVec3::Y, gravity: 0.1, max_roll: 1.5 },
+        )
+        .unwrap();
+        for k in 1..20 {
+            let fr = f.eval(f64::from(k) * 2.0);
+            assert_orthonormal(&fr);
+            assert_close!(fr.up.dot(DVec3::Y).acos(), 0.625f64.atan(), 2e-3);
+        }
+        // No speed, no bank.
+        assert_close!(f.frame_at_distance(3.0).up.dot(DVec3::Y), 1.0, 1e-12);
+        let bad = PathFollower::new(
+            &path,
+            1e-9,
+            |t: f64| t,
+            DistanceUnit::Length,
+            Orientation::CoordinatedTurn { up: DVec3::Y, gravity: 0.0, max_roll: 1.0 },
+        );
+        assert!(matches!(bad, Err(PathFollowError::BadBanking)));
     }
 
     #[test]
