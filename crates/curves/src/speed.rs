@@ -287,10 +287,8 @@ impl<C: TimeCurve> PathFollower<C> {
                 if !up_ok(up) {
                     return Err(PathFollowError::BadUp);
                 }
-                if !(gravity > 0.0 && gravity.is_finite())
-                    || !max_roll.is_finite()
-                    || max_roll < 0.0
-                {
+                let gravity_ok = gravity > 0.0 && gravity.is_finite();
+                if !gravity_ok || !max_roll.is_finite() || max_roll < 0.0 {
                     return Err(PathFollowError::BadBanking);
                 }
             }
