@@ -1,4 +1,4 @@
-//! `inbetween shape A B --method matching|star|axial|sphere --frames N -o DIR`: 3D shape
+//! `inbetween shape A B --method matching|star|axial|sphere|remesh --frames N -o DIR`: 3D shape
 //! interpolation (§4.4) written as an OBJ sequence with one topology.
 
 use std::path::{Path, PathBuf};
@@ -8,7 +8,7 @@ use clap::{Args, ValueEnum};
 use geom::{DVec3, Mesh};
 use shape::{
     ArapInterpolator, Axis, Interpolation, KeyShapes, SphereMap, SphereMapOptions, StarOptions,
-    StarSampling, axial_sample, axial_triangles, merge,
+    StarSampling, axial_sample, axial_triangles, merge, resample,
 };
 
 use crate::{Ctx, Failure};
@@ -24,6 +24,9 @@ pub(crate) enum Method {
     Axial,
     /// Certified sphere maps and the exact merged topology (§4.4.4); exact ends.
     Sphere,
+    /// Compatible remeshing through the sphere maps: A's mesh carried onto B (compact; the
+    /// last frame approximates B).
+    Remesh,
 }
 
 /// How in-betweens are made from the two corresponding shapes.
@@ -135,6 +138,16 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
             let sb = slice(&b, &cmd.b)?;
             ctx.info(format!("axial: {} slices × {} rays", cmd.slices, cmd.rays));
             (axial_triangles(cmd.slices, cmd.rays), sa, sb)
+        }
+        Method::Remesh => {
+            let map = |m: &Mesh, p: &Path| {
+                SphereMap::new(m, SphereMapOptions::DEFAULT)
+                    .map_err(|e| Failure::input(format!("{}: {e}", name(p))))
+            };
+            let sa = map(&a, &cmd.a)?;
+            let sb = map(&b, &cmd.b)?;
+            let pb = resample(&a, &sa, &b, &sb).map_err(|e| Failure::internal(e.to_string()))?;
+            (a.triangles(), a.positions.clone(), pb)
         }
         Method::Sphere => {
             let map = |m: &Mesh, p: &Path| {
