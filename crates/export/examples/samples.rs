@@ -158,5 +158,62 @@ fn main() {
         .collect();
     save_gif(&dir.join("anim.gif"), &images, 24.0).expect("gif");
     save_apng(&dir.join("anim.png"), &images, 24.0).expect("apng");
+    let (scene, frames) = scene_frames();
+    export::scene_document(&scene, &frames)
+        .expect("scene")
+        .save_glb(&dir.join("scene.glb"))
+        .expect("glb");
     println!("wrote samples to {}", dir.display());
+}
+
+/// A parent "rig" translating, a child "box" turning and deforming, an orbiting camera.
+fn scene_frames() -> (scene::Scene, Vec<scene::Frame>) {
+    use geom::DMat4;
+    use std::sync::Arc;
+    let mut b = scene::SceneBuilder::new();
+    let rig = b.add_object("rig", scene::Span::default()).expect("new name");
+    let bx = b.add_object("box", scene::Span::default()).expect("new name");
+    if let Some(o) = b.object_mut(bx) {
+        o.parent = Some(rig);
+    }
+    let scene = b.build().expect("valid scene");
+    let frames = (1..=12)
+        .map(|f| {
+            let f = f as f64;
+            let rig_m = DMat4::from_translation(DVec3::new(0.2 * f, 0.0, 0.0));
+            let box_local = DMat4::from_rotation_y(0.3 * f);
+            let mut mesh = Mesh::unit_cube();
+            for p in &mut mesh.positions {
+                p.y *= 1.0 + 0.05 * f;
+            }
+            let eye = DVec3::new(5.0 * (0.1 * f).sin(), 1.5, 5.0 * (0.1 * f).cos());
+            scene::Frame {
+                frame: f,
+                time: f / 24.0,
+                fps: 24.0,
+                image_size: (640, 480),
+                background: [0.0, 0.0, 0.0, 1.0],
+                values: vec![],
+                objects: vec![
+                    scene::ObjectPose { local: rig_m, world: rig_m, geometry: None },
+                    scene::ObjectPose {
+                        local: box_local,
+                        world: rig_m * box_local,
+                        geometry: Some(Arc::new(mesh)),
+                    },
+                ],
+                camera: Some(scene::CameraView {
+                    object: scene::ObjectId::from_index(0),
+                    eye,
+                    target: Some(DVec3::ZERO),
+                    view: DMat4::look_at_rh(eye, DVec3::ZERO, DVec3::Y),
+                    fov_y: 0.7,
+                    near: 0.1,
+                    far: 100.0,
+                }),
+                outputs: vec![],
+            }
+        })
+        .collect();
+    (scene, frames)
 }

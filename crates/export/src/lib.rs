@@ -5,6 +5,8 @@
 //!   exact, lossless CUBICSPLINE from Bézier handles at ⅓, otherwise resampled within a
 //!   stated error: [`Sampler`]), perspective cameras. Time 0 is the scene's first frame (see
 //!   the [`gltf`](crate::GltfDocument) docs).
+//! - [`scene_document`]: a glTF document of evaluated scene frames (hierarchy, sampled TRS,
+//!   deforming meshes as morph targets, the active camera).
 //! - [`save_obj`] / [`save_obj_sequence`]: OBJ meshes and per-frame OBJ sequences.
 //! - [`PointCache`]: USD text (`.usda`) point caches with time-sampled points.
 //! - [`encode_gif`] (global palette, changed-rectangle frames) and [`encode_apng`].
@@ -21,6 +23,7 @@ mod gltf;
 mod num;
 mod obj;
 mod pattern;
+mod scene_gltf;
 mod usda;
 mod video;
 
@@ -33,6 +36,7 @@ pub use gltf::{
 pub use num::{fmt_f32, fmt_f64};
 pub use obj::{save_obj, save_obj_sequence, write_obj};
 pub use pattern::frame_path;
+pub use scene_gltf::scene_document;
 pub use usda::{PointCache, save_point_cache, validate_point_cache, write_point_cache};
 pub use video::{
     FFMPEG_HINT, VideoFormat, encode_video, encode_video_with, find_ffmpeg, find_in_path,
@@ -146,6 +150,11 @@ pub enum ExportError {
     },
     /// No `ffmpeg` on `PATH` (see [`FFMPEG_HINT`]).
     FfmpegNotFound,
+    /// A scene object's mesh changes topology between frames (glTF morph targets need one).
+    TopologyChanges {
+        /// The object's name.
+        object: String,
+    },
     /// ffmpeg ran and failed.
     FfmpegFailed {
         /// Its exit code.
@@ -206,6 +215,11 @@ impl fmt::Display for ExportError {
                 write!(f, "camera {name:?} has an unusable field of view or range")
             }
             Encode { format, message } => write!(f, "{format} encoding failed: {message}"),
+            TopologyChanges { object } => write!(
+                f,
+                "object {object:?}: its mesh changes topology between frames, which glTF \
+                 morph targets cannot express (export an OBJ sequence instead)"
+            ),
             FfmpegNotFound => write!(f, "ffmpeg was not found on PATH: {FFMPEG_HINT}"),
             FfmpegFailed { status, message } => match status {
                 Some(code) => write!(f, "ffmpeg failed (exit code {code}): {message}"),

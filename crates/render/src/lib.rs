@@ -10,7 +10,10 @@
 //!   (lattice cages and control points: [`DrawList::lattice`]), `s × s` supersampling
 //!   antialiasing, and 2D overlays ([`Shape2`]: strokes and fills through tiny-skia, bitmap
 //!   text).
-//! - [`contact_sheet`]: a grid of frames with labels in a built-in 5 × 7 bitmap font.
+//! - [`contact_sheet`]: a grid of frames with labels in a built-in 5 × 7 bitmap font;
+//!   [`turntable`]: a turntable sequence.
+//! - [`render_frame`]: previews of evaluated scene frames ([`scene::Frame`]) with the scene's
+//!   camera, image size and background.
 //!
 //! # Determinism
 //! Work is split into bands of rows that are each computed from the same inputs in the same
@@ -51,6 +54,7 @@
 
 mod camera;
 mod font;
+mod frame;
 mod overlay;
 mod pipeline;
 mod scene;
@@ -58,6 +62,7 @@ mod sheet;
 
 pub use camera::Camera;
 pub use font::{CELL_H, CELL_W, draw_text, text_width};
+pub use frame::{FrameStyle, PALETTE, frame_camera, frame_draw_list, render_frame};
 pub use overlay::{Cap, Join, Path2, PathCmd, Shape2, draw_shapes};
 pub use pipeline::{BAND_ROWS, Renderer, render};
 pub use scene::{

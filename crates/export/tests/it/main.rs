@@ -383,3 +383,95 @@ fn video_encodes_when_ffmpeg_is_present() {
         assert_eq!(std::fs::read(&out).unwrap(), bytes, "{name}");
     }
 }
+
+/// A two-object scene (a parent "rig" and a child "box" whose mesh deforms) with a camera,
+/// sampled at frames 1 to 4 by hand-made frames.
+fn scene_and_frames() -> (scene::Scene, Vec<scene::Frame>) {
+    use geom::DMat4;
+    use std::sync::Arc;
+    let mut b = scene::SceneBuilder::new();
+    let rig = b.add_object("rig", scene::Span::default()).unwrap();
+    let bx = b.add_object("box", scene::Span::default()).unwrap();
+    b.object_mut(bx).unwrap().parent = Some(rig);
+    let scene = b.build().unwrap();
+    let frames = (1..=4)
+        .map(|f| {
+            let f = f as f64;
+            let rig_m = DMat4::from_translation(DVec3::new(0.5 * f, 0.0, 0.0));
+            let box_local = DMat4::from_rotation_y(0.2 * f);
+            let mut mesh = Mesh::unit_cube();
+            for p in &mut mesh.positions {
+                p.y *= 1.0 + 0.1 * f;
+            }
+            let eye = DVec3::new(0.0, 1.0, 5.0 + f);
+            scene::Frame {
+                frame: f,
+                time: f / 24.0,
+                fps: 24.0,
+                image_size: (64, 48),
+                background: [0.0, 0.0, 0.0, 1.0],
+                values: vec![],
+                objects: vec![
+                    scene::ObjectPose { local: rig_m, world: rig_m, geometry: None },
+                    scene::ObjectPose {
+                        local: box_local,
+                        world: rig_m * box_local,
+                        geometry: Some(Arc::new(mesh)),
+                    },
+                ],
+                camera: Some(scene::CameraView {
+                    object: scene::ObjectId::from_index(0),
+                    eye,
+                    target: Some(DVec3::ZERO),
+                    view: DMat4::look_at_rh(eye, DVec3::ZERO, DVec3::Y),
+                    fov_y: 0.7,
+                    near: 0.1,
+                    far: 100.0,
+                }),
+                outputs: vec![],
+            }
+        })
+        .collect();
+    (scene, frames)
+}
+
+#[test]
+fn scene_frames_become_a_gltf_with_hierarchy_morphs_and_camera() {
+    let (scene, frames) = scene_and_frames();
+    let doc = export::scene_document(&scene, &frames).unwrap();
+    assert_eq!(doc.nodes.len(), 3); // rig, box, camera
+    assert_eq!(doc.nodes[0].children, vec![1]);
+    assert_eq!(doc.roots, vec![0, 2]);
+    // The deforming box: a morph target per later frame, one-hot weights.
+    assert_eq!(doc.meshes[0].targets.len(), 3);
+    let weights = doc.tracks.iter().find(|t| t.target == TrackTarget::Weights).unwrap();
+    assert_eq!(weights.sampler.eval(3.0, 3, false), vec![0.0, 1.0, 0.0]);
+    // The rig translates linearly: its track reduces to the two end keys, exact at frames.
+    let tr =
+        doc.tracks.iter().find(|t| t.node == 0 && t.target == TrackTarget::Translation).unwrap();
+    assert_eq!(tr.sampler.frames, vec![1.0, 4.0]);
+    assert_close!(tr.sampler.eval(3.0, 3, false), vec![1.5, 0.0, 0.0], 1e-12);
+    // The camera node sits at the eye.
+    let cam =
+        doc.tracks.iter().find(|t| t.node == 2 && t.target == TrackTarget::Translation).unwrap();
+    assert_close!(cam.sampler.eval(2.0, 3, false), vec![0.0, 1.0, 7.0], 1e-12);
+    let bytes = doc.to_glb().unwrap();
+    let g = gltf::Gltf::from_slice(&bytes).unwrap();
+    assert_eq!(g.nodes().count(), 3);
+    assert_eq!(g.cameras().count(), 1);
+    // Time 0 is the scene's first frame (1): frame 4 is 3/24 s.
+    let anim = g.animations().next().unwrap();
+    let blob = g.blob.clone().unwrap();
+    let max_t = anim
+        .channels()
+        .flat_map(|c| c.reader(|_| Some(&blob)).read_inputs().unwrap().collect::<Vec<f32>>())
+        .fold(0.0f32, f32::max);
+    assert_close!(max_t, 3.0f32 / 24.0, 1e-7);
+    // A topology change is refused with the object's name.
+    let mut bad = frames.clone();
+    bad[2].objects[1].geometry = Some(std::sync::Arc::new(Mesh::icosphere(1.0, 0)));
+    assert_eq!(
+        export::scene_document(&scene, &bad).unwrap_err(),
+        ExportError::TopologyChanges { object: "box".into() }
+    );
+}
