@@ -531,24 +531,46 @@ impl BlendShapes {
         self.evaluate(&w)
     }
 
-    /// Each target's full shape at weight 1 (absolute positions), for export as glTF morph
-    /// targets (glTF morph targets are linear: in-betweens and masks are baked at weight 1).
-    pub fn target_shapes(&self) -> Vec<(String, Vec<DVec3>)> {
-        self.targets
-            .iter()
-            .map(|t| {
-                // A combination target alone has weight 0 through its drivers; export its own
-                // delta at weight 1 instead.
-                let mut rig = BlendShapes {
-                    base: self.base.clone(),
-                    targets: vec![t.clone()],
-                    order: vec![0],
-                };
-                rig.targets[0].driver = Driver::Weight;
-                let shape = rig.evaluate(&[1.0]).unwrap_or_else(|_| self.base.clone());
-                (t.name.clone(), shape)
-            })
-            .collect()
+    /// The linear terms of the rig, for formats whose morph targets are linear (glTF): one
+    /// term per shape of every target (a plain target has one; a target with in-betweens has
+    /// one per in-between), with the target's mask baked in, as absolute positions. Names are
+    /// the target's name for its shape at weight 1 and `name@w` for the others.
+    ///
+    /// With [`term_weights`](Self::term_weights), `base + Σ cⱼ·(termⱼ − base)` equals
+    /// [`evaluate`](Self::evaluate) up to rounding, for any weights.
+    pub fn morph_terms(&self) -> Vec<(String, Vec<DVec3>)> {
+        let mut out = Vec::new();
+        for t in &self.targets {
+            for (w, d) in &t.shapes {
+                let mut p = self.base.clone();
+                for (&i, &dv) in d.indices().iter().zip(d.deltas()) {
+                    let m = t.mask.as_ref().map_or(1.0, |m| m[i as usize]);
+                    p[i as usize] += m * dv;
+                }
+                let name = if *w == 1.0 { t.name.clone() } else { format!("{}@{w}", t.name) };
+                out.push((name, p));
+            }
+        }
+        out
+    }
+
+    /// The weight of each [`morph_terms`](Self::morph_terms) term for `weights` (one per
+    /// target, in the order added).
+    pub fn term_weights(&self, weights: &[f64]) -> Result<Vec<f64>, BlendError> {
+        let eff = self.effective_weights(weights)?;
+        let mut out = Vec::new();
+        let mut coeffs = Vec::new();
+        for (ti, t) in self.targets.iter().enumerate() {
+            let first = out.len();
+            out.resize(first + t.shapes.len(), 0.0);
+            if eff[ti] != 0.0 {
+                t.coefficients(eff[ti], &mut coeffs);
+                for &(s, c) in &coeffs {
+                    out[first + s] = c;
+                }
+            }
+        }
+        Ok(out)
     }
 
     /// Targets by name, for lookups.
@@ -811,6 +833,35 @@ mod tests {
         let bad = Target::new("z", d)
             .with_inbetweens(vec![(0.0, SparseDelta::default())], Inbetween::Linear);
         assert!(rig.add_target(bad).unwrap_err().to_string().contains("weight 0"));
+    }
+
+    #[test]
+    fn morph_terms_reproduce_the_rig_linearly() {
+        let base = grid(60);
+        let (mut rig, _) = rig_with(&base, &["a", "b"]);
+        let mid = shape(&base, |i, p| p + DVec3::new(0.0, 0.2 * i as f64, 1.0));
+        let full = shape(&base, |_, p| p + DVec3::X);
+        let t = Target::new("ib", SparseDelta::from_shapes(&base, &full, 0.0).unwrap())
+            .with_inbetweens(vec![(0.5, SparseDelta::from_shapes(&base, &mid, 0.0).unwrap())], Inbetween::CatmullRom)
+            .with_mask((0..60).map(|i| (i % 3) as f64 / 2.0).collect());
+        rig.add_target(t).unwrap();
+        let fix = shape(&base, |_, p| p + DVec3::Z);
+        rig.add_target(Target::new("fix", SparseDelta::from_shapes(&base, &fix, 0.0).unwrap())
+            .with_combination(Combination::Min, vec!["a".into(), "ib".into()])).unwrap();
+        let terms = rig.morph_terms();
+        let names: Vec<&str> = terms.iter().map(|t| t.0.as_str()).collect();
+        assert_eq!(names, ["a", "b", "ib@0.5", "ib", "fix"]);
+        for w in [[0.3, -1.0, 0.25, 0.0], [1.0, 0.5, 0.8, 7.0], [0.0, 0.0, 1.4, 0.0]] {
+            let c = rig.term_weights(&w).unwrap();
+            let direct = rig.evaluate(&w).unwrap();
+            for i in 0..base.len() {
+                let mut p = base[i];
+                for (j, (_, pos)) in terms.iter().enumerate() {
+                    p += c[j] * (pos[i] - base[i]);
+                }
+                assert_close!(p.to_array(), direct[i].to_array(), 1e-12);
+            }
+        }
     }
 
     proptest! {

@@ -33,12 +33,11 @@ pub fn write_atomic(
     })();
     result.map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
-        let shown = if e.kind() == std::io::ErrorKind::NotFound {
+        if e.kind() == std::io::ErrorKind::NotFound {
             Error::new(path, "cannot create the file: its directory does not exist")
         } else {
             Error::from_io(path, &e)
-        };
-        shown
+        }
     })
 }
 

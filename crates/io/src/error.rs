@@ -31,12 +31,20 @@ impl Error {
 
     /// A problem at a line of a text file.
     pub fn at_line(path: &Path, line: usize, message: impl Into<String>) -> Error {
-        Error { path: path.to_path_buf(), location: Some(Location::Line(line)), message: message.into() }
+        Error {
+            path: path.to_path_buf(),
+            location: Some(Location::Line(line)),
+            message: message.into(),
+        }
     }
 
     /// A problem at a byte offset of a binary file.
     pub fn at_byte(path: &Path, byte: u64, message: impl Into<String>) -> Error {
-        Error { path: path.to_path_buf(), location: Some(Location::Byte(byte)), message: message.into() }
+        Error {
+            path: path.to_path_buf(),
+            location: Some(Location::Byte(byte)),
+            message: message.into(),
+        }
     }
 
     /// An operating-system error while opening, reading or writing `path`.

@@ -17,24 +17,34 @@ pub fn read(path: &Path, limits: &Limits) -> Result<Raster, Error> {
 
 /// Decodes PNG or JPEG bytes; `path` only names the source in errors.
 pub fn decode(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Raster, Error> {
-    let format = ::image::guess_format(bytes).map_err(|_| Error::new(path, "not a PNG or JPEG image"))?;
+    let format =
+        ::image::guess_format(bytes).map_err(|_| Error::new(path, "not a PNG or JPEG image"))?;
     if !matches!(format, ImageFormat::Png | ImageFormat::Jpeg) {
-        return Err(Error::new(path, format!("{format:?} images are not supported; use PNG or JPEG")));
+        return Err(Error::new(
+            path,
+            format!("{format:?} images are not supported; use PNG or JPEG"),
+        ));
     }
     let mut reader = ImageReader::with_format(Cursor::new(bytes), format);
     let mut lim = ::image::Limits::default();
     lim.max_alloc = Some(limits.max_pixels.saturating_mul(16));
     reader.limits(lim.clone());
-    let (w, h) = reader.into_dimensions().map_err(|e| Error::new(path, format!("cannot read the image header: {e}")))?;
+    let (w, h) = reader
+        .into_dimensions()
+        .map_err(|e| Error::new(path, format!("cannot read the image header: {e}")))?;
     if w == 0 || h == 0 {
         return Err(Error::new(path, format!("the image is {w}×{h}: it has no pixels")));
     }
     if w as u64 * h as u64 > limits.max_pixels {
-        return Err(Error::new(path, format!("the image is {w}×{h}, more pixels than the limit of {}", limits.max_pixels)));
+        return Err(Error::new(
+            path,
+            format!("the image is {w}×{h}, more pixels than the limit of {}", limits.max_pixels),
+        ));
     }
     let mut reader = ImageReader::with_format(Cursor::new(bytes), format);
     reader.limits(lim);
-    let img = reader.decode().map_err(|e| Error::new(path, format!("cannot decode the image: {e}")))?;
+    let img =
+        reader.decode().map_err(|e| Error::new(path, format!("cannot decode the image: {e}")))?;
     let raster = if img.color().bytes_per_pixel() / img.color().channel_count() > 1 {
         let data = img.to_rgba32f().pixels().map(|p| p.0).collect();
         Raster::from_pixels(w, h, data)
@@ -76,11 +86,21 @@ pub fn write(path: &Path, raster: &Raster) -> Result<(), Error> {
             let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
             let mut out = Vec::new();
             ::image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 92)
-                .write_image(&rgb, raster.width(), raster.height(), ::image::ExtendedColorType::Rgb8)
+                .write_image(
+                    &rgb,
+                    raster.width(),
+                    raster.height(),
+                    ::image::ExtendedColorType::Rgb8,
+                )
                 .map_err(|e| Error::new(path, e.to_string()))?;
             out
         }
-        _ => return Err(Error::new(path, format!("unknown image extension '.{ext}'; use .png, .jpg or .jpeg"))),
+        _ => {
+            return Err(Error::new(
+                path,
+                format!("unknown image extension '.{ext}'; use .png, .jpg or .jpeg"),
+            ));
+        }
     };
     write_atomic_bytes(path, &bytes)
 }
@@ -104,7 +124,11 @@ mod tests {
         assert!(e(b"garbage").contains("not a PNG or JPEG"));
         let r = Raster::new(64, 64, [0.5; 4]).unwrap();
         let png = encode_png(&r).unwrap();
-        assert!(e(&png[..png.len() / 2]).starts_with("x.png: cannot"), "{}", e(&png[..png.len() / 2]));
+        assert!(
+            e(&png[..png.len() / 2]).starts_with("x.png: cannot"),
+            "{}",
+            e(&png[..png.len() / 2])
+        );
         let lim = Limits::DEFAULT.with_max_pixels(100);
         let big = decode(Path::new("x.png"), &png, &lim).unwrap_err().to_string();
         assert!(big.contains("limit"), "{big}");

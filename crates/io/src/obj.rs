@@ -16,9 +16,40 @@ use crate::{Error, Limits, push_f64, write_atomic};
 
 /// Statements that are valid OBJ but carry nothing a polygon mesh keeps.
 const IGNORED: &[&str] = &[
-    "vt", "vn", "vp", "g", "o", "s", "usemtl", "mtllib", "l", "p", "mg", "cstype", "deg", "bmat",
-    "step", "curv", "curv2", "surf", "parm", "trim", "hole", "scrv", "sp", "end", "con", "bevel",
-    "c_interp", "d_interp", "lod", "shadow_obj", "trace_obj", "ctech", "stech", "maplib",
+    "vt",
+    "vn",
+    "vp",
+    "g",
+    "o",
+    "s",
+    "usemtl",
+    "mtllib",
+    "l",
+    "p",
+    "mg",
+    "cstype",
+    "deg",
+    "bmat",
+    "step",
+    "curv",
+    "curv2",
+    "surf",
+    "parm",
+    "trim",
+    "hole",
+    "scrv",
+    "sp",
+    "end",
+    "con",
+    "bevel",
+    "c_interp",
+    "d_interp",
+    "lod",
+    "shadow_obj",
+    "trace_obj",
+    "ctech",
+    "stech",
+    "maplib",
     "usemap",
 ];
 
@@ -44,7 +75,10 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
             Error::at_line(
                 path,
                 line_no,
-                format!("not text: invalid UTF-8 at column {} (is this an OBJ file?)", e.valid_up_to() + 1),
+                format!(
+                    "not text: invalid UTF-8 at column {} (is this an OBJ file?)",
+                    e.valid_up_to() + 1
+                ),
             )
         })?;
         let line = line.split('#').next().unwrap_or("").trim();
@@ -59,7 +93,11 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
                 let mut n = 0;
                 for tok in it {
                     if n == 4 {
-                        return Err(Error::at_line(path, line_no, "a vertex has at most 4 coordinates (x y z w)"));
+                        return Err(Error::at_line(
+                            path,
+                            line_no,
+                            "a vertex has at most 4 coordinates (x y z w)",
+                        ));
                     }
                     c[n] = parse_f64(tok).ok_or_else(|| {
                         Error::at_line(path, line_no, format!("'{tok}' is not a number"))
@@ -68,17 +106,29 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
                 }
                 // Vertex colours (v x y z r g b) are a common extension: accept six values too.
                 if n < 3 {
-                    return Err(Error::at_line(path, line_no, format!("a vertex needs 3 coordinates, found {n}")));
+                    return Err(Error::at_line(
+                        path,
+                        line_no,
+                        format!("a vertex needs 3 coordinates, found {n}"),
+                    ));
                 }
                 let mut p = DVec3::new(c[0], c[1], c[2]);
                 if n == 4 && c[3] != 0.0 && c[3] != 1.0 {
                     p /= c[3];
                 }
                 if !p.is_finite() {
-                    return Err(Error::at_line(path, line_no, "vertex coordinate is NaN or infinite"));
+                    return Err(Error::at_line(
+                        path,
+                        line_no,
+                        "vertex coordinate is NaN or infinite",
+                    ));
                 }
                 if positions.len() as u64 >= limits.max_vertices {
-                    return Err(Error::at_line(path, line_no, format!("more than {} vertices (the limit)", limits.max_vertices)));
+                    return Err(Error::at_line(
+                        path,
+                        line_no,
+                        format!("more than {} vertices (the limit)", limits.max_vertices),
+                    ));
                 }
                 positions.push(p);
             }
@@ -87,38 +137,72 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
                 for tok in it {
                     let vtok = tok.split('/').next().unwrap_or("");
                     let i: i64 = vtok.parse().map_err(|_| {
-                        Error::at_line(path, line_no, format!("'{tok}' is not a face corner (expected v, v/vt, v/vt/vn or v//vn)"))
+                        Error::at_line(
+                            path,
+                            line_no,
+                            format!(
+                                "'{tok}' is not a face corner (expected v, v/vt, v/vt/vn or v//vn)"
+                            ),
+                        )
                     })?;
                     let n = positions.len() as i64;
-                    let idx = if i > 0 { i - 1 } else if i < 0 { n + i } else { -1 };
+                    let idx = if i > 0 {
+                        i - 1
+                    } else if i < 0 {
+                        n + i
+                    } else {
+                        -1
+                    };
                     if i == 0 {
-                        return Err(Error::at_line(path, line_no, "vertex index 0 is not valid (OBJ counts from 1)"));
+                        return Err(Error::at_line(
+                            path,
+                            line_no,
+                            "vertex index 0 is not valid (OBJ counts from 1)",
+                        ));
                     }
                     if idx < 0 || idx >= n {
                         return Err(Error::at_line(
                             path,
                             line_no,
-                            format!("face refers to vertex {i}, but only {n} vertices are defined before this line"),
+                            format!(
+                                "face refers to vertex {i}, but only {n} vertices are defined before this line"
+                            ),
                         ));
                     }
                     indices.push(idx as u32);
                     if (indices.len() - before) as u64 > limits.max_face_corners {
-                        return Err(Error::at_line(path, line_no, "face has more corners than the limit"));
+                        return Err(Error::at_line(
+                            path,
+                            line_no,
+                            "face has more corners than the limit",
+                        ));
                     }
                 }
                 let corners = indices.len() - before;
                 if corners < 3 {
-                    return Err(Error::at_line(path, line_no, format!("a face needs at least 3 corners, found {corners}")));
+                    return Err(Error::at_line(
+                        path,
+                        line_no,
+                        format!("a face needs at least 3 corners, found {corners}"),
+                    ));
                 }
                 if offsets.len() as u64 > limits.max_faces {
-                    return Err(Error::at_line(path, line_no, format!("more than {} faces (the limit)", limits.max_faces)));
+                    return Err(Error::at_line(
+                        path,
+                        line_no,
+                        format!("more than {} faces (the limit)", limits.max_faces),
+                    ));
                 }
                 offsets.push(indices.len() as u32);
             }
             k if IGNORED.contains(&k) => {}
             k => {
                 let shown: String = k.chars().take(24).collect();
-                return Err(Error::at_line(path, line_no, format!("unknown OBJ statement '{shown}'")));
+                return Err(Error::at_line(
+                    path,
+                    line_no,
+                    format!("unknown OBJ statement '{shown}'"),
+                ));
             }
         }
     }
@@ -180,7 +264,7 @@ mod tests {
     fn obj_reads_corner_forms_and_negative_indices() {
         let m = p("# tri\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1 1\nvt 0 0\nvn 0 0 1\n\
                    g a\nf 1/1/1 2//1 3\nf -4 -2 -1\nusemtl x\n")
-            .unwrap();
+        .unwrap();
         assert_eq!(m.vertex_count(), 4);
         assert_eq!(m.face(0), &[0, 1, 2]);
         assert_eq!(m.face(1), &[0, 2, 3]);
@@ -204,7 +288,8 @@ mod tests {
 
     #[test]
     fn obj_limits_refuse_large_files() {
-        let e = parse(Path::new("t.obj"), b"v 0 0 0\nv 0 0 0\n", &Limits::DEFAULT.with_max_elements(1));
+        let e =
+            parse(Path::new("t.obj"), b"v 0 0 0\nv 0 0 0\n", &Limits::DEFAULT.with_max_elements(1));
         assert!(e.unwrap_err().to_string().contains("limit"));
     }
 

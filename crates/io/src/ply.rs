@@ -90,7 +90,11 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
     let mut elements: Vec<Element> = Vec::new();
     loop {
         if pos >= bytes.len() {
-            return Err(Error::at_line(path, line_no.max(1), "the header has no 'end_header' line (truncated or not PLY)"));
+            return Err(Error::at_line(
+                path,
+                line_no.max(1),
+                "the header has no 'end_header' line (truncated or not PLY)",
+            ));
         }
         let end = bytes[pos..].iter().position(|&c| c == b'\n').map_or(bytes.len(), |i| pos + i);
         line_no += 1;
@@ -105,7 +109,11 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
             .trim();
         if line_no == 1 {
             if line != "ply" {
-                return Err(Error::at_line(path, 1, "not a PLY file: the first line must be 'ply'"));
+                return Err(Error::at_line(
+                    path,
+                    1,
+                    "not a PLY file: the first line must be 'ply'",
+                ));
             }
             continue;
         }
@@ -117,20 +125,38 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
                     (Some("ascii"), Some("1.0")) => Encoding::Ascii,
                     (Some("binary_little_endian"), Some("1.0")) => Encoding::BinaryLe,
                     (Some("binary_big_endian"), Some("1.0")) => Encoding::BinaryBe,
-                    _ => return Err(Error::at_line(path, line_no, format!("unknown format '{line}'"))),
+                    _ => {
+                        return Err(Error::at_line(
+                            path,
+                            line_no,
+                            format!("unknown format '{line}'"),
+                        ));
+                    }
                 });
             }
             Some("element") => {
-                let name = it.next().ok_or_else(|| Error::at_line(path, line_no, "element without a name"))?;
-                let count: u64 = it
+                let name = it
                     .next()
-                    .and_then(|c| c.parse().ok())
-                    .ok_or_else(|| Error::at_line(path, line_no, "element count is not a non-negative integer"))?;
+                    .ok_or_else(|| Error::at_line(path, line_no, "element without a name"))?;
+                let count: u64 = it.next().and_then(|c| c.parse().ok()).ok_or_else(|| {
+                    Error::at_line(path, line_no, "element count is not a non-negative integer")
+                })?;
                 let limit = if name == "face" { limits.max_faces } else { limits.max_vertices };
                 if count > limit {
-                    return Err(Error::at_line(path, line_no, format!("element '{name}' has {count} items, more than the limit of {limit}")));
+                    return Err(Error::at_line(
+                        path,
+                        line_no,
+                        format!(
+                            "element '{name}' has {count} items, more than the limit of {limit}"
+                        ),
+                    ));
                 }
-                elements.push(Element { name: name.to_string(), count, props: Vec::new(), line: line_no });
+                elements.push(Element {
+                    name: name.to_string(),
+                    count,
+                    props: Vec::new(),
+                    line: line_no,
+                });
             }
             Some("property") => {
                 let el = elements
@@ -144,25 +170,42 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
                     }
                     let ct = Scalar::parse(toks[1]).ok_or_else(bad)?;
                     if !ct.is_integer() {
-                        return Err(Error::at_line(path, line_no, "a list count must have an integer type"));
+                        return Err(Error::at_line(
+                            path,
+                            line_no,
+                            "a list count must have an integer type",
+                        ));
                     }
-                    Property { name: toks[3].to_string(), list: Some(ct), ty: Scalar::parse(toks[2]).ok_or_else(bad)? }
+                    Property {
+                        name: toks[3].to_string(),
+                        list: Some(ct),
+                        ty: Scalar::parse(toks[2]).ok_or_else(bad)?,
+                    }
                 } else {
                     if toks.len() != 2 {
                         return Err(bad());
                     }
-                    Property { name: toks[1].to_string(), list: None, ty: Scalar::parse(toks[0]).ok_or_else(bad)? }
+                    Property {
+                        name: toks[1].to_string(),
+                        list: None,
+                        ty: Scalar::parse(toks[0]).ok_or_else(bad)?,
+                    }
                 };
                 el.props.push(prop);
             }
             Some("end_header") => break,
             Some(k) => {
                 let shown: String = k.chars().take(24).collect();
-                return Err(Error::at_line(path, line_no, format!("unknown header keyword '{shown}'")));
+                return Err(Error::at_line(
+                    path,
+                    line_no,
+                    format!("unknown header keyword '{shown}'"),
+                ));
             }
         }
     }
-    let encoding = encoding.ok_or_else(|| Error::at_line(path, line_no, "the header has no 'format' line"))?;
+    let encoding =
+        encoding.ok_or_else(|| Error::at_line(path, line_no, "the header has no 'format' line"))?;
     let vertex = elements.iter().position(|e| e.name == "vertex");
     let Some(vertex) = vertex else {
         return Err(Error::new(path, "no 'vertex' element in the header"));
@@ -170,9 +213,15 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
     let coord_idx: Vec<usize> = ["x", "y", "z"]
         .iter()
         .map(|n| {
-            elements[vertex].props.iter().position(|p| p.name == *n && p.list.is_none()).ok_or_else(|| {
-                Error::at_line(path, elements[vertex].line, format!("the vertex element has no scalar property '{n}'"))
-            })
+            elements[vertex].props.iter().position(|p| p.name == *n && p.list.is_none()).ok_or_else(
+                || {
+                    Error::at_line(
+                        path,
+                        elements[vertex].line,
+                        format!("the vertex element has no scalar property '{n}'"),
+                    )
+                },
+            )
         })
         .collect::<Result<_, _>>()?;
     let face_prop = elements.iter().position(|e| e.name == "face").map(|fi| {
@@ -182,11 +231,19 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
         (fi, pi)
     });
     if let Some((fi, None)) = face_prop {
-        return Err(Error::at_line(path, elements[fi].line, "the face element has no 'vertex_indices' list"));
+        return Err(Error::at_line(
+            path,
+            elements[fi].line,
+            "the face element has no 'vertex_indices' list",
+        ));
     }
     if let Some((fi, Some(pi))) = face_prop {
         if !elements[fi].props[pi].ty.is_integer() {
-            return Err(Error::at_line(path, elements[fi].line, "vertex_indices must have an integer type"));
+            return Err(Error::at_line(
+                path,
+                elements[fi].line,
+                "vertex_indices must have an integer type",
+            ));
         }
     }
     // Binary bodies must at least hold the fixed-size part; check before allocating.
@@ -195,14 +252,21 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
             .iter()
             .map(|e| {
                 e.count as u128
-                    * e.props.iter().map(|p| p.list.map_or(p.ty.size(), |c| c.size()) as u128).sum::<u128>()
+                    * e.props
+                        .iter()
+                        .map(|p| p.list.map_or(p.ty.size(), |c| c.size()) as u128)
+                        .sum::<u128>()
             })
             .sum();
         if min > (bytes.len() - pos) as u128 {
-            return Err(Error::at_byte(path, bytes.len() as u64, format!(
-                "the body needs at least {min} bytes for the counts in the header, the file has {} (truncated?)",
-                bytes.len() - pos
-            )));
+            return Err(Error::at_byte(
+                path,
+                bytes.len() as u64,
+                format!(
+                    "the body needs at least {min} bytes for the counts in the header, the file has {} (truncated?)",
+                    bytes.len() - pos
+                ),
+            ));
         }
     }
     let nv = elements[vertex].count as usize;
@@ -227,11 +291,14 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
                     Some(ct) => {
                         let n = reader.scalar(ct)?;
                         if !(0.0..=limits.max_face_corners as f64).contains(&n) {
-                            return Err(reader.err(format!("list length {n} is negative or above the limit")));
+                            return Err(reader
+                                .err(format!("list length {n} is negative or above the limit")));
                         }
                         let keep = matches!(face_prop, Some((fi, Some(p))) if fi == ei && p == pi);
                         if keep && n < 3.0 {
-                            return Err(reader.err(format!("face {item} has {n} corners; a face needs at least 3")));
+                            return Err(reader.err(format!(
+                                "face {item} has {n} corners; a face needs at least 3"
+                            )));
                         }
                         for _ in 0..n as usize {
                             let v = reader.scalar(prop.ty)?;
@@ -253,7 +320,9 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
             if ei == vertex {
                 let p = DVec3::from_array(xyz);
                 if !p.is_finite() {
-                    return Err(reader.err(format!("vertex {item} has a NaN or infinite coordinate")));
+                    return Err(
+                        reader.err(format!("vertex {item} has a NaN or infinite coordinate"))
+                    );
                 }
                 positions.push(p);
             }
@@ -290,7 +359,10 @@ impl<'a> Body<'a> {
                 self.line += 1;
                 return Err(self.err("unexpected end of file (truncated?)".into()));
             }
-            let end = self.bytes[self.pos..].iter().position(|&c| c == b'\n').map_or(self.bytes.len(), |i| self.pos + i);
+            let end = self.bytes[self.pos..]
+                .iter()
+                .position(|&c| c == b'\n')
+                .map_or(self.bytes.len(), |i| self.pos + i);
             self.line += 1;
             let raw = &self.bytes[self.pos..end];
             self.pos = end + 1;
@@ -305,7 +377,11 @@ impl<'a> Body<'a> {
 
     fn end_item(&mut self) -> Result<(), Error> {
         if self.encoding == Encoding::Ascii && self.tok != self.tokens.len() {
-            return Err(self.err(format!("{} values on the line, {} expected", self.tokens.len(), self.tok)));
+            return Err(self.err(format!(
+                "{} values on the line, {} expected",
+                self.tokens.len(),
+                self.tok
+            )));
         }
         Ok(())
     }
@@ -456,10 +532,16 @@ mod tests {
     fn ply_errors_name_line_or_byte() {
         let e = |s: &[u8]| parse(Path::new("x.ply"), s, &Limits::DEFAULT).unwrap_err().to_string();
         assert!(e(b"plx\n").contains("x.ply:1: not a PLY file"));
-        assert!(e(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n").contains("end_header"));
+        assert!(
+            e(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n")
+                .contains("end_header")
+        );
         let hdr = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
         let bad_index = format!("{hdr}0 0 0\n1 0 0\n0 1 0\n3 0 1 9\n");
-        assert_eq!(e(bad_index.as_bytes()), "x.ply:13: face 0 refers to vertex 9, but there are 3 vertices");
+        assert_eq!(
+            e(bad_index.as_bytes()),
+            "x.ply:13: face 0 refers to vertex 9, but there are 3 vertices"
+        );
         let truncated = format!("{hdr}0 0 0\n1 0 0\n");
         assert!(e(truncated.as_bytes()).contains("unexpected end of file"));
         let huge = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n";

@@ -32,11 +32,15 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
         parse_ascii(path, bytes, limits)
     } else if bytes.len() >= 84 {
         let n = u32::from_le_bytes(bytes[80..84].try_into().expect("4 bytes")) as u64;
-        Err(Error::at_byte(path, 80, format!(
-            "binary STL header says {n} triangles ({} bytes), but the file has {} bytes (truncated or not STL)",
-            84 + 50 * n,
-            bytes.len()
-        )))
+        Err(Error::at_byte(
+            path,
+            80,
+            format!(
+                "binary STL header says {n} triangles ({} bytes), but the file has {} bytes (truncated or not STL)",
+                84 + 50 * n,
+                bytes.len()
+            ),
+        ))
     } else {
         Err(Error::new(path, "not an STL file: too short for binary STL and no 'solid' keyword"))
     }
@@ -61,19 +65,31 @@ impl Welder {
 fn parse_binary(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> {
     let n = u32::from_le_bytes(bytes[80..84].try_into().expect("4 bytes")) as usize;
     if n as u64 > limits.max_faces {
-        return Err(Error::at_byte(path, 80, format!("{n} triangles, more than the limit of {}", limits.max_faces)));
+        return Err(Error::at_byte(
+            path,
+            80,
+            format!("{n} triangles, more than the limit of {}", limits.max_faces),
+        ));
     }
-    let mut w = Welder { map: HashMap::with_capacity(n / 2 + 3), positions: Vec::with_capacity(n / 2 + 3) };
+    let mut w =
+        Welder { map: HashMap::with_capacity(n / 2 + 3), positions: Vec::with_capacity(n / 2 + 3) };
     let mut tris = Vec::with_capacity(n);
     for t in 0..n {
         let base = 84 + 50 * t;
         let mut tri = [0u32; 3];
         for (k, c) in tri.iter_mut().enumerate() {
             let o = base + 12 + 12 * k;
-            let f = |i: usize| f32::from_le_bytes(bytes[o + 4 * i..o + 4 * i + 4].try_into().expect("4 bytes")) as f64;
+            let f = |i: usize| {
+                f32::from_le_bytes(bytes[o + 4 * i..o + 4 * i + 4].try_into().expect("4 bytes"))
+                    as f64
+            };
             let p = DVec3::new(f(0), f(1), f(2));
             if !p.is_finite() {
-                return Err(Error::at_byte(path, o as u64, format!("triangle {t} has a NaN or infinite coordinate")));
+                return Err(Error::at_byte(
+                    path,
+                    o as u64,
+                    format!("triangle {t} has a NaN or infinite coordinate"),
+                ));
             }
             *c = w.index(p);
         }
@@ -142,7 +158,11 @@ fn parse_ascii(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error
         }
     }
     if in_loop || !ended {
-        return Err(Error::at_line(path, last_line, "unexpected end of file: missing 'endloop' or 'endsolid' (truncated?)"));
+        return Err(Error::at_line(
+            path,
+            last_line,
+            "unexpected end of file: missing 'endloop' or 'endsolid' (truncated?)",
+        ));
     }
     if tris.is_empty() {
         return Err(Error::new(path, "the file holds no triangles"));
@@ -232,6 +252,9 @@ mod tests {
         let mut ascii = Vec::new();
         write_to(&mut ascii, &Mesh::unit_cube(), false).unwrap();
         assert!(e(&ascii[..ascii.len() / 2]).starts_with("x.stl:"));
-        assert!(e(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 q\n").contains("x.stl:4: 'q' is not a number"));
+        assert!(
+            e(b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 q\n")
+                .contains("x.stl:4: 'q' is not a number")
+        );
     }
 }

@@ -1,5 +1,6 @@
 //! End-to-end tests of the `inbetween` binary: exit codes, messages, outputs.
 
+mod blend;
 mod mesh;
 
 use std::path::{Path, PathBuf};
