@@ -12,7 +12,7 @@
 //!   text).
 //! - [`contact_sheet`]: a grid of frames with labels in a built-in 5 × 7 bitmap font;
 //!   [`turntable`]: a turntable sequence.
-//! - [`render_frame`]: previews of evaluated scene frames ([`scene::Frame`]) with the scene's
+//! - [`render_frame`]: previews of evaluated scene frames ([`scene::Frame`](::scene::Frame)) with the scene's
 //!   camera, image size and background.
 //!
 //! # Determinism
