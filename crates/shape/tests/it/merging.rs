@@ -146,3 +146,16 @@ fn nearly_coincident_vertices_are_snapped_into_shared_vertices() {
     assert_eq!(both, a.vertex_count());
     assert_eq!(check_ends(&m, &a, &b), (0, 0));
 }
+
+#[test]
+fn merge_is_bitwise_identical_for_any_thread_count() {
+    let (a, b) = (load("hand_small"), load("u_tube_small"));
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| merged(&a, &b, false))
+    };
+    let (m1, m2) = (run(1), run(2));
+    assert_eq!(m1.triangles, m2.triangles);
+    assert_eq!(m1.positions_a, m2.positions_a);
+    assert_eq!(m1.positions_b, m2.positions_b);
+}
