@@ -2,8 +2,26 @@
 //!
 //! - [`FieldWarp`]: the Beier–Neely feature-line warp (Eq. 4.10), with per-line weights, a
 //!   cut-off distance, bilinear or bicubic sampling, supersampling and the pixel-corner
-//!   footprint filter.
-//! - [`FeatureMorph`]: line interpolation, two warps and a cross-dissolve.
+//!   footprint filter; f32 structure-of-arrays kernel (AVX-512 / AVX2 / portable), parallel
+//!   over rows, bit-identical for any thread count. The chapter's code errors are listed in
+//!   the `field` module doc, each with a regression test.
+//! - [`FeatureMorph`]: line interpolation (endpoints or centre/angle/length), two warps and a
+//!   cross-dissolve; `t = 0` is A and `t = 1` is B bit for bit.
+//! - [`GridWarp`], [`GridMorph`]: the Smythe/Wolberg two-pass mesh warp on Catmull-Rom
+//!   (or monotone) curvilinear grids with fractional-coverage resampling; [`GridKeys`] for
+//!   grids keyed over frames.
+//! - [`Curve`], [`Dissolve`], [`DissolveMap`]: separate warp and dissolve curves, per-pixel
+//!   and per-feature dissolve delays, sRGB or linear-light, premultiplied alpha.
+//! - [`LineKeys`], [`Keys`]: animated sequences (Catmull-Rom through keys in time).
+//! - Beyond the chapter: [`MlsWarp`] (moving least squares, affine/similarity/rigid, point
+//!   and line handles), [`TriangleMorph`] (Delaunay piecewise-affine with a crack-free
+//!   rasterization rule), [`fold_mask`] / [`fold_overlay`] (Jacobian-sign fold warnings).
+//! - [`project`]: the JSON project format (a superset of the reference scripts' JSON);
+//!   [`import`]: xmorph `.mesh` and pixmorph line files; [`fit_to`]: stretch, crop or
+//!   letterbox images of other sizes.
+//!
+//! References: `shared/anchors/morph/beier_neely_ref.py` and `mesh_warp_ref.py`; the
+//! integration tests compare with their outputs (`tests/data/ref_*.png`).
 //!
 //! # Coordinates
 //! Image coordinates as everywhere in inbetween: x right, **y down**, pixel `(x, y)` covers

@@ -41,7 +41,7 @@ pub(crate) struct MorphArgs {
     /// One frame at this time in [0, 1]; `-o` is then the image file.
     #[arg(long, value_name = "T")]
     t: Option<f64>,
-    /// Output folder (with --frames; frame_0001.png …) or image file (with --t).
+    /// Output folder (with --frames; `frame_0001.png` …) or image file (with --t).
     #[arg(short, long, value_name = "OUT")]
     output: PathBuf,
     /// Image format of the frames.
