@@ -12,7 +12,8 @@
 //!   grids keyed over frames.
 //! - [`Curve`], [`Dissolve`], [`DissolveMap`]: separate warp and dissolve curves, per-pixel
 //!   and per-feature dissolve delays, sRGB or linear-light, premultiplied alpha.
-//! - [`LineKeys`], [`Keys`]: animated sequences (Catmull-Rom through keys in time).
+//! - [`LineKeys`], [`Keys`]: animated sequences (Catmull-Rom through keys in time);
+//!   [`chain_frame`]: chains A → B → C.
 //! - Beyond the chapter: [`MlsWarp`] (moving least squares, affine/similarity/rigid, point
 //!   and line handles), [`TriangleMorph`] (Delaunay piecewise-affine with a crack-free
 //!   rasterization rule), [`fold_mask`] / [`fold_overlay`] (Jacobian-sign fold warnings).
@@ -32,6 +33,7 @@
 #![allow(clippy::needless_range_loop, reason = "per-channel loops index several arrays at once")]
 
 mod canvas;
+mod chain;
 mod dissolve;
 mod field;
 mod fold;
@@ -46,6 +48,7 @@ mod sequence;
 mod tri;
 
 pub use canvas::{Fit, FitError, fit_to};
+pub use chain::{ChainError, MorphStep, chain_frame};
 pub use dissolve::{BlendSpace, Curve, CurveError, Dissolve, DissolveError, DissolveMap};
 pub use morph::{FeatureMorph, MorphError, MorphFrame};
 
