@@ -5,6 +5,7 @@
 
 mod cmd;
 mod failure;
+mod frames;
 mod output;
 
 use std::process::ExitCode;
@@ -16,11 +17,17 @@ pub(crate) use output::Ctx;
 
 const EXAMPLES: &str = "\
 Examples:
-  inbetween curve eval walk.json --sample 0:48:0.5   evaluate a key-frame curve (JSON out)
-  inbetween mesh info bunny.obj              counts, bounds, closed/manifold/genus, volume
-  inbetween mesh info bunny.obj --json       the same as JSON
-  inbetween mesh convert bunny.obj bunny.ply convert between OBJ, PLY, STL (and read glTF)
+  inbetween mesh info bunny.obj                      counts, bounds, closed/manifold/genus, volume
+  inbetween mesh convert bunny.obj bunny.ply         OBJ / PLY / STL (and glTF/GLB in)
+  inbetween curve eval curve.json --sample 1:48:1    key-frame curves (Blender-compatible JSON)
+  inbetween eval scene.inb --frames 1-100            channel values of a scene script
+  inbetween check scene.inb                          validate a scene script
+  inbetween deform bunny.obj --spec twist.json -o twisted.obj
+  inbetween shape a.obj b.obj --method sphere --frames 30 -o out/
+  inbetween morph a.png b.png --lines lines.json --frames 30 -o out/
+  inbetween blend head.obj --target smile=smile.obj --weights w.json -o out/
 
+Run `inbetween COMMAND --help` for each command's options and more examples.
 Exit codes: 0 ok, 2 bad input, 1 internal error, 130 interrupted.";
 
 /// Interpolation-based computer animation: key frames, scene scripts, deformers, 3D shape
@@ -48,11 +55,19 @@ enum Command {
     Curve(cmd::curve::CurveCommand),
     /// Deform a mesh by a JSON spec of stages (lattice FFD, SimpleDeform, pull, Barr, ...).
     Deform(cmd::deform::DeformArgs),
+    /// Blend shapes: a base mesh and weighted targets, with in-betweens and correctives.
+    Blend(cmd::blend::BlendArgs),
     /// Inspect and convert mesh files.
     #[command(subcommand)]
     Mesh(cmd::mesh::MeshCommand),
     /// Morph two images: Beier–Neely feature lines or a two-pass mesh warp, with dissolves.
     Morph(cmd::morph::MorphArgs),
+    /// Evaluate a .inb scene: channel values per frame as JSON or CSV.
+    Eval(cmd::eval::EvalArgs),
+    /// Interpolate between two 3D shapes (§4.4): matching, star, axial, sphere, remesh.
+    Shape(cmd::shape::ShapeCommand),
+    /// Validate a .inb scene (errors with file, line, column and a caret; exit 2).
+    Check(cmd::eval::CheckArgs),
 }
 
 fn run(cli: Cli) -> Result<(), Failure> {
@@ -69,8 +84,12 @@ fn run(cli: Cli) -> Result<(), Failure> {
     match cli.command {
         Command::Curve(c) => cmd::curve::run(c, &ctx),
         Command::Deform(a) => cmd::deform::run(a, &ctx),
+        Command::Blend(a) => cmd::blend::run(a, &ctx),
         Command::Mesh(c) => cmd::mesh::run(c, &ctx),
         Command::Morph(a) => cmd::morph::run(a, &ctx),
+        Command::Eval(a) => cmd::eval::eval(a, &ctx),
+        Command::Shape(c) => cmd::shape::run(c, &ctx),
+        Command::Check(a) => cmd::eval::check(a, &ctx),
     }
 }
 
