@@ -910,3 +910,67 @@ fn find_cycles(programs: &[Program], channels: &[Channel], indeg: &[u32]) -> Vec
     }
     errors
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::expr::{BinOp, Expr, Stmt};
+
+    fn binding(b: &mut SceneBuilder, out: ChannelId, read: ChannelId, line: u32) {
+        let span = Span::new(0, line * 10, line * 10 + 5);
+        let mut p = Program::new(
+            &b.channel_ref(out).map_or(String::new(), |c| c.name.clone()),
+            ProgramKind::Expression,
+            span,
+        );
+        p.outputs = vec![(out, span)];
+        p.reads = vec![Read { channel: read, span, target: Some(out) }];
+        p.body = vec![Stmt::Chan(
+            out,
+            Expr::Bin(BinOp::Add, Box::new(Expr::Chan(read)), Box::new(Expr::Const(1.0))),
+        )];
+        b.add_program(p);
+    }
+
+    #[test]
+    fn build_reports_the_whole_cycle_in_reading_order() {
+        let mut b = SceneBuilder::new();
+        let objs: Vec<ObjectId> =
+            ["a", "b", "c"].iter().map(|n| b.add_object(n, Span::default()).unwrap()).collect();
+        let tx: Vec<ChannelId> =
+            objs.iter().map(|&o| b.channel(o, "translateX").unwrap()).collect();
+        binding(&mut b, tx[0], tx[1], 1);
+        binding(&mut b, tx[1], tx[2], 2);
+        binding(&mut b, tx[2], tx[0], 3);
+        let errs = b.build().unwrap_err();
+        let BuildError::Cycle { steps } = &errs[0] else { panic!("{errs:?}") };
+        let names: Vec<(&str, &str)> =
+            steps.iter().map(|s| (s.reader.as_str(), s.channel.as_str())).collect();
+        assert_eq!(names, [("a.tx", "b.tx"), ("b.tx", "c.tx"), ("c.tx", "a.tx")]);
+    }
+
+    #[test]
+    fn build_schedules_by_dependency_not_declaration() {
+        let mut b = SceneBuilder::new();
+        let objs: Vec<ObjectId> =
+            ["a", "b", "c"].iter().map(|n| b.add_object(n, Span::default()).unwrap()).collect();
+        let tx: Vec<ChannelId> = objs.iter().map(|&o| b.channel(o, "tx").unwrap()).collect();
+        binding(&mut b, tx[2], tx[1], 1); // c = b + 1
+        binding(&mut b, tx[1], tx[0], 2); // b = a + 1
+        let scene = b.build().unwrap();
+        assert_eq!(scene.schedule(), &[1, 0]);
+        let mut ev = crate::Evaluator::new(scene);
+        let v = ev.values(1.0).unwrap();
+        assert_eq!((v[tx[1].index()], v[tx[2].index()]), (1.0, 2.0));
+    }
+
+    #[test]
+    fn two_writers_are_refused() {
+        let mut b = SceneBuilder::new();
+        let o = b.add_object("a", Span::default()).unwrap();
+        let (x, y) = (b.channel(o, "tx").unwrap(), b.channel(o, "ty").unwrap());
+        binding(&mut b, x, y, 1);
+        binding(&mut b, x, y, 2);
+        assert!(matches!(b.build().unwrap_err()[0], BuildError::TwoWriters { .. }));
+    }
+}

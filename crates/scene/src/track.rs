@@ -280,7 +280,7 @@ impl TrackBuilder {
                 .then(kx.1.cmp(&ky.1))
                 .then(kx.2.total_cmp(&ky.2))
                 .then(kx.3.cmp(&ky.3))
-                .then((x.1.file, x.1.start).cmp(&(y.1.file, y.1.start)))
+                .then_with(|| (x.1.file, x.1.start).cmp(&(y.1.file, y.1.start)))
         });
         // Conflicts: sorted by start, so it suffices to compare each statement with every later
         // one that starts before it ends (intervals are short lists per channel).
@@ -314,7 +314,7 @@ impl TrackBuilder {
                 .total_cmp(&y.0.from)
                 .then(x.0.to.total_cmp(&y.0.to))
                 .then(x.0.delta.total_cmp(&y.0.delta))
-                .then(format!("{:?}", x.0.ease).cmp(&format!("{:?}", y.0.ease)))
+                .then_with(|| format!("{:?}", x.0.ease).cmp(&format!("{:?}", y.0.ease)))
         });
         let mut segments = Vec::with_capacity(self.abs.len());
         let mut prev_end = rest;

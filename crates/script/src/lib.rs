@@ -25,6 +25,7 @@
 
 pub mod ast;
 mod compile;
+mod compiled;
 pub mod diag;
 pub mod lexer;
 pub mod parser;
@@ -32,6 +33,7 @@ pub mod rhai_tier;
 
 use scene::{AssetLoader, EvalError, NodeRegistry, Scene, Span};
 
+pub use compiled::{CompiledExpr, compile_expression, render_expression_errors};
 pub use diag::{Diagnostic, Severity, Sources, render};
 
 /// A loaded scene with its sources (for rendering later evaluation errors).
