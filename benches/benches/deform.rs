@@ -61,18 +61,20 @@ fn bench(c: &mut Criterion) {
     let mut out = vec![DVec3::ZERO; verts.len()];
     let mut g = c.benchmark_group("deform_1M_2threads");
     g.sample_size(10);
-    let cases: [(&str, usize, FfdOptions); 8] = [
-        ("bernstein_3", 3, FfdOptions::BERNSTEIN),
-        ("bernstein_8", 8, FfdOptions::BERNSTEIN),
-        ("bspline_3", 3, FfdOptions::DEFAULT),
-        ("bspline_8", 8, FfdOptions::DEFAULT),
-        ("bspline_64", 64, FfdOptions::DEFAULT),
-        ("linear_8", 8, FfdOptions::DEFAULT.with_basis(Basis::Linear)),
-        ("catmull_rom_8", 8, FfdOptions::DEFAULT.with_basis(Basis::CatmullRom)),
-        ("cardinal_3", 3, FfdOptions::DEFAULT.with_basis(Basis::Cardinal)),
+    // Blender allows at most 32,000 lattice points, hence 64×8×8 for the high resolution.
+    let cases: [(&str, [usize; 3], FfdOptions); 9] = [
+        ("bernstein_3", [3; 3], FfdOptions::BERNSTEIN),
+        ("bernstein_8", [8; 3], FfdOptions::BERNSTEIN),
+        ("bspline_3", [3; 3], FfdOptions::DEFAULT),
+        ("bspline_8", [8; 3], FfdOptions::DEFAULT),
+        ("bspline_64x8x8", [64, 8, 8], FfdOptions::DEFAULT),
+        ("bspline_64", [64; 3], FfdOptions::DEFAULT),
+        ("linear_8", [8; 3], FfdOptions::DEFAULT.with_basis(Basis::Linear)),
+        ("catmull_rom_8", [8; 3], FfdOptions::DEFAULT.with_basis(Basis::CatmullRom)),
+        ("cardinal_3", [3; 3], FfdOptions::DEFAULT.with_basis(Basis::Cardinal)),
     ];
     for (name, n, opts) in cases {
-        let rest = Lattice::new(frame, [n; 3]).expect("lattice");
+        let rest = Lattice::new(frame, n).expect("lattice");
         let p = posed(&rest, 0.05);
         let bound = FfdBinding::with_options(&verts, &rest, opts).expect("bind");
         g.bench_function(format!("ffd_{name}"), |b| {

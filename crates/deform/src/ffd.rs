@@ -179,6 +179,14 @@ impl From<LatticeError> for FfdError {
 /// A mesh (or point set) bound to a rest lattice: bind once, [`apply`](FfdBinding::apply)
 /// every frame with a posed copy of the lattice.
 ///
+/// ```text
+/// P' = P + strength · w_P · Σ_ijk W_i(s) W_j(t) W_k(u) (P_ijk − P_ijk^rest)
+/// ```
+/// With the Bernstein basis this is Eq. 4.8, `Σ C(l,i)C(m,j)C(n,k) (1−s)^(l−i) s^i … P_ijk`;
+/// **erratum**: the printed Eq. 4.8 omits the factor `P_ijk`. With the local bases it is
+/// Blender's lattice modifier (clamped taps, displacement form, `use_outside` via
+/// [`Lattice::with_outside_shell`]).
+///
 /// ```
 /// use deform::{FfdBinding, FfdOptions, Lattice, Parallelepiped};
 /// use geom::DVec3;

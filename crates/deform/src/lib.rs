@@ -1,13 +1,32 @@
 //! Deformers of chapter 4.3: bind once (precompute), apply per frame.
 //!
-//! - [`FfdBinding`]: free-form deformation over a [`Lattice`] in a general
-//!   [`Parallelepiped`] (Eqs. 4.3–4.8), Bernstein (`PyGeM`-compatible) or Blender's local cubic
-//!   bases per axis ([`Basis`]), with an explicit [`OutsidePolicy`].
+//! - Picking and pulling (§4.3.1): [`PullBinding`] with Eq. 4.1's power attenuation and
+//!   Blender's falloffs ([`Falloff`]) over a [`Metric`]: Euclidean, edge hops (BFS), edge paths
+//!   (Dijkstra) or surface distance ([`geodesic_distances`]).
+//! - 2D grid deformation ([`Grid2Binding`], Eq. 4.2 corrected) and polyline deformation
+//!   ([`PolylineBinding`], Figs. 4.13–4.15).
+//! - Global deformations: Barr's taper, twist and (corrected) bend plus Maya-style flare,
+//!   squash, sine and wave ([`Global`], [`GlobalDeform`]); Blender's `SimpleDeform` modifier
+//!   ([`SimpleDeform`]).
+//! - FFD: [`FfdBinding`] over a [`Lattice`] in a general [`Parallelepiped`] (Eqs. 4.3–4.8),
+//!   Bernstein (`PyGeM`-compatible) or Blender's local cubic bases per axis ([`Basis`]), with an
+//!   explicit [`OutsidePolicy`]; Sederberg & Parry's [`volume_bound`] and a [`fold_check`].
+//! - Extended FFD: cylindrical and spherical lattices ([`CurvilinearLattice`]).
+//! - Composition and animation: [`Stack`], [`Masked`], [`HierarchicalBinding`],
+//!   [`DeformationTool`], [`LatticeKeys`]; Chadwick's layered model ([`KinematicLattice`],
+//!   [`SpringLattice`]); direct manipulation by [`inverse_ffd`].
+//! - The JSON spec `{"stages": [...]}` of the `inbetween deform` command ([`Spec`]).
+//!
+//! # Errata of the chapter (documented where implemented)
+//! - Eq. 4.2 prints the bilinear weights swapped ([`bilinear_weights`]).
+//! - Eq. 4.8 omits the factor `P_ijk` (see the `ffd` module docs on [`FfdBinding`]).
+//! - Fig. 4.18's bend: first branch `z < z_min`, and `z' = z_min + R sinθ` ([`ChapterBend`]).
 //!
 //! # Conventions
 //! `f64` throughout, angles in radians (degrees only in the JSON spec), right-handed. The
 //! deformers take their axis as a parameter, so Blender's Z-up anchors are reproduced by naming
-//! the axis. Output vertex order always equals input order.
+//! the axis. Output vertex order always equals input order. Every parallel loop works per
+//! vertex (reductions are min/max), so results are identical for any thread count.
 
 #![allow(
     clippy::needless_range_loop,

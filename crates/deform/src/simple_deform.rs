@@ -3,7 +3,7 @@
 
 use std::fmt;
 
-use geom::{DAffine3, DVec3};
+use geom::{DAffine3, DMat3, DVec3};
 use rayon::prelude::*;
 
 /// A coordinate axis.
@@ -173,17 +173,34 @@ impl SimpleDeform {
         };
         let axis = self.axis.index();
         let bend = self.mode == SimpleDeformMode::Bend;
-        let limit_axis = if !bend {
-            axis
-        } else if axis < 2 {
-            2
-        } else {
-            0
-        };
+        // Twist/taper/stretch work with the deform axis mapped to "z"; bend in the origin frame.
+        let map = if bend { [0, 1, 2] } else { [[1, 2, 0], [2, 0, 1], [0, 1, 2]][axis] };
+        // The permutation as a matrix (rows e_map[i]): exact, so composing it is free.
+        let perm = DMat3::from_cols(
+            DVec3::new(
+                (map[0] == 0) as u8 as f64,
+                (map[1] == 0) as u8 as f64,
+                (map[2] == 0) as u8 as f64,
+            ),
+            DVec3::new(
+                (map[0] == 1) as u8 as f64,
+                (map[1] == 1) as u8 as f64,
+                (map[2] == 1) as u8 as f64,
+            ),
+            DVec3::new(
+                (map[0] == 2) as u8 as f64,
+                (map[1] == 2) as u8 as f64,
+                (map[2] == 2) as u8 as f64,
+            ),
+        );
+        let to_m = DAffine3::from_mat3(perm) * to_local;
+        let from_m = to_world * DAffine3::from_mat3(perm.transpose());
+        // limit axis in mapped coordinates
+        let lm = if !bend || axis < 2 { 2 } else { 0 };
         let (lo, hi) = positions
             .par_iter()
             .map(|p| {
-                let c = to_local.transform_point3(*p)[limit_axis];
+                let c = to_m.transform_point3(*p)[lm];
                 (c, c)
             })
             .reduce(|| (f64::INFINITY, f64::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
@@ -198,23 +215,34 @@ impl SimpleDeform {
             lock = [false; 3];
         }
         lock[axis] = false;
-        let map = if bend { [0, 1, 2] } else { [[1, 2, 0], [2, 0, 1], [0, 1, 2]][axis] };
+        let lock_m = [lock[map[0]], lock[map[1]], lock[map[2]]];
         let mode = self.mode;
         positions.par_chunks_mut(4096).for_each(|chunk| {
             for p in chunk {
-                let mut co = to_local.transform_point3(*p);
-                let mut dcut = DVec3::ZERO;
-                for a in 0..3 {
-                    if lock[a] {
-                        dcut[a] = co[a];
-                        co[a] = 0.0;
-                    }
+                let c = to_m.transform_point3(*p);
+                let (mut x, mut y, mut z) = (c.x, c.y, c.z);
+                let mut d = DVec3::ZERO;
+                if lock_m[0] {
+                    d.x = x;
+                    x = 0.0;
                 }
-                let c = co[limit_axis].clamp(lim[0], lim[1]);
-                dcut[limit_axis] = co[limit_axis] - c;
-                co[limit_axis] = c;
-                let (x, y, z) = (co[map[0]], co[map[1]], co[map[2]]);
-                let d = DVec3::new(dcut[map[0]], dcut[map[1]], dcut[map[2]]);
+                if lock_m[1] {
+                    d.y = y;
+                    y = 0.0;
+                }
+                if lock_m[2] {
+                    d.z = z;
+                    z = 0.0;
+                }
+                if lm == 2 {
+                    let cz = z.clamp(lim[0], lim[1]);
+                    d.z = z - cz;
+                    z = cz;
+                } else {
+                    let cx = x.clamp(lim[0], lim[1]);
+                    d.x = x - cx;
+                    x = cx;
+                }
                 let r = match mode {
                     SimpleDeformMode::Twist => {
                         let (s, c) = (z * k).sin_cos();
@@ -250,11 +278,7 @@ impl SimpleDeform {
                         }
                     }
                 };
-                let mut out = DVec3::ZERO;
-                out[map[0]] = r.x;
-                out[map[1]] = r.y;
-                out[map[2]] = r.z;
-                *p = to_world.transform_point3(out);
+                *p = from_m.transform_point3(r);
             }
         });
         Ok(())

@@ -44,7 +44,9 @@ pub(crate) struct DeformArgs {
 fn parse_frames(s: &str) -> Result<(i64, i64), Failure> {
     let bad = || Failure::input(format!("--frames {s:?}: expected A-B or N (integers, A ≤ B)"));
     let (a, b) = match s.split_once('-') {
-        Some((a, b)) if !a.is_empty() => (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?),
+        Some((a, b)) if !a.is_empty() => {
+            (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?)
+        }
         _ => {
             let n = s.trim().parse().map_err(|_| bad())?;
             (n, n)
@@ -72,14 +74,20 @@ fn frame_path(pattern: &Path, frame: i64) -> PathBuf {
 pub(crate) fn run(args: DeformArgs, ctx: &Ctx) -> Result<(), Failure> {
     inbetween_io::MeshFormat::from_path(&args.output)?;
     if args.input == args.output {
-        return Err(Failure::input(format!("{}: the output would overwrite the input", args.output.display())));
+        return Err(Failure::input(format!(
+            "{}: the output would overwrite the input",
+            args.output.display()
+        )));
     }
     let text = std::fs::read_to_string(&args.spec)
         .map_err(|e| Failure::input(format!("{}: cannot read: {e}", args.spec.display())))?;
-    let spec = deform::Spec::from_json(&text).map_err(|e| Failure::input(format!("{}: {e}", args.spec.display())))?;
+    let spec = deform::Spec::from_json(&text)
+        .map_err(|e| Failure::input(format!("{}: {e}", args.spec.display())))?;
     let mesh = inbetween_io::read_mesh(&args.input)?;
     let write = |path: &Path, spec: &deform::Spec| -> Result<(), Failure> {
-        let pos = spec.apply(&mesh).map_err(|e| Failure::input(format!("{}: {e}", args.spec.display())))?;
+        let pos = spec
+            .apply(&mesh)
+            .map_err(|e| Failure::input(format!("{}: {e}", args.spec.display())))?;
         let (idx, off) = mesh.raw_faces();
         let out = geom::Mesh::from_raw(pos, idx.to_vec(), off.to_vec())
             .map_err(|e| Failure::internal(format!("deformed mesh is invalid: {e}")))?;
@@ -89,15 +97,29 @@ pub(crate) fn run(args: DeformArgs, ctx: &Ctx) -> Result<(), Failure> {
     match &args.frames {
         None => {
             write(&args.output, &spec)?;
-            ctx.info(format!("wrote {} ({} vertices, {} stages)", args.output.display(), mesh.vertex_count(), spec.stages().len()));
+            ctx.info(format!(
+                "wrote {} ({} vertices, {} stages)",
+                args.output.display(),
+                mesh.vertex_count(),
+                spec.stages().len()
+            ));
         }
         Some(f) => {
             let (a, b) = parse_frames(f)?;
+            if let Some(dir) =
+                frame_path(&args.output, a).parent().filter(|d| !d.as_os_str().is_empty())
+            {
+                std::fs::create_dir_all(dir).map_err(|e| {
+                    Failure::input(format!("{}: cannot create the directory: {e}", dir.display()))
+                })?;
+            }
             if !spec.is_animated() {
                 ctx.info("note: the spec has no \"animate\" keys; every frame is the same");
             }
             for frame in a..=b {
-                let at = spec.at_frame(frame as f64).map_err(|e| Failure::input(format!("{}: {e}", args.spec.display())))?;
+                let at = spec
+                    .at_frame(frame as f64)
+                    .map_err(|e| Failure::input(format!("{}: {e}", args.spec.display())))?;
                 let path = frame_path(&args.output, frame);
                 write(&path, &at)?;
                 ctx.debug(format!("frame {frame}: wrote {}", path.display()));
