@@ -7,6 +7,8 @@
 //! BN 512² × 20 lines ≤ 15 ms on 1 thread; mesh 1080p 8×8 ≤ 70 ms on 1 thread.
 //! The side-by-side run with the reference scripts is `benches/peers/morph_peers.sh`.
 
+#![allow(missing_docs, reason = "criterion_group! generates an undocumented pub fn")]
+
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
