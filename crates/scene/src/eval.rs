@@ -201,6 +201,14 @@ struct Compiled {
     inputs: Vec<usize>,
 }
 
+/// One entry of the per-frame plan, in schedule order: a stateless one-line binding runs as
+/// a bare expression without the program machinery (the common case: the same driver on
+/// thousands of channels), anything else as a program.
+enum PlanStep {
+    Simple(usize, ExprFn),
+    Program(u32),
+}
+
 type NodeResult = Result<(usize, Arc<Vec<Value>>), EvalError>;
 type NodeCache = HashMap<(usize, u64), (u64, Arc<Vec<Value>>)>;
 
@@ -208,6 +216,7 @@ type NodeCache = HashMap<(usize, u64), (u64, Arc<Vec<Value>>)>;
 pub struct Evaluator {
     scene: Scene,
     programs: Vec<Compiled>,
+    plan: Vec<PlanStep>,
     node_inputs: Vec<Vec<Option<Vec<ExprFn>>>>,
     checkpoints: BTreeMap<i64, State>,
     last: Option<State>,
@@ -261,10 +270,29 @@ impl Evaluator {
                     .collect()
             })
             .collect();
+        let plan = scene
+            .order
+            .iter()
+            .map(|&pi| {
+                let p = &scene.programs[pi as usize];
+                match p.body.as_slice() {
+                    [crate::expr::Stmt::Chan(c, e)]
+                        if !p.is_stateful()
+                            && p.external.is_none()
+                            && p.slots.is_empty()
+                            && p.active.is_none() =>
+                    {
+                        PlanStep::Simple(c.index(), compile_expr(e))
+                    }
+                    _ => PlanStep::Program(pi),
+                }
+            })
+            .collect();
         let node_version = vec![0; scene.nodes.instances.len()];
         Self {
             scene,
             programs,
+            plan,
             node_inputs,
             checkpoints: BTreeMap::new(),
             last: None,
@@ -478,18 +506,49 @@ impl Evaluator {
         // Messages grouped by receiver, each group in (sender, sequence) order.
         let mut mail: Vec<&Message> = inbox.iter().collect();
         mail.sort_by_key(|m| (m.to, m.from, m.seq));
-        for &pi in &s.order {
-            self.run_program(
-                pi,
-                frame,
-                prev,
-                &mut slots[pi as usize],
-                &mail,
-                start_frame,
-                values,
-                &reader,
-                &mut outbox,
-            )?;
+        let mut k = 0;
+        while k < self.plan.len() {
+            match &self.plan[k] {
+                PlanStep::Program(pi) => {
+                    let pi = *pi;
+                    self.run_program(
+                        pi,
+                        frame,
+                        prev,
+                        &mut slots[pi as usize],
+                        &mail,
+                        start_frame,
+                        values,
+                        &reader,
+                        &mut outbox,
+                    )?;
+                    k += 1;
+                }
+                PlanStep::Simple(..) => {
+                    // A run of bare bindings shares one context.
+                    let ctx = Ctx {
+                        values: &mut *values,
+                        prev,
+                        locals: &mut [],
+                        outbox: &mut outbox,
+                        reader: &reader,
+                        frame,
+                        time: frame / s.settings.fps,
+                        fps: s.settings.fps,
+                        start: s.settings.start,
+                        end: s.settings.end,
+                        seed: s.settings.seed,
+                        program: 0,
+                    };
+                    while let Some(PlanStep::Simple(out, f)) = self.plan.get(k) {
+                        let v = f(&ctx);
+                        if let Some(x) = ctx.values.get_mut(*out) {
+                            *x = v;
+                        }
+                        k += 1;
+                    }
+                }
+            }
         }
         if let Some(e) = reader.error.into_inner() {
             return Err(e);
