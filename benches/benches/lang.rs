@@ -18,7 +18,12 @@ fn env(name: &str, default: usize) -> usize {
 }
 
 /// Runs E1 and E2 over the scene; returns (ns per E1, ns per E2, checksum).
-fn run_scene(n: usize, frames: usize, mut e1: impl FnMut(f64) -> f64, mut e2: impl FnMut(f64) -> f64) -> (f64, f64, f64) {
+fn run_scene(
+    n: usize,
+    frames: usize,
+    mut e1: impl FnMut(f64) -> f64,
+    mut e2: impl FnMut(f64) -> f64,
+) -> (f64, f64, f64) {
     let mut tx = vec![0.0f64; n];
     let mut rz = vec![0.0f64; n];
     let (mut t1, mut t2) = (0.0, 0.0);
@@ -30,8 +35,8 @@ fn run_scene(n: usize, frames: usize, mut e1: impl FnMut(f64) -> f64, mut e2: im
         }
         t1 += s.elapsed().as_secs_f64();
         let s = Instant::now();
-        for i in 0..n {
-            rz[i] = e2(black_box(tx[(i + 1) % n]));
+        for (i, r) in rz.iter_mut().enumerate() {
+            *r = e2(black_box(tx[(i + 1) % n]));
         }
         t2 += s.elapsed().as_secs_f64();
     }
@@ -70,14 +75,18 @@ fn run(n: usize, frames: usize, reps: usize) {
     // Tier 1.
     let e1 = script::compile_expression("25*sin(frame/100)", &[]).expect("E1");
     let e2 = script::compile_expression("10*other_tx + 90", &["other_tx"]).expect("E2");
-    let r = best(reps, || run_scene(n, frames, |f| e1.eval(f, &mut []), |o| e2.eval(0.0, &mut [o])));
+    let r =
+        best(reps, || run_scene(n, frames, |f| e1.eval(f, &mut []), |o| e2.eval(0.0, &mut [o])));
     rows.push(("inbetween tier 1", r.0, r.1, r.2));
 
     // Lua 5.4 (mlua, vendored), as in the anchor bench: only math/string/table.
     {
         use mlua::{Function, Lua, LuaOptions, StdLib};
-        let lua = Lua::new_with(StdLib::MATH | StdLib::STRING | StdLib::TABLE, LuaOptions::default()).expect("lua");
-        let sin: Function = lua.globals().get::<mlua::Table>("math").and_then(|m| m.get("sin")).expect("sin");
+        let lua =
+            Lua::new_with(StdLib::MATH | StdLib::STRING | StdLib::TABLE, LuaOptions::default())
+                .expect("lua");
+        let sin: Function =
+            lua.globals().get::<mlua::Table>("math").and_then(|m| m.get("sin")).expect("sin");
         lua.globals().set("sin", sin).expect("set");
         let wrap = |params: &str, body: &str| {
             lua.load(format!("local sin = sin\nreturn function({params}) return {body} end"))
@@ -87,7 +96,12 @@ fn run(n: usize, frames: usize, reps: usize) {
         let l1 = wrap("frame", "25*sin(frame/100)");
         let l2 = wrap("other_tx", "10*other_tx + 90");
         let r = best(reps, || {
-            run_scene(n, frames, |f| l1.call::<f64>(f).unwrap_or(f64::NAN), |o| l2.call::<f64>(o).unwrap_or(f64::NAN))
+            run_scene(
+                n,
+                frames,
+                |f| l1.call::<f64>(f).unwrap_or(f64::NAN),
+                |o| l2.call::<f64>(o).unwrap_or(f64::NAN),
+            )
         });
         rows.push(("Lua 5.4 (mlua 0.12, vendored)", r.0, r.1, r.2));
     }
@@ -121,10 +135,20 @@ fn run(n: usize, frames: usize, reps: usize) {
     }
 
     let ours = rows[1];
-    println!("| engine | E1 `25*sin(frame/100)` ns/eval | E2 `10*other_tx + 90` ns/eval | E1 ratio to tier 1 | E2 ratio to tier 1 | checksum |");
+    println!(
+        "| engine | E1 `25*sin(frame/100)` ns/eval | E2 `10*other_tx + 90` ns/eval | E1 ratio to tier 1 | E2 ratio to tier 1 | checksum |"
+    );
     println!("|---|---|---|---|---|---|");
     for r in &rows {
-        println!("| {} | {:.2} | {:.2} | {:.1}× | {:.1}× | {:.6} |", r.0, r.1, r.2, r.1 / ours.1, r.2 / ours.2, r.3);
+        println!(
+            "| {} | {:.2} | {:.2} | {:.1}× | {:.1}× | {:.6} |",
+            r.0,
+            r.1,
+            r.2,
+            r.1 / ours.1,
+            r.2 / ours.2,
+            r.3
+        );
     }
     println!();
 
@@ -149,7 +173,10 @@ fn run(n: usize, frames: usize, reps: usize) {
         best_ms = best_ms.min(t.elapsed().as_secs_f64() * 1e3);
         check = v.iter().map(|r| r[5]).sum::<f64>();
     }
-    println!("scene: {} expression channels × 100 frames on one thread: {best_ms:.2} ms (target ≤ 30 ms; checksum {check:.6})", 2 * objects);
+    println!(
+        "scene: {} expression channels × 100 frames on one thread: {best_ms:.2} ms (target ≤ 30 ms; checksum {check:.6})",
+        2 * objects
+    );
 
     // Load, check and build a 100,000-channel scene.
     let objects = 10_000;
@@ -171,5 +198,8 @@ fn run(n: usize, frames: usize, reps: usize) {
         channels = loaded.scene.channels.len();
         black_box(loaded);
     }
-    println!("load + check + build: {channels} channels, {} statements: {best_ms:.1} ms (target ≤ 200 ms)", 3 * objects);
+    println!(
+        "load + check + build: {channels} channels, {} statements: {best_ms:.1} ms (target ≤ 200 ms)",
+        3 * objects
+    );
 }
