@@ -5,7 +5,7 @@
 //!   deformer, shape and morph crates add theirs with [`NodeRegistry::register`].
 //! - A [`NodeInstance`] wires each input to another node's output, to expressions over
 //!   channels (evaluated per frame), or to a constant.
-//! - [`NodeGraph::finish`] (called when the scene is built) checks port types, refuses cycles
+//! - Building the scene ([`crate::SceneBuilder::build`]) checks port types, refuses cycles
 //!   with the whole cycle and its source spans, and computes the wavefront levels and each
 //!   node's time dependence: a node is time-dependent when an input expression reads the
 //!   frame, the time or a channel that is animated, when an upstream node is, or when the node
