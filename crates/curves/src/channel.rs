@@ -886,35 +886,35 @@ impl Channel {
         } else {
             None
         };
-        if let Some(((mode, count), before)) = side {
-            if n >= 2 {
-                let (b, a) = if before { (mode, CycleMode::None) } else { (CycleMode::None, mode) };
-                if let Some((x, yofs, d)) = self.cycle_remap(t, b, a, count, count, false) {
-                    let (v, dv) = self.eval_base(x, blender);
-                    return (v + yofs, dv * d);
-                }
-                // Beyond the last repetition: hold where it ends.
-                let dy = self.keys[n - 1].value - self.keys[0].value;
-                let c = f64::from(count);
-                let odd = count % 2 == 1;
-                let (x, yofs) = match (mode, before) {
-                    (CycleMode::RepeatOffset, true) => (t0, -c * dy),
-                    (CycleMode::RepeatOffset, false) => (t1, c * dy),
-                    (CycleMode::Mirror, true) => (if odd { t1 } else { t0 }, 0.0),
-                    (CycleMode::Mirror, false) => (if odd { t0 } else { t1 }, 0.0),
-                    (_, true) => (t0, 0.0),
-                    (_, false) => (t1, 0.0),
-                };
-                let v = if x == t1
-                    && (mode == CycleMode::Repeat || mode == CycleMode::RepeatOffset)
-                    && !before
-                {
-                    self.keys[n - 1].value
-                } else {
-                    self.eval_base(x, blender).0
-                };
-                return (v + yofs, 0.0);
+        if let Some(((mode, count), before)) = side
+            && n >= 2
+        {
+            let (b, a) = if before { (mode, CycleMode::None) } else { (CycleMode::None, mode) };
+            if let Some((x, yofs, d)) = self.cycle_remap(t, b, a, count, count, false) {
+                let (v, dv) = self.eval_base(x, blender);
+                return (v + yofs, dv * d);
             }
+            // Beyond the last repetition: hold where it ends.
+            let dy = self.keys[n - 1].value - self.keys[0].value;
+            let c = f64::from(count);
+            let odd = count % 2 == 1;
+            let (x, yofs) = match (mode, before) {
+                (CycleMode::RepeatOffset, true) => (t0, -c * dy),
+                (CycleMode::RepeatOffset, false) => (t1, c * dy),
+                (CycleMode::Mirror, true) => (if odd { t1 } else { t0 }, 0.0),
+                (CycleMode::Mirror, false) => (if odd { t0 } else { t1 }, 0.0),
+                (_, true) => (t0, 0.0),
+                (_, false) => (t1, 0.0),
+            };
+            let v = if x == t1
+                && (mode == CycleMode::Repeat || mode == CycleMode::RepeatOffset)
+                && !before
+            {
+                self.keys[n - 1].value
+            } else {
+                self.eval_base(x, blender).0
+            };
+            return (v + yofs, 0.0);
         }
         self.eval_base(t, blender)
     }
@@ -1043,10 +1043,10 @@ fn validate(keys: &[Key], options: &ChannelOptions) -> Result<(), ChannelError> 
         }
     }
     for (side, e) in [("pre", options.pre), ("post", options.post)] {
-        if let Extrapolation::Sloped(s) = e {
-            if !s.is_finite() {
-                return Err(ChannelError::BadExtrapolation { side });
-            }
+        if let Extrapolation::Sloped(s) = e
+            && !s.is_finite()
+        {
+            return Err(ChannelError::BadExtrapolation { side });
         }
         if e.cycle().is_some() && keys.len() < 2 {
             return Err(ChannelError::TooFewKeys {

@@ -337,10 +337,10 @@ fn parse_modifier(v: &Value, i: usize) -> Result<Option<Modifier>, FormatError> 
     let f = |name: &str| format!("{path}.{name}");
     let ty = string(o.get("type").ok_or_else(|| err(f("type"), "missing"))?, &f("type"))?;
     for flag in ["use_restricted_range", "use_influence"] {
-        if let Some(x) = o.get(flag) {
-            if boolean(x, &f(flag))? {
-                return Err(err(f(flag), "restricted ranges and influence are not supported"));
-            }
+        if let Some(x) = o.get(flag)
+            && boolean(x, &f(flag))?
+        {
+            return Err(err(f(flag), "restricted ranges and influence are not supported"));
         }
     }
     let muted = o.get("mute").map(|x| boolean(x, &f("mute"))).transpose()?.unwrap_or(false);

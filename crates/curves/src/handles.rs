@@ -358,19 +358,18 @@ fn nonzero(v: f64) -> f64 {
 /// Thomas algorithm; `a[0]` and `c[n−1]` are ignored.
 fn tridiagonal(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> Vec<f64> {
     let n = b.len();
+    // x doubles as the forward-sweep right-hand side; cp is the only scratch.
     let mut cp = vec![0.0; n];
-    let mut dp = vec![0.0; n];
+    let mut x = vec![0.0; n];
     cp[0] = c[0] / b[0];
-    dp[0] = d[0] / b[0];
+    x[0] = d[0] / b[0];
     for i in 1..n {
         let m = b[i] - a[i] * cp[i - 1];
         cp[i] = if i < n - 1 { c[i] / m } else { 0.0 };
-        dp[i] = (d[i] - a[i] * dp[i - 1]) / m;
+        x[i] = (d[i] - a[i] * x[i - 1]) / m;
     }
-    let mut x = vec![0.0; n];
-    x[n - 1] = dp[n - 1];
     for i in (0..n - 1).rev() {
-        x[i] = dp[i] - cp[i] * x[i + 1];
+        x[i] -= cp[i] * x[i + 1];
     }
     x
 }
@@ -533,8 +532,18 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
     if count == 2 && !full && s_first == s_last {
         return;
     }
-    let mut dx = vec![f64::NAN; count];
-    let mut dy = vec![f64::NAN; count];
+    // One allocation for the nine per-key arrays.
+    let mut buf = vec![0.0; 9 * count];
+    let (dx, rest) = buf.split_at_mut(count);
+    let (dy, rest) = rest.split_at_mut(count);
+    let (l, rest) = rest.split_at_mut(count);
+    let (hmax, rest) = rest.split_at_mut(count);
+    let (hmin, rest) = rest.split_at_mut(count);
+    let (a, rest) = rest.split_at_mut(count);
+    let (b, rest) = rest.split_at_mut(count);
+    let (c, d) = rest.split_at_mut(count);
+    dx.fill(f64::NAN);
+    dy.fill(f64::NAN);
     let mut j = start + 1;
     for i in 1..count {
         dx[i] = keys[j].time - keys[j - 1].time;
@@ -544,7 +553,7 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
         }
         j += 1;
     }
-    let mut l = vec![1.0; count];
+    l.fill(1.0);
     if full {
         dx[0] = dx[count - 1];
         dy[0] = dy[count - 1];
@@ -554,8 +563,8 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
     for i in 1..count - 1 {
         l[i] = dx[i + 1] / dx[i];
     }
-    let mut hmax = vec![f64::INFINITY; count];
-    let mut hmin = vec![f64::NEG_INFINITY; count];
+    hmax.fill(f64::INFINITY);
+    hmin.fill(f64::NEG_INFINITY);
     let clamped = |k: &Key| {
         bt(k.handle_left_type) == HandleType::AutoClamped
             || bt(k.handle_right_type) == HandleType::AutoClamped
@@ -569,14 +578,10 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
             j = 0;
             cl_cur = cl_cur || clamped(&keys[j]);
         }
-        clamp_range(&mut hmax, &mut hmin, i - 1, dy[i], cl_prev);
-        clamp_range(&mut hmax, &mut hmin, i, dy[i] * l[i], cl_cur);
+        clamp_range(hmax, hmin, i - 1, dy[i], cl_prev);
+        clamp_range(hmax, hmin, i, dy[i] * l[i], cl_cur);
         j += 1;
     }
-    let mut a = vec![0.0; count];
-    let mut b = vec![0.0; count];
-    let mut c = vec![0.0; count];
-    let mut d = vec![0.0; count];
     let continuous = |i: usize, a: &mut [f64], b: &mut [f64], c: &mut [f64], d: &mut [f64]| {
         a[i] = l[i] * l[i];
         b[i] = 2.0 * (l[i] + 1.0);
@@ -592,7 +597,7 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
         hmax[0] = hmax[0].min(hmax[n_solve]);
         s_first = true;
         s_last = true;
-        continuous(0, &mut a, &mut b, &mut c, &mut d);
+        continuous(0, a, b, c, d);
     } else {
         let handle_adj = |hx: f64, hy: f64, dxx: f64| {
             let fac = dxx / (hx + dxx / 3.0);
@@ -620,7 +625,7 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
         }
     }
     for i in 1..count - 1 {
-        continuous(i, &mut a, &mut b, &mut c, &mut d);
+        continuous(i, a, b, c, d);
     }
     if !full {
         if count > 2 || s_last {
@@ -643,7 +648,7 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
         h.push(h[0]);
         h
     } else {
-        solve_with_limits(&a, &b, &c, &d, &hmin, &hmax)
+        solve_with_limits(a, b, c, d, hmin, hmax)
     };
     let mut j = start + 1;
     for i in 1..count - 1 {
