@@ -34,12 +34,16 @@ fn key_data(n: usize, rng: &mut Rng) -> Vec<(f64, f64)> {
 }
 
 fn linear(data: &[(f64, f64)]) -> Channel {
-    Channel::new(data.iter().map(|&(t, v)| Key::linear(t, v)).collect(), ChannelOptions::DEFAULT).unwrap()
+    Channel::new(data.iter().map(|&(t, v)| Key::linear(t, v)).collect(), ChannelOptions::DEFAULT)
+        .unwrap()
 }
 
 /// Auto handles with the continuous-acceleration solve: every handle at ⅓, i.e. Hermite.
 fn hermite(data: &[(f64, f64)]) -> Channel {
-    let keys = data.iter().map(|&(t, v)| Key::new(t, v).with_handle_types(HandleType::Auto, HandleType::Auto)).collect();
+    let keys = data
+        .iter()
+        .map(|&(t, v)| Key::new(t, v).with_handle_types(HandleType::Auto, HandleType::Auto))
+        .collect();
     Channel::new(keys, ChannelOptions::DEFAULT).unwrap()
 }
 
@@ -49,13 +53,19 @@ fn bezier(data: &[(f64, f64)], rng: &mut Rng) -> Channel {
         .iter()
         .map(|&(t, v)| {
             let (wl, wr) = (0.1 + 0.8 * rng.next(), 0.1 + 0.8 * rng.next());
-            Key::new(t, v).with_free_handles(DVec2::new(t - wl, v - rng.next()), DVec2::new(t + wr, v + rng.next()))
+            Key::new(t, v).with_free_handles(
+                DVec2::new(t - wl, v - rng.next()),
+                DVec2::new(t + wr, v + rng.next()),
+            )
         })
         .collect();
     Channel::new(keys, ChannelOptions::DEFAULT).unwrap()
 }
 
-fn splines_of(data: &[(f64, f64)], interp: splines::Interpolation<f64, f64>) -> splines::Spline<f64, f64> {
+fn splines_of(
+    data: &[(f64, f64)],
+    interp: splines::Interpolation<f64, f64>,
+) -> splines::Spline<f64, f64> {
     splines::Spline::from_vec(data.iter().map(|&(t, v)| splines::Key::new(t, v, interp)).collect())
 }
 
@@ -93,7 +103,11 @@ fn eval_random(c: &mut Criterion) {
         let s_lin = splines_of(&data, splines::Interpolation::Linear);
         let s_cr = splines_of(&data, splines::Interpolation::CatmullRom);
         let s_bez = splines_of(&data, splines::Interpolation::Bezier(0.5));
-        for (name, s) in [("splines_linear", &s_lin), ("splines_catmull_rom", &s_cr), ("splines_bezier1d", &s_bez)] {
+        for (name, s) in [
+            ("splines_linear", &s_lin),
+            ("splines_catmull_rom", &s_cr),
+            ("splines_bezier1d", &s_bez),
+        ] {
             g.bench_with_input(BenchmarkId::new(name, n), &times, |b, ts| {
                 b.iter(|| {
                     let mut acc = 0.0;
@@ -106,7 +120,11 @@ fn eval_random(c: &mut Criterion) {
         }
         // Our Catmull-Rom (Maya spline tangents, non-weighted = Hermite) for the side-by-side.
         let cr = Channel::new(
-            data.iter().map(|&(t, v)| Key::new(t, v).with_handle_types(HandleType::Spline, HandleType::Spline)).collect(),
+            data.iter()
+                .map(|&(t, v)| {
+                    Key::new(t, v).with_handle_types(HandleType::Spline, HandleType::Spline)
+                })
+                .collect(),
             ChannelOptions::DEFAULT.with_weighted(false),
         )
         .unwrap();
@@ -142,7 +160,9 @@ fn eval_sequential(c: &mut Criterion) {
             acc
         })
     });
-    g.bench_function("hermite_eval_many_8", |b| b.iter(|| her.eval_many(black_box(&times), &mut out)));
+    g.bench_function("hermite_eval_many_8", |b| {
+        b.iter(|| her.eval_many(black_box(&times), &mut out))
+    });
     g.bench_function("bezier2d_cursor_8", |b| {
         b.iter(|| {
             let mut cur = bez.cursor();
@@ -161,7 +181,8 @@ fn recalc(c: &mut Criterion) {
     let mut rng = Rng(11);
     let data = key_data(10_000, &mut rng);
     for (name, ty) in [("auto_clamped", HandleType::AutoClamped), ("auto", HandleType::Auto)] {
-        let keys: Vec<Key> = data.iter().map(|&(t, v)| Key::new(t, v).with_handle_types(ty, ty)).collect();
+        let keys: Vec<Key> =
+            data.iter().map(|&(t, v)| Key::new(t, v).with_handle_types(ty, ty)).collect();
         let opts = ChannelOptions::DEFAULT.with_auto_smoothing(AutoSmoothing::ContAccel);
         g.bench_function(BenchmarkId::new(format!("cont_accel_{name}"), 10_000), |b| {
             b.iter(|| Channel::new(black_box(keys.clone()), opts.clone()).unwrap())
