@@ -247,7 +247,7 @@ pub struct Program {
     pub span: Span,
     /// Channels it writes, with the first statement that does.
     pub outputs: Vec<(ChannelId, Span)>,
-    /// Same-frame reads (filled by [`Program::collect_reads`] or given for external programs).
+    /// Same-frame reads (edges of the dependency graph), filled by the compiler.
     pub reads: Vec<Read>,
     /// Initial values of its slots (locals, state, message arguments).
     pub slots: Vec<f64>,
