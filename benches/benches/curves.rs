@@ -1,3 +1,4 @@
+#![expect(missing_docs, reason = "criterion_group! generates undocumented functions")]
 //! Key-frame channels (issue 3): random-time and sequential evaluation of linear, Hermite and
 //! 2D-Bezier channels, batch sampling, handle recalculation of 10,000 keys, and the same modes
 //! in the `splines` crate side by side.

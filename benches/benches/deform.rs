@@ -1,3 +1,4 @@
+#![expect(missing_docs, reason = "criterion_group! generates undocumented functions")]
 //! Deformers on a 1M-vertex UV sphere (the research report's setup: 999,698 vertices, box
 //! [-1.1, 1.1]³, random control-point displacements of amplitude 0.05), on 2 threads.
 //!

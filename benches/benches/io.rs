@@ -1,3 +1,4 @@
+#![expect(missing_docs, reason = "criterion_group! generates undocumented functions")]
 //! Mesh reading: a 1M-triangle OBJ (and binary PLY) parsed from memory.
 
 use std::hint::black_box;
@@ -17,10 +18,14 @@ fn mesh_read(c: &mut Criterion) {
     g.sample_size(10);
     g.throughput(Throughput::Elements(mesh.face_count() as u64));
     g.bench_function("obj_1.3M_triangles", |b| {
-        b.iter(|| inbetween_io::obj::parse(Path::new("bench.obj"), black_box(&obj), &Limits::DEFAULT))
+        b.iter(|| {
+            inbetween_io::obj::parse(Path::new("bench.obj"), black_box(&obj), &Limits::DEFAULT)
+        })
     });
     g.bench_function("ply_binary_1.3M_triangles", |b| {
-        b.iter(|| inbetween_io::ply::parse(Path::new("bench.ply"), black_box(&ply), &Limits::DEFAULT))
+        b.iter(|| {
+            inbetween_io::ply::parse(Path::new("bench.ply"), black_box(&ply), &Limits::DEFAULT)
+        })
     });
     g.finish();
 }

@@ -1,3 +1,4 @@
+#![expect(missing_docs, reason = "criterion_group! generates undocumented functions")]
 //! The preview rasterizer on a 100,000-triangle torus at 1280×720, on one thread.
 //!
 //! Target (issue 5): a shaded frame ≤ 50 ms on one core. `Renderer` keeps its buffers
@@ -26,7 +27,9 @@ fn bench(c: &mut Criterion) {
         list.mesh(&torus, DAffine3::IDENTITY, material);
         let mut renderer = Renderer::new();
         g.bench_function(name, |b| {
-            b.iter(|| pool.install(|| black_box(renderer.render(&list, &cam, &settings).expect("render"))))
+            b.iter(|| {
+                pool.install(|| black_box(renderer.render(&list, &cam, &settings).expect("render")))
+            })
         });
     }
     let mut list = DrawList::new();

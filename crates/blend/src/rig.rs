@@ -842,12 +842,18 @@ mod tests {
         let mid = shape(&base, |i, p| p + DVec3::new(0.0, 0.2 * i as f64, 1.0));
         let full = shape(&base, |_, p| p + DVec3::X);
         let t = Target::new("ib", SparseDelta::from_shapes(&base, &full, 0.0).unwrap())
-            .with_inbetweens(vec![(0.5, SparseDelta::from_shapes(&base, &mid, 0.0).unwrap())], Inbetween::CatmullRom)
+            .with_inbetweens(
+                vec![(0.5, SparseDelta::from_shapes(&base, &mid, 0.0).unwrap())],
+                Inbetween::CatmullRom,
+            )
             .with_mask((0..60).map(|i| (i % 3) as f64 / 2.0).collect());
         rig.add_target(t).unwrap();
         let fix = shape(&base, |_, p| p + DVec3::Z);
-        rig.add_target(Target::new("fix", SparseDelta::from_shapes(&base, &fix, 0.0).unwrap())
-            .with_combination(Combination::Min, vec!["a".into(), "ib".into()])).unwrap();
+        rig.add_target(
+            Target::new("fix", SparseDelta::from_shapes(&base, &fix, 0.0).unwrap())
+                .with_combination(Combination::Min, vec!["a".into(), "ib".into()]),
+        )
+        .unwrap();
         let terms = rig.morph_terms();
         let names: Vec<&str> = terms.iter().map(|t| t.0.as_str()).collect();
         assert_eq!(names, ["a", "b", "ib@0.5", "ib", "fix"]);

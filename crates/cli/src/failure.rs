@@ -10,7 +10,6 @@ pub(crate) enum Failure {
     /// Our invariant broke. Exit 1.
     Internal(String),
     /// The work was interrupted (Ctrl-C or SIGTERM) after the message's progress. Exit 130.
-    #[cfg_attr(not(test), expect(dead_code, reason = "used by long-running commands as they land"))]
     Interrupted(String),
     /// Standard output was closed (piping into `head`): stop quietly. Exit 0.
     ClosedOutput,

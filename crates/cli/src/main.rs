@@ -53,7 +53,7 @@ enum Command {
     /// Evaluate and plot key-frame curves (Blender-compatible curve JSON).
     #[command(subcommand)]
     Curve(cmd::curve::CurveCommand),
-    /// Deform a mesh by a JSON spec of stages (lattice FFD, SimpleDeform, pull, Barr, ...).
+    /// Deform a mesh by a JSON spec of stages (lattice FFD, `SimpleDeform`, pull, Barr, ...).
     Deform(cmd::deform::DeformArgs),
     /// Blend shapes: a base mesh and weighted targets, with in-betweens and correctives.
     Blend(cmd::blend::BlendArgs),
@@ -62,6 +62,8 @@ enum Command {
     Mesh(cmd::mesh::MeshCommand),
     /// Morph two images: Beier–Neely feature lines or a two-pass mesh warp, with dissolves.
     Morph(cmd::morph::MorphArgs),
+    /// Render a .inb scene to frames (PNG, OBJ), animations (GIF, APNG, MP4, `WebM`), glTF, USDA.
+    Render(cmd::render::RenderArgs),
     /// Evaluate a .inb scene: channel values per frame as JSON or CSV.
     Eval(cmd::eval::EvalArgs),
     /// Interpolate between two 3D shapes (§4.4): matching, star, axial, sphere, remesh.
@@ -87,6 +89,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Blend(a) => cmd::blend::run(a, &ctx),
         Command::Mesh(c) => cmd::mesh::run(c, &ctx),
         Command::Morph(a) => cmd::morph::run(a, &ctx),
+        Command::Render(a) => cmd::render::run(a, &ctx),
         Command::Eval(a) => cmd::eval::eval(a, &ctx),
         Command::Shape(c) => cmd::shape::run(c, &ctx),
         Command::Check(a) => cmd::eval::check(a, &ctx),

@@ -6,4 +6,5 @@ pub(crate) mod deform;
 pub(crate) mod eval;
 pub(crate) mod mesh;
 pub(crate) mod morph;
+pub(crate) mod render;
 pub(crate) mod shape;

@@ -1,5 +1,5 @@
 //! `inbetween render scene.inb`: evaluate a scene and write frames (PNG sequences, OBJ
-//! sequences), animations (GIF, APNG, MP4, WebM) and scene files (glTF, USDA).
+//! sequences), animations (GIF, APNG, MP4, `WebM`) and scene files (glTF, USDA).
 //!
 //! Farm conventions: `--frames 1-100,120,200-240x10`, `--shard I/N` (a contiguous share of
 //! the selected frames, 0-based I), `--no-overwrite` (skip frames whose file exists, to resume),
