@@ -407,11 +407,30 @@ pub(crate) fn correct_handles(
             }
             let (na, nb) = if mode == AntiRegression::KeepRatio {
                 (a / f, b / f)
-            } else if a >= 4.0 / 3.0 {
-                (4.0 / 3.0, 1.0 / 3.0)
             } else {
-                let r = 0.5 * (a.sqrt() + (4.0 - 3.0 * a).max(0.0).sqrt());
-                (a, (r * r).min(b))
+                // Keep the start handle where some end width fits: the feasible end widths for
+                // a start width `a ∈ (1, 4/3]` are `b ∈ [lo², hi²]` with
+                // `lo, hi = (√a ∓ √(4 − 3a)) / 2` (roots of `a + b − √(ab) = 1` in `√b`).
+                // An end width below `lo²` — in particular a zero-width end handle, which has
+                // no direction to grow in — cannot be fixed at the end, so the start handle is
+                // shortened to the largest width that fits it: `((√b + √(4 − 3b)) / 2)²`.
+                let fit_a = |b: f64| {
+                    let v = 0.5 * (b.sqrt() + (4.0 - 3.0 * b).max(0.0).sqrt());
+                    v * v
+                };
+                if a >= 4.0 / 3.0 {
+                    if b > 0.0 { (4.0 / 3.0, 1.0 / 3.0) } else { (fit_a(0.0), 0.0) }
+                } else {
+                    let s = (4.0 - 3.0 * a).max(0.0).sqrt();
+                    let (lo, hi) = (0.5 * (a.sqrt() - s), 0.5 * (a.sqrt() + s));
+                    if b > hi * hi {
+                        (a, hi * hi)
+                    } else if b < lo * lo {
+                        (fit_a(b).min(a), b)
+                    } else {
+                        (a, b)
+                    }
+                }
             };
             let h0 = if a > 0.0 { p0 + v0 * (na / a) } else { h0 };
             let h1 = if b > 0.0 { p1 + v1 * (nb / b) } else { h1 };

@@ -381,3 +381,18 @@ fn ten_thousand_keys_recalculate_quickly_and_stay_clamped() {
         assert!(w[0].handle_right.y >= lo - 1e-9 && w[0].handle_right.y <= hi + 1e-9);
     }
 }
+
+/// Regression (session 1, found by proptest in CI-style run): keep-start with a long start
+/// handle (a = 1.2998…) and a zero-width end handle left x(s) non-monotone.
+#[test]
+fn keep_start_with_zero_end_handle_stays_monotone() {
+    let (p0, p1) = (DVec2::new(2.0, 0.0), DVec2::new(5.0, 1.0));
+    let a = 1.299_811_159_767_816_6;
+    let (h0, h1) =
+        correct_handles(p0, p0 + DVec2::new(a * 3.0, 0.0), p1, p1, AntiRegression::KeepStart);
+    for i in 0..=1000 {
+        let s = f64::from(i) / 1000.0;
+        let dx = crate::kernels::bezier_deriv(p0.x, h0.x, h1.x, p1.x, s);
+        assert!(dx >= -1e-9, "s={s} dx={dx}");
+    }
+}
