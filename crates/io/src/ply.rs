@@ -431,7 +431,7 @@ pub fn write(path: &Path, mesh: &Mesh, binary: bool) -> Result<(), Error> {
     write_atomic(path, |w| write_to(w, mesh, binary))
 }
 
-/// [`write`] to any writer.
+/// [`write()`] to any writer.
 pub fn write_to(w: &mut impl Write, mesh: &Mesh, binary: bool) -> std::io::Result<()> {
     let big = mesh.faces().any(|f| f.len() > 255);
     let count_ty = if big { "int" } else { "uchar" };

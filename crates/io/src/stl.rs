@@ -176,7 +176,7 @@ pub fn write(path: &Path, mesh: &Mesh, binary: bool) -> Result<(), Error> {
     write_atomic(path, |w| write_to(w, mesh, binary))
 }
 
-/// [`write`] to any writer.
+/// [`write()`] to any writer.
 pub fn write_to(w: &mut impl Write, mesh: &Mesh, binary: bool) -> std::io::Result<()> {
     let tris = mesh.triangles();
     let p = |i: u32| mesh.positions[i as usize];

@@ -2,7 +2,7 @@
 //!
 //! - [`assert_close!`]: compares numbers (or anything that [`Close`] covers) within an absolute
 //!   tolerance and prints both values and their difference on failure.
-//! - [`golden`]: compares output with a committed golden file; `UPDATE_GOLDEN=1` rewrites the
+//! - [`assert_golden`] and [`check_golden_with`]: compare output with a committed golden file; `UPDATE_GOLDEN=1` rewrites the
 //!   golden, a failure writes `<name>.actual.<ext>` beside it.
 
 use std::path::{Path, PathBuf};

@@ -59,10 +59,10 @@ pub(crate) struct MorphArgs {
     /// Line interpolation.
     #[arg(long, value_enum)]
     interp: Option<Interp>,
-    /// Dissolve curve: linear, smoothstep, sigmoid[:K], power:G.
+    /// Dissolve curve: linear, smoothstep, sigmoid or sigmoid:K, power:G.
     #[arg(long, value_name = "CURVE")]
     dissolve: Option<String>,
-    /// Warp curve: linear, smoothstep, sigmoid[:K], power:G.
+    /// Warp curve: linear, smoothstep, sigmoid or sigmoid:K, power:G.
     #[arg(long, value_name = "CURVE")]
     warp_curve: Option<String>,
     /// Grey PNG of per-pixel dissolve delays (0 = early, 1 = late).
