@@ -6,6 +6,7 @@
 mod cmd;
 mod failure;
 mod frames;
+mod loader;
 mod output;
 
 use std::process::ExitCode;

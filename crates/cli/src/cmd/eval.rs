@@ -8,8 +8,9 @@ use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
 use inbetween_io::push_f64;
-use scene::{AssetLoader, ChannelId, LoadError};
+use scene::ChannelId;
 
+use crate::loader::FsLoader;
 use crate::output::print;
 use crate::{Ctx, Failure};
 
@@ -48,33 +49,6 @@ pub(crate) struct CheckArgs {
     /// Print the diagnostics as JSON lines instead of text.
     #[arg(long)]
     pub(crate) json: bool,
-}
-
-/// Loads assets relative to the scene's folder.
-struct FsLoader {
-    base: PathBuf,
-}
-
-impl FsLoader {
-    fn path(&self, p: &str) -> PathBuf {
-        let p = Path::new(p);
-        if p.is_absolute() { p.to_path_buf() } else { self.base.join(p) }
-    }
-}
-
-impl AssetLoader for FsLoader {
-    fn load_text(&self, path: &str) -> Result<String, LoadError> {
-        std::fs::read_to_string(self.path(path))
-            .map_err(|e| LoadError { path: path.into(), reason: e.to_string() })
-    }
-    fn load_mesh(&self, path: &str) -> Result<geom::Mesh, LoadError> {
-        inbetween_io::read_mesh(&self.path(path))
-            .map_err(|e| LoadError { path: path.into(), reason: e.to_string() })
-    }
-    fn load_image(&self, path: &str) -> Result<geom::Raster, LoadError> {
-        inbetween_io::image::read(&self.path(path), &inbetween_io::Limits::default())
-            .map_err(|e| LoadError { path: path.into(), reason: e.to_string() })
-    }
 }
 
 fn load(path: &Path, json_diags: bool) -> Result<script::Loaded, Failure> {

@@ -17,9 +17,9 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::Args;
-use scene::{AssetLoader, LoadError};
 
 use crate::frames::{frame_file, parse_frame_list};
+use crate::loader::FsLoader;
 use crate::{Ctx, Failure};
 
 /// `inbetween render ...`
@@ -95,33 +95,6 @@ impl Format {
 
     fn needs_images(self) -> bool {
         matches!(self, Format::Png | Format::Gif | Format::Apng | Format::Mp4 | Format::Webm)
-    }
-}
-
-/// Loads assets relative to the scene's folder.
-struct FsLoader {
-    base: PathBuf,
-}
-
-impl FsLoader {
-    fn path(&self, p: &str) -> PathBuf {
-        let p = Path::new(p);
-        if p.is_absolute() { p.to_path_buf() } else { self.base.join(p) }
-    }
-}
-
-impl AssetLoader for FsLoader {
-    fn load_text(&self, path: &str) -> Result<String, LoadError> {
-        std::fs::read_to_string(self.path(path))
-            .map_err(|e| LoadError { path: path.into(), reason: e.to_string() })
-    }
-    fn load_mesh(&self, path: &str) -> Result<geom::Mesh, LoadError> {
-        inbetween_io::read_mesh(&self.path(path))
-            .map_err(|e| LoadError { path: path.into(), reason: e.to_string() })
-    }
-    fn load_image(&self, path: &str) -> Result<geom::Raster, LoadError> {
-        inbetween_io::image::read(&self.path(path), &inbetween_io::Limits::default())
-            .map_err(|e| LoadError { path: path.into(), reason: e.to_string() })
     }
 }
 
