@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 
 use clap::Args;
 
+use crate::frames::parse_frame_list;
 use crate::{Ctx, Failure};
 
 /// `inbetween deform ...`
@@ -33,29 +34,12 @@ pub(crate) struct DeformArgs {
     /// The output mesh: .obj, .ply or .stl (vertex order equals the input's).
     #[arg(short, long, value_name = "OUT")]
     output: PathBuf,
-    /// Frames to write, `A-B` or `N` (needs `animate` keys in the spec).
-    #[arg(long, value_name = "A-B")]
+    /// Frames to write: `N`, `A-B` or a list such as `1-24,30,40-60x5` (needs `animate` keys).
+    #[arg(long, value_name = "LIST")]
     frames: Option<String>,
     /// Write PLY and STL as ASCII text instead of binary.
     #[arg(long)]
     ascii: bool,
-}
-
-fn parse_frames(s: &str) -> Result<(i64, i64), Failure> {
-    let bad = || Failure::input(format!("--frames {s:?}: expected A-B or N (integers, A ≤ B)"));
-    let (a, b) = match s.split_once('-') {
-        Some((a, b)) if !a.is_empty() => {
-            (a.trim().parse().map_err(|_| bad())?, b.trim().parse().map_err(|_| bad())?)
-        }
-        _ => {
-            let n = s.trim().parse().map_err(|_| bad())?;
-            (n, n)
-        }
-    };
-    if a > b {
-        return Err(bad());
-    }
-    Ok((a, b))
 }
 
 /// `out_####.obj` → `out_0007.obj`; without `#`, `out.obj` → `out_0007.obj`.
@@ -105,9 +89,9 @@ pub(crate) fn run(args: DeformArgs, ctx: &Ctx) -> Result<(), Failure> {
             ));
         }
         Some(f) => {
-            let (a, b) = parse_frames(f)?;
+            let frames = parse_frame_list("--frames", f)?;
             if let Some(dir) =
-                frame_path(&args.output, a).parent().filter(|d| !d.as_os_str().is_empty())
+                frame_path(&args.output, frames[0]).parent().filter(|d| !d.as_os_str().is_empty())
             {
                 std::fs::create_dir_all(dir).map_err(|e| {
                     Failure::input(format!("{}: cannot create the directory: {e}", dir.display()))
@@ -116,7 +100,7 @@ pub(crate) fn run(args: DeformArgs, ctx: &Ctx) -> Result<(), Failure> {
             if !spec.is_animated() {
                 ctx.info("note: the spec has no \"animate\" keys; every frame is the same");
             }
-            for frame in a..=b {
+            for &frame in &frames {
                 let at = spec
                     .at_frame(frame as f64)
                     .map_err(|e| Failure::input(format!("{}: {e}", args.spec.display())))?;
@@ -124,7 +108,7 @@ pub(crate) fn run(args: DeformArgs, ctx: &Ctx) -> Result<(), Failure> {
                 write(&path, &at)?;
                 ctx.debug(format!("frame {frame}: wrote {}", path.display()));
             }
-            ctx.info(format!("wrote {} frames ({a}-{b}) to {}", b - a + 1, args.output.display()));
+            ctx.info(format!("wrote {} frames ({f}) to {}", frames.len(), args.output.display()));
         }
     }
     Ok(())
@@ -135,11 +119,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn frames_and_paths() {
-        assert_eq!(parse_frames("1-24").unwrap(), (1, 24));
-        assert_eq!(parse_frames("7").unwrap(), (7, 7));
-        assert!(parse_frames("5-2").is_err());
-        assert!(parse_frames("a-b").is_err());
+    fn frame_paths() {
         assert_eq!(frame_path(Path::new("out/f_####.obj"), 7), PathBuf::from("out/f_0007.obj"));
         assert_eq!(frame_path(Path::new("out/f.ply"), 12), PathBuf::from("out/f_0012.ply"));
     }
