@@ -1,19 +1,10 @@
 //! Lossless text numbers: the shortest decimal that parses back to the same float (`ryu`).
 
-/// The shortest round-trip decimal of `v` (`1.0` → `"1"`, `0.1` → `"0.1"`, `1e-7` → `"1e-7"`).
+/// The shortest round-trip decimal of `v` (`1.0` → `"1"`, `0.1` → `"0.1"`, `1e-7` → `"1e-7"`):
+/// [`inbetween_io::fmt_f64`], the project's one lossless formatter.
 /// Non-finite values must be rejected by the caller first (they are written as `nan`/`inf`).
 pub fn fmt_f64(v: f64) -> String {
-    if !v.is_finite() {
-        return if v.is_nan() {
-            "nan".into()
-        } else if v > 0.0 {
-            "inf".into()
-        } else {
-            "-inf".into()
-        };
-    }
-    let mut b = ryu::Buffer::new();
-    trim(b.format_finite(v))
+    inbetween_io::fmt_f64(v)
 }
 
 /// The shortest round-trip decimal of an `f32` (for formats whose values are 32-bit floats).
