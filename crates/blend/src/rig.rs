@@ -219,12 +219,12 @@ impl Target {
             }
         };
         let push = |j: usize, c: f64, out: &mut Vec<(usize, f64)>| {
-            if let (_, Some(s)) = knot(j) {
-                if c != 0.0 {
-                    match out.iter_mut().find(|(i, _)| *i == s) {
-                        Some(e) => e.1 += c,
-                        None => out.push((s, c)),
-                    }
+            if let (_, Some(s)) = knot(j)
+                && c != 0.0
+            {
+                match out.iter_mut().find(|(i, _)| *i == s) {
+                    Some(e) => e.1 += c,
+                    None => out.push((s, c)),
                 }
             }
         };
@@ -324,13 +324,10 @@ impl BlendShapes {
             if i > 0 && target.shapes[i - 1].0 >= *w {
                 return Err(bad("in-between weights must be distinct and sorted".into()));
             }
-            if let Some(&last) = d.indices().last() {
-                if last as usize >= n {
-                    return Err(BlendError::VertexOutOfRange {
-                        index: last as usize,
-                        vertex_count: n,
-                    });
-                }
+            if let Some(&last) = d.indices().last()
+                && last as usize >= n
+            {
+                return Err(BlendError::VertexOutOfRange { index: last as usize, vertex_count: n });
             }
         }
         if let Some(mask) = &target.mask {

@@ -308,7 +308,7 @@ impl GltfSampler {
         let stride = match path.components() {
             Some(c) => c,
             None => {
-                if outputs.is_empty() || outputs.len() % elements != 0 {
+                if outputs.is_empty() || !outputs.len().is_multiple_of(elements) {
                     return Err(GltfAnimError::OutputCount {
                         keys: n,
                         per_key: 0,

@@ -251,10 +251,10 @@ fn check_times(times: impl Iterator<Item = f64>) -> Result<Vec<f64>, QuatChannel
         if !t.is_finite() {
             return Err(QuatChannelError::NonFiniteTime { index });
         }
-        if let Some(&prev) = out.last() {
-            if t <= prev {
-                return Err(QuatChannelError::TimesNotIncreasing { index });
-            }
+        if let Some(&prev) = out.last()
+            && t <= prev
+        {
+            return Err(QuatChannelError::TimesNotIncreasing { index });
         }
         out.push(t);
     }

@@ -123,7 +123,7 @@ impl Path3 {
     /// `control[3i ..= 3i + 3]`. It is closed if the last point equals the first.
     pub fn bezier(control: &[DVec3]) -> Result<Self, PathError> {
         check_finite(control)?;
-        if control.len() < 4 || (control.len() - 1) % 3 != 0 {
+        if control.len() < 4 || !(control.len() - 1).is_multiple_of(3) {
             return Err(PathError::BezierCount { got: control.len() });
         }
         let segments: Vec<[DVec3; 4]> =

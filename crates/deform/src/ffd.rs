@@ -323,10 +323,10 @@ fn check_options(o: &FfdOptions) -> Result<(), FfdError> {
     if !o.strength.is_finite() {
         return Err(FfdError::NonFiniteStrength);
     }
-    if let OutsidePolicy::Falloff { distance } = o.outside {
-        if !(distance > 0.0 && distance.is_finite()) {
-            return Err(FfdError::BadFalloffDistance { distance });
-        }
+    if let OutsidePolicy::Falloff { distance } = o.outside
+        && !(distance > 0.0 && distance.is_finite())
+    {
+        return Err(FfdError::BadFalloffDistance { distance });
     }
     Ok(())
 }

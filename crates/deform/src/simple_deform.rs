@@ -159,10 +159,10 @@ impl SimpleDeform {
         if !self.limits.iter().all(|l| l.is_finite()) {
             return Err(SimpleDeformError::NonFinite { field: "limits" });
         }
-        if let Some(o) = &self.origin {
-            if !o.is_finite() || o.matrix3.determinant() == 0.0 {
-                return Err(SimpleDeformError::NonFinite { field: "origin" });
-            }
+        if let Some(o) = &self.origin
+            && (!o.is_finite() || o.matrix3.determinant() == 0.0)
+        {
+            return Err(SimpleDeformError::NonFinite { field: "origin" });
         }
         if positions.is_empty() {
             return Ok(());

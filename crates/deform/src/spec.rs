@@ -504,10 +504,10 @@ fn interpolate_keys(keys: &Value, frame: f64) -> Result<Value, String> {
         let f =
             e.get(0).and_then(Value::as_f64).ok_or(format!("key {n}: [frame, value] expected"))?;
         let v = e.get(1).ok_or(format!("key {n}: missing value"))?;
-        if let Some(last) = k.last() {
-            if f < last.0 {
-                return Err(format!("key {n}: frames must not decrease"));
-            }
+        if let Some(last) = k.last()
+            && f < last.0
+        {
+            return Err(format!("key {n}: frames must not decrease"));
         }
         k.push((f, v));
     }

@@ -134,10 +134,10 @@ fn add_trs_tracks(
             });
         }
         // Keep consecutive quaternions in one hemisphere (q and −q are the same rotation).
-        if let Some(p) = prev {
-            if p.dot(rot) < 0.0 {
-                rot = -rot;
-            }
+        if let Some(p) = prev
+            && p.dot(rot) < 0.0
+        {
+            rot = -rot;
         }
         prev = Some(rot);
         t.extend([tr.x, tr.y, tr.z]);

@@ -237,14 +237,14 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
             "the face element has no 'vertex_indices' list",
         ));
     }
-    if let Some((fi, Some(pi))) = face_prop {
-        if !elements[fi].props[pi].ty.is_integer() {
-            return Err(Error::at_line(
-                path,
-                elements[fi].line,
-                "vertex_indices must have an integer type",
-            ));
-        }
+    if let Some((fi, Some(pi))) = face_prop
+        && !elements[fi].props[pi].ty.is_integer()
+    {
+        return Err(Error::at_line(
+            path,
+            elements[fi].line,
+            "vertex_indices must have an integer type",
+        ));
     }
     // Binary bodies must at least hold the fixed-size part; check before allocating.
     if encoding != Encoding::Ascii {
@@ -282,10 +282,10 @@ pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> 
                 match prop.list {
                     None => {
                         let v = reader.scalar(prop.ty)?;
-                        if ei == vertex {
-                            if let Some(k) = coord_idx.iter().position(|&c| c == pi) {
-                                xyz[k] = v;
-                            }
+                        if ei == vertex
+                            && let Some(k) = coord_idx.iter().position(|&c| c == pi)
+                        {
+                            xyz[k] = v;
                         }
                     }
                     Some(ct) => {

@@ -162,7 +162,13 @@ mod tests {
             w,
             h,
             (0..w * h)
-                .map(|i| if ((i % w) + (i / w)) % 2 == 0 { [1.0; 4] } else { [0.0, 0.0, 0.0, 1.0] })
+                .map(|i| {
+                    if ((i % w) + (i / w)).is_multiple_of(2) {
+                        [1.0; 4]
+                    } else {
+                        [0.0, 0.0, 0.0, 1.0]
+                    }
+                })
                 .collect(),
         )
         .unwrap()

@@ -577,10 +577,10 @@ impl Evaluator {
                 values[o] = prev[o];
             }
         }
-        if let Some((a, b)) = p.active {
-            if frame < a || frame > b {
-                return Ok(());
-            }
+        if let Some((a, b)) = p.active
+            && (frame < a || frame > b)
+        {
+            return Ok(());
         }
         if let Some(ext) = &p.external {
             let inputs: Vec<f64> = p.inputs.iter().map(|&c| values[c]).collect();
@@ -792,12 +792,11 @@ impl Evaluator {
                 .map(|&i| {
                     let key = (i, if g.is_time_dependent(i) { frame.to_bits() } else { u64::MAX });
                     let version = self.node_version[i];
-                    if let Ok(cache) = self.node_cache.lock() {
-                        if let Some((ver, out)) = cache.get(&key) {
-                            if *ver == version {
-                                return Ok((i, Arc::clone(out)));
-                            }
-                        }
+                    if let Ok(cache) = self.node_cache.lock()
+                        && let Some((ver, out)) = cache.get(&key)
+                        && *ver == version
+                    {
+                        return Ok((i, Arc::clone(out)));
                     }
                     let inst = &g.instances[i];
                     let mut inputs = Vec::with_capacity(inst.inputs.len());

@@ -532,24 +532,17 @@ fn compile_bin(op: BinOp, a: &Expr, b: &Expr) -> ExprFn {
         },
         (None, Some(y)) => {
             // (x op1 z) op y with leaves x, z: one closure for c·x + d and friends.
-            if let Expr::Bin(op1, p, q) = a {
-                if let (Some(x), Some(z), false, false) =
+            if let Expr::Bin(op1, p, q) = a
+                && let (Some(x), Some(z), false, false) =
                     (leaf(p), leaf(q), is_logic(*op1), is_logic(op))
-                {
-                    let op1 = *op1;
-                    return match (op1, op) {
-                        (BinOp::Mul, BinOp::Add) => {
-                            Box::new(move |c| x.get(c) * z.get(c) + y.get(c))
-                        }
-                        (BinOp::Mul, BinOp::Sub) => {
-                            Box::new(move |c| x.get(c) * z.get(c) - y.get(c))
-                        }
-                        (BinOp::Div, BinOp::Add) => {
-                            Box::new(move |c| x.get(c) / z.get(c) + y.get(c))
-                        }
-                        _ => Box::new(move |c| op.apply(op1.apply(x.get(c), z.get(c)), y.get(c))),
-                    };
-                }
+            {
+                let op1 = *op1;
+                return match (op1, op) {
+                    (BinOp::Mul, BinOp::Add) => Box::new(move |c| x.get(c) * z.get(c) + y.get(c)),
+                    (BinOp::Mul, BinOp::Sub) => Box::new(move |c| x.get(c) * z.get(c) - y.get(c)),
+                    (BinOp::Div, BinOp::Add) => Box::new(move |c| x.get(c) / z.get(c) + y.get(c)),
+                    _ => Box::new(move |c| op.apply(op1.apply(x.get(c), z.get(c)), y.get(c))),
+                };
             }
             let a = compile_expr(a);
             match op {
@@ -585,17 +578,17 @@ fn is_logic(op: BinOp) -> bool {
 fn compile_call(bi: Builtin, args: &[Expr]) -> ExprFn {
     if args.len() == 1 && !matches!(bi, Builtin::Random) {
         // f(x op z) with leaves x, z: fused.
-        if let Expr::Bin(op, p, q) = &args[0] {
-            if let (Some(x), Some(z), false) = (leaf(p), leaf(q), is_logic(*op)) {
-                let op = *op;
-                return match (bi, op) {
-                    (Builtin::Sin, BinOp::Div) => Box::new(move |c| (x.get(c) / z.get(c)).sin()),
-                    (Builtin::Cos, BinOp::Div) => Box::new(move |c| (x.get(c) / z.get(c)).cos()),
-                    (Builtin::Sin, BinOp::Mul) => Box::new(move |c| (x.get(c) * z.get(c)).sin()),
-                    (Builtin::Cos, BinOp::Mul) => Box::new(move |c| (x.get(c) * z.get(c)).cos()),
-                    _ => Box::new(move |c| bi.apply1(op.apply(x.get(c), z.get(c)))),
-                };
-            }
+        if let Expr::Bin(op, p, q) = &args[0]
+            && let (Some(x), Some(z), false) = (leaf(p), leaf(q), is_logic(*op))
+        {
+            let op = *op;
+            return match (bi, op) {
+                (Builtin::Sin, BinOp::Div) => Box::new(move |c| (x.get(c) / z.get(c)).sin()),
+                (Builtin::Cos, BinOp::Div) => Box::new(move |c| (x.get(c) / z.get(c)).cos()),
+                (Builtin::Sin, BinOp::Mul) => Box::new(move |c| (x.get(c) * z.get(c)).sin()),
+                (Builtin::Cos, BinOp::Mul) => Box::new(move |c| (x.get(c) * z.get(c)).cos()),
+                _ => Box::new(move |c| bi.apply1(op.apply(x.get(c), z.get(c)))),
+            };
         }
         if let Some(x) = leaf(&args[0]) {
             return match bi {

@@ -698,10 +698,10 @@ impl SceneBuilder {
         for (i, p) in self.programs.iter().enumerate() {
             let mut preds = BTreeSet::new();
             for r in &p.reads {
-                if let Some(w) = writer_of(r.channel) {
-                    if w as usize != i {
-                        preds.insert(w);
-                    }
+                if let Some(w) = writer_of(r.channel)
+                    && w as usize != i
+                {
+                    preds.insert(w);
                 }
             }
             for w in preds {
@@ -733,10 +733,10 @@ impl SceneBuilder {
                 let p = &self.programs[i as usize];
                 let mut s = stateful_prog[i as usize];
                 for r in &p.reads {
-                    if let Some(w) = writer_of(r.channel) {
-                        if w != i {
-                            s |= closure_stateful[w as usize];
-                        }
+                    if let Some(w) = writer_of(r.channel)
+                        && w != i
+                    {
+                        s |= closure_stateful[w as usize];
                     }
                 }
                 closure_stateful[i as usize] = s;
@@ -744,15 +744,14 @@ impl SceneBuilder {
             for p in &self.programs {
                 for stmts in p.all_stmts() {
                     visit_stmts(stmts, &mut |e| {
-                        if let Expr::At(c, _) = e {
-                            if let Some(w) = writer_of(*c) {
-                                if closure_stateful[w as usize] {
-                                    errors.push(BuildError::StatefulTimeRead {
-                                        channel: self.channels[c.index()].name.clone(),
-                                        span: p.span,
-                                    });
-                                }
-                            }
+                        if let Expr::At(c, _) = e
+                            && let Some(w) = writer_of(*c)
+                            && closure_stateful[w as usize]
+                        {
+                            errors.push(BuildError::StatefulTimeRead {
+                                channel: self.channels[c.index()].name.clone(),
+                                span: p.span,
+                            });
                         }
                     });
                 }

@@ -191,10 +191,10 @@ impl<'a> Compiler<'a> {
         let fov = self.b.add_avar(id, "fov", 45.0, span);
         let near = self.b.add_avar(id, "near", 0.1, span);
         let far = self.b.add_avar(id, "far", 1000.0, span);
-        if let (Some(fov), Some(near), Some(far)) = (fov, near, far) {
-            if let Some(o) = self.b.object_mut(id) {
-                o.camera = Some(CameraSpec { fov, near, far, look_at: LookAt::None });
-            }
+        if let (Some(fov), Some(near), Some(far)) = (fov, near, far)
+            && let Some(o) = self.b.object_mut(id)
+        {
+            o.camera = Some(CameraSpec { fov, near, far, look_at: LookAt::None });
         }
     }
 
@@ -585,10 +585,10 @@ impl<'a> Compiler<'a> {
                             None
                         }
                     };
-                    if let (Some(l), Some(ob)) = (look, self.b.object_mut(id)) {
-                        if let Some(c) = &mut ob.camera {
-                            c.look_at = l;
-                        }
+                    if let (Some(l), Some(ob)) = (look, self.b.object_mut(id))
+                        && let Some(c) = &mut ob.camera
+                    {
+                        c.look_at = l;
                     }
                 }
                 ObjItem::Active(..) | ObjItem::On(..) | ObjItem::Every(..) | ObjItem::Stmt(..) => {
@@ -1506,20 +1506,19 @@ fn collect_outputs(
                 } else {
                     c.chan(cr).ok()
                 };
-                if let Some(id) = id {
-                    if !out.iter().any(|o| o.0 == id) {
-                        out.push((id, *sp));
-                    }
+                if let Some(id) = id
+                    && !out.iter().any(|o| o.0 == id)
+                {
+                    out.push((id, *sp));
                 }
             }
             Stmt::Assign(LValue::Local(n), _, _, sp) => {
                 // In actors, a bare own-channel name is the channel.
-                if let Some(a) = actor {
-                    if let Some(id) = c.b.channel(a, &n.name) {
-                        if !out.iter().any(|o| o.0 == id) {
-                            out.push((id, *sp));
-                        }
-                    }
+                if let Some(a) = actor
+                    && let Some(id) = c.b.channel(a, &n.name)
+                    && !out.iter().any(|o| o.0 == id)
+                {
+                    out.push((id, *sp));
                 }
             }
             Stmt::If(_, a, b) => {
@@ -1938,10 +1937,10 @@ impl<'c, 'a> Lower<'c, 'a> {
                         }
                     },
                     _ => {
-                        if let Some(a) = self.actor {
-                            if let Some(id) = self.c.b.channel(a, n) {
-                                return Ok(self.read(id, e.span));
-                            }
+                        if let Some(a) = self.actor
+                            && let Some(id) = self.c.b.channel(a, n)
+                        {
+                            return Ok(self.read(id, e.span));
                         }
                         if self.c.b.object(n).is_some() {
                             return Err(err(
@@ -1976,10 +1975,11 @@ impl<'c, 'a> Lower<'c, 'a> {
             ExprKind::At(cr, t) => {
                 let id = self.own_channel(cr)?;
                 let t = self.expr_inner(t)?;
-                if let IrExpr::Bin(BinOp::Sub, a, b) = &t {
-                    if matches!(**a, IrExpr::Frame) && matches!(**b, IrExpr::Const(k) if k == 1.0) {
-                        return Ok(IrExpr::Prev(id));
-                    }
+                if let IrExpr::Bin(BinOp::Sub, a, b) = &t
+                    && matches!(**a, IrExpr::Frame)
+                    && matches!(**b, IrExpr::Const(k) if k == 1.0)
+                {
+                    return Ok(IrExpr::Prev(id));
                 }
                 IrExpr::At(id, Box::new(t))
             }

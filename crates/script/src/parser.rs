@@ -698,11 +698,11 @@ impl<'a> Parser<'a> {
             self.expect(Tok::RBracket, "`]`")?;
             return Some(v);
         }
-        if self.peek() == Tok::Ident {
-            if let Some(a) = axis(self.text()) {
-                self.bump();
-                return Some(vec![a]);
-            }
+        if self.peek() == Tok::Ident
+            && let Some(a) = axis(self.text())
+        {
+            self.bump();
+            return Some(vec![a]);
         }
         Some(Vec::new())
     }

@@ -592,7 +592,7 @@ fn check_closed_surface(tris: &[[u32; 3]], nv: usize) -> Result<(), MergeError> 
         }
     }
     d.sort_unstable();
-    let ok = d.len() % 2 == 0
+    let ok = d.len().is_multiple_of(2)
         && d.chunks(2).all(|c| c[0].0 == c[1].0 && c[0].1 == c[1].1 && !c[0].2 && c[1].2)
         && d.chunks(2).zip(d.chunks(2).skip(1)).all(|(x, y)| (x[0].0, x[0].1) != (y[0].0, y[0].1));
     if !ok {

@@ -159,18 +159,17 @@ impl SphereMap {
     pub fn new(mesh: &Mesh, options: SphereMapOptions) -> Result<SphereMap, SphereMapError> {
         check_closed_genus0(mesh)?;
         let tris = mesh.triangles();
-        if options.try_central {
-            if let Ok(k) = kernel_point(mesh) {
-                if k.margin > 1e-9 * mesh.aabb().diagonal() {
-                    let pts: Vec<DVec3> = mesh.positions.iter().map(|p| *p - k.point).collect();
-                    if certify_embedding(&pts, &tris).is_ok() {
-                        return Ok(SphereMap {
-                            points: pts,
-                            triangles: tris,
-                            method: SphereMethod::Central,
-                        });
-                    }
-                }
+        if options.try_central
+            && let Ok(k) = kernel_point(mesh)
+            && k.margin > 1e-9 * mesh.aabb().diagonal()
+        {
+            let pts: Vec<DVec3> = mesh.positions.iter().map(|p| *p - k.point).collect();
+            if certify_embedding(&pts, &tris).is_ok() {
+                return Ok(SphereMap {
+                    points: pts,
+                    triangles: tris,
+                    method: SphereMethod::Central,
+                });
             }
         }
         let adj = mesh.vertex_adjacency();

@@ -156,10 +156,10 @@ fn read_weights(path: &Path) -> Result<WeightsFile, Failure> {
                 ));
             }
         };
-        if let Weight::Const(c) = weight {
-            if !c.is_finite() {
-                return Err(bad(&field, "not a finite number".into()));
-            }
+        if let Weight::Const(c) = weight
+            && !c.is_finite()
+        {
+            return Err(bad(&field, "not a finite number".into()));
         }
         weights.insert(name.clone(), weight);
     }

@@ -196,13 +196,13 @@ fn read(file: &Path, compat: Option<Compat>) -> Result<CurveFile, Failure> {
             e.column()
         ))
     })?;
-    if let Some(c) = compat {
-        if let Some(o) = v.as_object_mut() {
-            o.insert(
-                "compat".into(),
-                Value::from(if c == Compat::Blender { "BLENDER" } else { "EXACT" }),
-            );
-        }
+    if let Some(c) = compat
+        && let Some(o) = v.as_object_mut()
+    {
+        o.insert(
+            "compat".into(),
+            Value::from(if c == Compat::Blender { "BLENDER" } else { "EXACT" }),
+        );
     }
     format::parse_curve_value(&v).map_err(|e| Failure::input(format!("{}: {e}", file.display())))
 }

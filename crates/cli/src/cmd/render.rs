@@ -197,13 +197,13 @@ pub(crate) fn run(args: RenderArgs, ctx: &Ctx) -> Result<(), Failure> {
         return Err(Failure::input(format!("--supersample {}: must be 1 to 8", args.supersample)));
     }
     let shard_spec = args.shard.as_deref().map(parse_shard).transpose()?;
-    if shard_spec.is_some() {
-        if let Some(f) = formats.iter().find(|f| !f.per_frame()) {
-            return Err(Failure::input(format!(
-                "--shard: {f:?} is one file for the whole sequence; shard png/obj sequences and \
+    if shard_spec.is_some()
+        && let Some(f) = formats.iter().find(|f| !f.per_frame())
+    {
+        return Err(Failure::input(format!(
+            "--shard: {f:?} is one file for the whole sequence; shard png/obj sequences and \
                  make animations and scene files in one unsharded run"
-            )));
-        }
+        )));
     }
     if formats.iter().any(|f| matches!(f, Format::Mp4 | Format::Webm))
         && export::find_ffmpeg().is_none()

@@ -298,7 +298,7 @@ fn morph_glb(
     while js.len() % 4 != 0 {
         js.push(b' ');
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let len = 12 + 8 + js.len() + 8 + bin.len();

@@ -90,13 +90,13 @@ fn scenarios_match_hand_computed_values() {
                                 failures
                                     .push(format!("{name}: {code} at line {l}, expected {line}"));
                             }
-                            if let Some(m) = also {
-                                if !d.labels.iter().any(|x| f.sources.line_col(x.0).0 == *m) {
-                                    failures.push(format!(
-                                        "{name}: {code} has no label at line {m}:\n{}",
-                                        f.render()
-                                    ));
-                                }
+                            if let Some(m) = also
+                                && !d.labels.iter().any(|x| f.sources.line_col(x.0).0 == *m)
+                            {
+                                failures.push(format!(
+                                    "{name}: {code} has no label at line {m}:\n{}",
+                                    f.render()
+                                ));
                             }
                             // Every diagnostic renders with file:line:column and a caret.
                             let r = f.render();
