@@ -2,7 +2,9 @@
 //!
 //! The layer's time codes are the scene's frames (`timeCodesPerSecond` = fps), so frame `f`
 //! is time code `f` exactly as in Houdini and Blender's USD importers. Points are `point3f`
-//! (32-bit) written as the shortest decimals that read back as the same `f32`.
+//! (32-bit) written as the shortest decimals that read back as the same `f32`: USD's `Mesh`
+//! schema declares `points` as `point3f[]`, so an `f32` is what any USD reader keeps; frame
+//! times, fps and every other `double` are written as the shortest round-trip `f64`.
 
 use crate::ExportError;
 use crate::num::{fmt_f32, fmt_f64};
@@ -182,5 +184,76 @@ mod tests {
         assert_eq!(validate_point_cache(&bad), Err(ExportError::TimesNotIncreasing { index: 1 }));
         let bad = PointCache { name: "1x", ..c };
         assert!(matches!(validate_point_cache(&bad), Err(ExportError::BadName { .. })));
+    }
+
+    /// Parses the `(x, y, z)` triples of one `points.timeSamples` line.
+    fn parse_triples(line: &str) -> Vec<[f32; 3]> {
+        let body = line.split_once(": [").expect("a sample line").1;
+        body.trim_end_matches(',')
+            .trim_end_matches(']')
+            .split("), (")
+            .map(|t| {
+                let v: Vec<f32> = t
+                    .trim_matches(|c| c == '(' || c == ')')
+                    .split(", ")
+                    .map(|x| x.parse().expect("a float"))
+                    .collect();
+                [v[0], v[1], v[2]]
+            })
+            .collect()
+    }
+
+    #[test]
+    fn usda_points_and_times_read_back_bitwise() {
+        // Awkward values: many digits, tiny and huge magnitudes, negative zero, subnormals.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let m = (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            let e = ((state & 63) as i32) - 40;
+            m * 2f64.powi(e)
+        };
+        let mut m = Mesh::unit_cube();
+        m.positions[0] = DVec3::new(-0.0, 1.0e-40, 3.0e38);
+        let frames = [0.1, 1.0 / 3.0, 2.5, 1e7 + 0.25];
+        let positions: Vec<Vec<DVec3>> = frames
+            .iter()
+            .map(|_| m.positions.iter().map(|_| DVec3::new(next(), next(), next())).collect())
+            .collect();
+        let c =
+            PointCache { name: "m", mesh: &m, frames: &frames, positions: &positions, fps: 29.97 };
+        let mut buf = Vec::new();
+        write_point_cache(&mut buf, &c).unwrap();
+        let s = String::from_utf8(buf).unwrap();
+        let rest = s.lines().find(|l| l.trim_start().starts_with("point3f[] points = ")).unwrap();
+        let rest = parse_triples(&format!("x: [{}", rest.split_once("= [").unwrap().1));
+        for (p, q) in m.positions.iter().zip(&rest) {
+            assert_eq!([p.x as f32, p.y as f32, p.z as f32].map(f32::to_bits), q.map(f32::to_bits));
+        }
+        let samples: Vec<&str> = s
+            .lines()
+            .skip_while(|l| !l.contains("points.timeSamples"))
+            .skip(1)
+            .take(frames.len())
+            .collect();
+        for ((line, f), ps) in samples.iter().zip(&frames).zip(&positions) {
+            let t: f64 = line.trim_start().split_once(':').unwrap().0.parse().unwrap();
+            assert_eq!(t.to_bits(), f.to_bits(), "time code {line}");
+            let got = parse_triples(line);
+            assert_eq!(got.len(), ps.len());
+            for (p, q) in ps.iter().zip(&got) {
+                let want = [p.x as f32, p.y as f32, p.z as f32];
+                assert_eq!(want.map(f32::to_bits), q.map(f32::to_bits), "{line}");
+            }
+        }
+        let fps: f64 = s
+            .lines()
+            .find_map(|l| l.trim().strip_prefix("timeCodesPerSecond = "))
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(fps.to_bits(), 29.97f64.to_bits());
     }
 }

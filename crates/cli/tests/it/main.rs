@@ -1,6 +1,7 @@
 //! End-to-end tests of the `inbetween` binary: exit codes, messages, outputs.
 
 mod blend;
+mod eval;
 mod mesh;
 
 use std::path::{Path, PathBuf};
