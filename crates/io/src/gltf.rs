@@ -14,11 +14,13 @@ use crate::{Error, Limits};
 /// Reads a `.gltf` (with external or embedded buffers) or `.glb` file into one mesh.
 pub fn read(path: &Path, limits: &Limits) -> Result<Mesh, Error> {
     let bytes = crate::error::read_file(path, limits.max_file_bytes)?;
-    let doc = ::gltf::Gltf::from_slice(&bytes)
-        .map_err(|e| Error::new(path, format!("not a valid glTF/GLB file: {e}")))?;
-    let base = path.parent();
-    let buffers = ::gltf::import_buffers(&doc.document, base, doc.blob.clone())
-        .map_err(|e| Error::new(path, format!("cannot load the buffers: {e}")))?;
+    parse(path, &bytes, limits)
+}
+
+/// Parses glTF/GLB `bytes` (named `path` in errors; external buffers are looked up next to
+/// `path`) into one mesh. See [`read`].
+pub fn parse(path: &Path, bytes: &[u8], limits: &Limits) -> Result<Mesh, Error> {
+    let (doc, buffers) = open(path, bytes, limits)?;
     let document = doc.document;
     let mut positions: Vec<DVec3> = Vec::new();
     let mut tris: Vec<[u32; 3]> = Vec::new();
@@ -131,6 +133,120 @@ pub fn read(path: &Path, limits: &Limits) -> Result<Mesh, Error> {
     Mesh::from_triangles(positions, &tris).map_err(|e| Error::new(path, e.to_string()))
 }
 
+/// Parses the document and loads its buffers safely: the node hierarchy must be a forest (no
+/// node with two parents, no cycle: a hostile file could otherwise make the walk exponential),
+/// and an external buffer must be a relative path inside the file's folder (no scheme, no
+/// absolute path, no `..` segment, even percent-encoded), no larger than the file-size limit;
+/// `data:` URIs and the GLB binary chunk are read as usual.
+fn open(
+    path: &Path,
+    bytes: &[u8],
+    limits: &Limits,
+) -> Result<(::gltf::Gltf, Vec<::gltf::buffer::Data>), Error> {
+    let doc = ::gltf::Gltf::from_slice(bytes)
+        .map_err(|e| Error::new(path, format!("not a valid glTF/GLB file: {e}")))?;
+    let nodes = doc.document.nodes().len();
+    let mut parent: Vec<Option<usize>> = vec![None; nodes];
+    for n in doc.document.nodes() {
+        for c in n.children() {
+            if let Some(p) = parent[c.index()].replace(n.index()) {
+                return Err(Error::new(
+                    path,
+                    format!(
+                        "node {} has two parents ({p} and {}): the node hierarchy must be a tree",
+                        c.index(),
+                        n.index()
+                    ),
+                ));
+            }
+        }
+    }
+    for start in 0..nodes {
+        let (mut at, mut steps) = (start, 0);
+        while let Some(p) = parent[at] {
+            at = p;
+            steps += 1;
+            if steps > nodes {
+                return Err(Error::new(
+                    path,
+                    format!("node {start} is its own ancestor: the node hierarchy has a cycle"),
+                ));
+            }
+        }
+    }
+    let mut total: u64 = 0;
+    for b in doc.document.buffers() {
+        total = total.saturating_add(b.length() as u64);
+        if let ::gltf::buffer::Source::Uri(uri) = b.source() {
+            if uri.starts_with("data:") {
+                continue;
+            }
+            let decoded = percent_decode(uri);
+            let bad = decoded.contains(':')
+                || decoded.starts_with('/')
+                || decoded.starts_with('\\')
+                || decoded.split(['/', '\\']).any(|seg| seg == "..");
+            if bad {
+                return Err(Error::new(
+                    path,
+                    format!(
+                        "buffer {}: the URI \"{uri}\" leaves the file's folder (only relative paths \
+                         inside it and data: URIs are read)",
+                        b.index()
+                    ),
+                ));
+            }
+            let file = path.parent().unwrap_or(Path::new(".")).join(&decoded);
+            let len = std::fs::metadata(&file).map(|m| m.len()).map_err(|e| {
+                Error::new(
+                    path,
+                    format!("buffer {}: cannot read {}: {e}", b.index(), file.display()),
+                )
+            })?;
+            if len > limits.max_file_bytes {
+                return Err(Error::new(
+                    path,
+                    format!(
+                        "buffer {}: {} is larger than the file-size limit",
+                        b.index(),
+                        file.display()
+                    ),
+                ));
+            }
+        }
+    }
+    if total > limits.max_file_bytes {
+        return Err(Error::new(path, "the buffers are larger than the file-size limit"));
+    }
+    let buffers = ::gltf::import_buffers(&doc.document, path.parent(), doc.blob.clone())
+        .map_err(|e| Error::new(path, format!("cannot load the buffers: {e}")))?;
+    Ok((doc, buffers))
+}
+
+/// `%XX` escapes decoded (invalid escapes kept as written).
+fn percent_decode(s: &str) -> String {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%'
+            && i + 2 < b.len()
+            && let (Some(h), Some(l)) = (hex(b[i + 1]), hex(b[i + 2]))
+        {
+            out.push(h * 16 + l);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+fn hex(c: u8) -> Option<u8> {
+    (c as char).to_digit(16).map(|d| d as u8)
+}
+
 /// A mesh with morph targets read from glTF: the base, and each target as absolute positions.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MorphTargets {
@@ -148,10 +264,7 @@ pub struct MorphTargets {
 /// triangle primitives must have the same number of targets.
 pub fn read_morph_targets(path: &Path, limits: &Limits) -> Result<MorphTargets, Error> {
     let bytes = crate::error::read_file(path, limits.max_file_bytes)?;
-    let doc = ::gltf::Gltf::from_slice(&bytes)
-        .map_err(|e| Error::new(path, format!("not a valid glTF/GLB file: {e}")))?;
-    let buffers = ::gltf::import_buffers(&doc.document, path.parent(), doc.blob.clone())
-        .map_err(|e| Error::new(path, format!("cannot load the buffers: {e}")))?;
+    let (doc, buffers) = open(path, &bytes, limits)?;
     // World transforms of the nodes that instance each mesh.
     let mut world_of_mesh: Vec<Option<DMat4>> = vec![None; doc.document.meshes().len()];
     fn walk(node: ::gltf::Node<'_>, parent: DMat4, depth: usize, out: &mut Vec<Option<DMat4>>) {
@@ -268,4 +381,78 @@ pub fn read_morph_targets(path: &Path, limits: &Limits) -> Result<MorphTargets, 
         }
     }
     Ok(MorphTargets { base, names, targets, weights })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TRI: &str = "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA";
+
+    /// A one-triangle glTF whose buffer is `uri`, with `nodes` as the node list.
+    fn doc(uri: &str, nodes: &str) -> String {
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}],
+            "nodes": {nodes},
+            "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0}}}}]}}],
+            "accessors": [{{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+              "min": [0, 0, 0], "max": [1, 1, 0]}}],
+            "bufferViews": [{{"buffer": 0, "byteLength": 36}}],
+            "buffers": [{{"byteLength": 36, "uri": "{uri}"}}]}}"#
+        )
+    }
+
+    fn parse_str(s: &str) -> Result<Mesh, Error> {
+        let dir = std::env::temp_dir().join(format!("inbetween-gltf-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        parse(&dir.join("t.gltf"), s.as_bytes(), &Limits::DEFAULT)
+    }
+
+    #[test]
+    fn embedded_buffer_reads() {
+        let m = parse_str(&doc(
+            &format!("data:application/octet-stream;base64,{TRI}"),
+            r#"[{"mesh": 0}]"#,
+        ))
+        .unwrap();
+        assert_eq!(m.positions.len(), 3);
+        assert_eq!(m.positions[1], DVec3::X);
+    }
+
+    #[test]
+    fn buffers_outside_the_folder_are_refused() {
+        for uri in [
+            "../secret.bin",
+            "a/../../secret.bin",
+            "%2e%2e/secret.bin",
+            "..%5csecret.bin",
+            "/etc/passwd",
+            "\\\\\\\\server\\\\share.bin",
+            "file:///etc/passwd",
+            "C:/Windows/x.bin",
+        ] {
+            let e = parse_str(&doc(uri, r#"[{"mesh": 0}]"#)).unwrap_err();
+            assert!(e.to_string().contains("leaves the file's folder"), "{uri}: {e}");
+        }
+        let e = parse_str(&doc("missing.bin", r#"[{"mesh": 0}]"#)).unwrap_err();
+        assert!(e.to_string().contains("buffer 0: cannot read"), "{e}");
+    }
+
+    #[test]
+    fn node_cycles_and_shared_children_are_refused() {
+        let data = format!("data:application/octet-stream;base64,{TRI}");
+        // Each node the child of the other: a cycle that would make the walk endless.
+        let e = parse_str(&doc(&data, r#"[{"mesh": 0, "children": [1]}, {"children": [0]}]"#))
+            .unwrap_err();
+        assert!(e.to_string().contains("cycle") || e.to_string().contains("two parents"), "{e}");
+        // A node listed twice as a child: exponential fan-out.
+        let e = parse_str(&doc(&data, r#"[{"children": [1, 1]}, {"mesh": 0}]"#));
+        assert!(e.is_err());
+    }
+
+    #[test]
+    fn percent_decoding() {
+        assert_eq!(percent_decode("a%2Fb%zz%4"), "a/b%zz%4");
+        assert_eq!(percent_decode("%2e%2E"), "..");
+    }
 }
