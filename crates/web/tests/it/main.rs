@@ -1,0 +1,299 @@
+//! Integration tests of the editor's API and its defences, through [`App::handle`] (no
+//! socket) and one through a real server on a free loopback port.
+
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+use inbetween_web::{App, Request};
+use serde_json::{Value, json};
+
+const TOKEN: &str = "0123456789abcdef0123456789abcdef";
+const HOST: &str = "127.0.0.1:7777";
+
+const SCENE: &str = "# bouncing\nobject ball\nframes 1..21\nkey ball.ty 0 at 1, 10 at 11, 0 at 21 interp smooth\nkey ball.tx 0 at 1, 5 at 21\n";
+
+fn project(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("inb-web-it-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(d.join("sub")).unwrap();
+    std::fs::write(d.join("ball.inb"), SCENE).unwrap();
+    std::fs::write(
+        d.join("curve.json"),
+        r#"{"name": "c", "keys": [{"t": 1, "v": 0}, {"t": 11, "v": 10}, {"t": 21, "v": 0}]}"#,
+    )
+    .unwrap();
+    d
+}
+
+fn app(root: &Path) -> App {
+    App::new(root, TOKEN.into(), "127.0.0.1", 7777, Some("ball.inb".into())).unwrap()
+}
+
+fn get(target: &str) -> Request {
+    Request::new("GET", target).header("Host", HOST).header("X-Inbetween-Token", TOKEN)
+}
+
+fn post(target: &str, body: &Value) -> Request {
+    Request::new("POST", target)
+        .header("Host", HOST)
+        .header("Origin", "http://127.0.0.1:7777")
+        .header("X-Inbetween-Token", TOKEN)
+        .json(body)
+}
+
+#[test]
+fn serves_the_page_and_assets_without_token_but_not_the_api() {
+    let d = project("assets");
+    let a = app(&d);
+    let r = a.handle(&Request::new("GET", "/").header("Host", HOST));
+    assert_eq!(r.status, 200);
+    assert!(String::from_utf8_lossy(&r.body).contains("<script type=\"importmap\">"));
+    let r =
+        a.handle(&Request::new("GET", "/assets/vendor/three.module.min.js").header("Host", HOST));
+    assert_eq!(r.status, 200);
+    assert!(r.body.len() > 100_000);
+    let r = a.handle(&Request::new("GET", "/api/project").header("Host", HOST));
+    assert_eq!(r.status, 401);
+    // Static assets come from the embedded table only: no file of the disk is reachable.
+    for t in ["/ball.inb", "/../ball.inb", "/assets/../ball.inb", "/assets/%2e%2e/Cargo.toml"] {
+        assert_eq!(a.handle(&Request::new("GET", t).header("Host", HOST)).status, 404, "{t}");
+    }
+}
+
+#[test]
+fn wrong_or_missing_token_is_refused() {
+    let d = project("token");
+    let a = app(&d);
+    let base = Request::new("GET", "/api/doc?path=ball.inb").header("Host", HOST);
+    assert_eq!(a.handle(&base).status, 401);
+    assert_eq!(a.handle(&base.clone().header("X-Inbetween-Token", "0123")).status, 401);
+    let wrong = "f123456789abcdef0123456789abcdef";
+    assert_eq!(a.handle(&base.clone().header("X-Inbetween-Token", wrong)).status, 401);
+    assert_eq!(a.handle(&base.clone().header("X-Inbetween-Token", TOKEN)).status, 200);
+    let q =
+        Request::new("GET", &format!("/api/doc?path=ball.inb&token={TOKEN}")).header("Host", HOST);
+    assert_eq!(a.handle(&q).status, 200);
+    // Writes need it too.
+    let save = Request::new("POST", "/api/save")
+        .header("Host", HOST)
+        .json(&json!({"path": "ball.inb", "text": "x", "force": true}));
+    assert_eq!(a.handle(&save).status, 401);
+    assert_eq!(std::fs::read_to_string(d.join("ball.inb")).unwrap(), SCENE);
+}
+
+#[test]
+fn foreign_host_and_origin_are_refused() {
+    let d = project("host");
+    let a = app(&d);
+    // DNS rebinding: the attacker's name resolves to 127.0.0.1, the Host header keeps it.
+    for h in ["evil.example:7777", "127.0.0.1:80", "localhost.evil.example:7777", ""] {
+        let r = get("/api/project");
+        let mut r2 = Request::new(&r.method, &r.target).header("X-Inbetween-Token", TOKEN);
+        if !h.is_empty() {
+            r2 = r2.header("Host", h);
+        }
+        assert_eq!(a.handle(&r2).status, 403, "host {h:?}");
+    }
+    for o in ["http://evil.example", "https://127.0.0.1:7777", "null", "http://127.0.0.1:7778"] {
+        let r = get("/api/project").header("Origin", o);
+        assert_eq!(a.handle(&r).status, 403, "origin {o}");
+    }
+    let r = get("/api/project").header("Sec-Fetch-Site", "cross-site");
+    assert_eq!(a.handle(&r).status, 403);
+    assert_eq!(
+        a.handle(&get("/api/project").header("Origin", "http://localhost:7777")).status,
+        200
+    );
+}
+
+#[test]
+fn paths_outside_the_project_are_refused() {
+    let d = project("paths");
+    let outside =
+        d.with_file_name(format!("{}-secret.txt", d.file_name().unwrap().to_string_lossy()));
+    std::fs::write(&outside, "secret").unwrap();
+    let a = app(&d);
+    let name = outside.file_name().unwrap().to_string_lossy().into_owned();
+    let abs = outside.display().to_string();
+    for p in [
+        format!("../{name}"),
+        format!("..%2f{name}"),
+        format!("..%2F{name}"),
+        format!("sub%2f..%2f..%2f{name}"),
+        format!("sub/../../{name}"),
+        abs.clone(),
+        "%2fetc%2fpasswd".to_string(),
+        "ball.inb%00.png".to_string(),
+        "..\\ball.inb".to_string(),
+    ] {
+        for t in [format!("/api/doc?path={p}"), format!("/api/file?path={p}")] {
+            let r = a.handle(&get(&t));
+            assert_eq!(r.status, 403, "{t}: {}", String::from_utf8_lossy(&r.body));
+            assert!(!String::from_utf8_lossy(&r.body).contains("secret\""));
+        }
+        let w = a.handle(&post(
+            "/api/save",
+            &json!({"path": percent(&p), "text": "pwned", "force": true}),
+        ));
+        assert_eq!(w.status, 403, "save {p}");
+        let w = a.handle(&post("/api/autosave", &json!({"path": percent(&p), "text": "pwned"})));
+        assert_eq!(w.status, 403, "autosave {p}");
+    }
+    assert_eq!(std::fs::read_to_string(&outside).unwrap(), "secret");
+    // A double-encoded `..` is a literal file name inside the project, not a way out.
+    let r = a.handle(&get(&format!("/api/doc?path=%252e%252e%252f{name}")));
+    assert_ne!(r.status, 200);
+}
+
+/// The value the JSON body would carry (the server decodes query strings, not JSON).
+fn percent(p: &str) -> String {
+    inbetween_web::security::percent_decode(p).unwrap_or_default()
+}
+
+#[cfg(unix)]
+#[test]
+fn symlinks_out_of_the_project_are_refused() {
+    let d = project("symlink");
+    let outside = std::env::temp_dir().join(format!("inb-web-it-{}-outside", std::process::id()));
+    let _ = std::fs::remove_dir_all(&outside);
+    std::fs::create_dir_all(&outside).unwrap();
+    std::fs::write(outside.join("secret.inb"), "object stolen\n").unwrap();
+    std::os::unix::fs::symlink(outside.join("secret.inb"), d.join("link.inb")).unwrap();
+    std::os::unix::fs::symlink(&outside, d.join("linkdir")).unwrap();
+    let a = app(&d);
+    for p in ["link.inb", "linkdir/secret.inb"] {
+        assert_eq!(a.handle(&get(&format!("/api/doc?path={p}"))).status, 403, "{p}");
+        assert_eq!(a.handle(&get(&format!("/api/file?path={p}"))).status, 403, "{p}");
+        let w = a.handle(&post("/api/save", &json!({"path": p, "text": "x", "force": true})));
+        assert_eq!(w.status, 403, "save {p}");
+    }
+    let w = a.handle(&post(
+        "/api/save",
+        &json!({"path": "linkdir/new.inb", "text": "x", "force": true}),
+    ));
+    assert_eq!(w.status, 403);
+    assert!(!outside.join("new.inb").exists());
+    assert_eq!(std::fs::read_to_string(outside.join("secret.inb")).unwrap(), "object stolen\n");
+    // The project listing does not follow the links out either.
+    let files = a.handle(&get("/api/project")).body_json();
+    let paths: Vec<&str> =
+        files["files"].as_array().unwrap().iter().map(|f| f["path"].as_str().unwrap()).collect();
+    assert_eq!(paths, ["ball.inb", "curve.json"]);
+}
+
+#[test]
+fn save_detects_changes_on_disk_and_autosaves() {
+    let d = project("save");
+    let a = app(&d);
+    let doc = a.handle(&get("/api/doc?path=ball.inb")).body_json();
+    let etag = doc["etag"].as_str().unwrap().to_string();
+    assert_eq!(doc["text"], SCENE);
+    let mine = SCENE.replace("10 at 11", "12 at 11");
+    let r = a.handle(&post("/api/autosave", &json!({"path": "ball.inb", "text": mine})));
+    assert_eq!(r.status, 200);
+    assert_eq!(a.handle(&get("/api/doc?path=ball.inb")).body_json()["autosave"], json!(mine));
+    // Another program changes the file: the save is refused and the file is kept.
+    std::fs::write(d.join("ball.inb"), "object other\n").unwrap();
+    let r = a.handle(&post("/api/save", &json!({"path": "ball.inb", "text": mine, "etag": etag})));
+    assert_eq!(r.status, 409);
+    assert_eq!(r.body_json()["disk_text"], "object other\n");
+    assert_eq!(std::fs::read_to_string(d.join("ball.inb")).unwrap(), "object other\n");
+    // With the new tag (after the user has seen the disk version) it saves.
+    let disk = r.body_json()["disk_etag"].as_str().unwrap().to_string();
+    let r = a.handle(&post("/api/save", &json!({"path": "ball.inb", "text": mine, "etag": disk})));
+    assert_eq!(r.status, 200);
+    assert_eq!(std::fs::read_to_string(d.join("ball.inb")).unwrap(), mine);
+    assert!(!d.join(".ball.inb.autosave").exists());
+}
+
+#[test]
+fn oversized_bodies_are_refused_by_the_server() {
+    let d = project("size");
+    let mut cfg = inbetween_web::Config::new(&d);
+    cfg.workers = 1;
+    let running = inbetween_web::start(&cfg).unwrap();
+    let port = running.port;
+    let token = running.token.clone();
+    let send = |req: &[u8]| {
+        let mut s = std::net::TcpStream::connect(("127.0.0.1", port)).unwrap();
+        s.write_all(req).unwrap();
+        let mut out = String::new();
+        let _ = s.read_to_string(&mut out);
+        out
+    };
+    // Declared too large: refused before the body is read.
+    let big = format!(
+        "POST /api/save HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nX-Inbetween-Token: {token}\r\nContent-Length: {}\r\nConnection: close\r\n\r\n",
+        inbetween_web::security::MAX_BODY + 1
+    );
+    let r = send(big.as_bytes());
+    assert!(r.starts_with("HTTP/1.1 413"), "{r}");
+    // A real request over the socket works, with the security headers.
+    let ok = format!(
+        "GET /api/project HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nX-Inbetween-Token: {token}\r\nConnection: close\r\n\r\n"
+    );
+    let r = send(ok.as_bytes());
+    assert!(r.starts_with("HTTP/1.1 200"), "{r}");
+    assert!(
+        r.contains("Referrer-Policy: no-referrer") || r.contains("referrer-policy: no-referrer"),
+        "{r}"
+    );
+    let bad_host =
+        format!("GET / HTTP/1.1\r\nHost: evil.example:{port}\r\nConnection: close\r\n\r\n");
+    assert!(send(bad_host.as_bytes()).starts_with("HTTP/1.1 403"));
+    running.stop();
+}
+
+#[test]
+fn scene_eval_edit_round_trip_matches_the_evaluator() {
+    let d = project("edit");
+    let a = app(&d);
+    let r = a.handle(&post("/api/scene", &json!({"path": "ball.inb", "text": SCENE}))).body_json();
+    assert_eq!(r["ok"], true, "{r}");
+    assert_eq!(r["statements"][0]["channels"], json!(["ball.ty"]));
+    let ty = r["channels"].as_array().unwrap().iter().find(|c| c["name"] == "ball.ty").unwrap();
+    assert_eq!(ty["samples"][10], 10.0);
+    // Drag the middle key to frame 9, value 12.5: only those numbers change in the text.
+    let edit = json!({"op": "move", "stmt": 0, "key": 1, "comp": 0, "frame": 9, "value": 12.5});
+    let r = a
+        .handle(&post("/api/scene/edit", &json!({"path": "ball.inb", "text": SCENE, "edit": edit})))
+        .body_json();
+    let text = r["text"].as_str().unwrap();
+    assert_eq!(text, SCENE.replace("10 at 11", "12.5 at 9"));
+    let ty = r["channels"].as_array().unwrap().iter().find(|c| c["name"] == "ball.ty").unwrap();
+    assert_eq!(ty["samples"][8], 12.5);
+    // The values equal those of the scene crate's evaluator on the new text.
+    let loaded = script::load("ball.inb", text, &scene::NoAssets).unwrap();
+    let id = loaded.scene.channel("ball.ty").unwrap();
+    let mut ev = scene::Evaluator::new(loaded.scene);
+    for f in 1..=21 {
+        assert_eq!(
+            ty["samples"][f - 1].as_f64().unwrap(),
+            ev.evaluate(f as f64).unwrap().value(id)
+        );
+    }
+    // An error shows with line and column.
+    let bad = SCENE.replace("interp smooth", "interp wobbly");
+    let r = a.handle(&post("/api/scene", &json!({"path": "ball.inb", "text": bad}))).body_json();
+    assert_eq!(r["ok"], false);
+    assert_eq!(r["diagnostics"][0]["line"], 4);
+    assert_eq!(r["diagnostics"][0]["column"], 46);
+}
+
+#[test]
+fn curve_handle_drag_and_gltf() {
+    let d = project("curve");
+    let a = app(&d);
+    let text = std::fs::read_to_string(d.join("curve.json")).unwrap();
+    let edit = json!({"op": "move_handle", "index": 1, "side": "right", "t": 14, "v": 13});
+    let r = a.handle(&post("/api/curve/edit", &json!({"text": text, "edit": edit}))).body_json();
+    assert_eq!(r["ok"], true, "{r}");
+    assert_eq!(r["keys"][1]["handle_right"], json!([14.0, 13.0]));
+    assert_eq!(r["keys"][1]["handle_left_type"], "ALIGNED");
+    let parsed = curves::format::parse_curve(r["text"].as_str().unwrap()).unwrap();
+    assert_eq!(parsed.channel.keys()[1].handle_right.y, 13.0);
+    // The glTF of the scene is a GLB.
+    let r = a.handle(&post("/api/gltf", &json!({"path": "ball.inb", "text": SCENE})));
+    assert_eq!(r.status, 200);
+    assert_eq!(&r.body[..4], b"glTF");
+}
