@@ -220,6 +220,46 @@ fn open(
     }
     let buffers = ::gltf::import_buffers(&doc.document, path.parent(), doc.blob.clone())
         .map_err(|e| Error::new(path, format!("cannot load the buffers: {e}")))?;
+    for v in doc.document.views() {
+        let have = buffers.get(v.buffer().index()).map_or(0, |d| d.0.len());
+        if v.offset().saturating_add(v.length()) > have {
+            return Err(Error::new(
+                path,
+                format!(
+                    "buffer view {}: bytes {}..{} lie outside buffer {} ({have} bytes)",
+                    v.index(),
+                    v.offset(),
+                    v.offset().saturating_add(v.length()),
+                    v.buffer().index()
+                ),
+            ));
+        }
+    }
+    for a in doc.document.accessors() {
+        let Some(v) = a.view() else { continue };
+        if a.count() == 0 {
+            continue;
+        }
+        let size = a.size();
+        let stride = v.stride().unwrap_or(size);
+        let end = (a.count() - 1)
+            .checked_mul(stride)
+            .and_then(|x| x.checked_add(size))
+            .and_then(|x| x.checked_add(a.offset()));
+        if end.is_none_or(|e| e > v.length()) {
+            return Err(Error::new(
+                path,
+                format!(
+                    "accessor {}: {} elements of {size} bytes (stride {stride}) overrun buffer \
+                     view {} ({} bytes)",
+                    a.index(),
+                    a.count(),
+                    v.index(),
+                    v.length()
+                ),
+            ));
+        }
+    }
     Ok((doc, buffers))
 }
 
@@ -448,6 +488,15 @@ mod tests {
         // A node listed twice as a child: exponential fan-out.
         let e = parse_str(&doc(&data, r#"[{"children": [1, 1]}, {"mesh": 0}]"#));
         assert!(e.is_err());
+    }
+
+    #[test]
+    fn accessors_that_overrun_their_view_are_refused() {
+        let data = format!("data:application/octet-stream;base64,{TRI}");
+        let e =
+            parse_str(&doc(&data, r#"[{"mesh": 0}]"#).replace("\"count\": 3", "\"count\": 300"))
+                .unwrap_err();
+        assert!(e.to_string().contains("accessor 0: 300 elements"), "{e}");
     }
 
     #[test]

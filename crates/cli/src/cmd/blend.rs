@@ -203,14 +203,6 @@ pub(crate) fn run(args: BlendArgs, ctx: &Ctx) -> Result<(), Failure> {
             )));
         }
     }
-    if !args.output.is_dir() {
-        std::fs::create_dir_all(&args.output).map_err(|e| {
-            Failure::input(format!(
-                "{}: cannot create the output directory: {e}",
-                args.output.display()
-            ))
-        })?;
-    }
     let wf = read_weights(&args.weights)?;
     let ext = args.base.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     let (base, mut rig) = if ext == "glb" || ext == "gltf" {
@@ -314,6 +306,15 @@ pub(crate) fn run(args: BlendArgs, ctx: &Ctx) -> Result<(), Failure> {
             .collect()
     };
     let mut term_weights = Vec::new();
+    // Every input is read and checked: only now may the output folder appear.
+    if !args.output.is_dir() {
+        std::fs::create_dir_all(&args.output).map_err(|e| {
+            Failure::input(format!(
+                "{}: cannot create the output directory: {e}",
+                args.output.display()
+            ))
+        })?;
+    }
     for &f in &frames {
         let w = per_frame_weights(f);
         let out = rig.evaluate(&w).map_err(rig_err)?;

@@ -1,6 +1,7 @@
 //! End-to-end tests of the `inbetween` binary: exit codes, messages, outputs.
 
 mod blend;
+mod corpus;
 mod eval;
 mod mesh;
 
