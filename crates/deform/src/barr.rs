@@ -322,7 +322,7 @@ impl GlobalDeform {
                 DVec3::new(s * x, s * y, z)
             }
             GlobalDeform::Twist(th) => {
-                let (s, c) = th.eval(z).sin_cos();
+                let (s, c) = crate::fastmath::sin_cos(th.eval(z));
                 DVec3::new(x * c - y * s, x * s + y * c, z)
             }
             GlobalDeform::Bend(b) => {
@@ -330,7 +330,7 @@ impl GlobalDeform {
                     return p;
                 }
                 let zc = z.min(b.z_max);
-                let (s, c) = (b.rate * (zc - b.z_min)).sin_cos();
+                let (s, c) = crate::fastmath::sin_cos(b.rate * (zc - b.z_min));
                 let r = b.y0 - y;
                 let e = z - zc;
                 DVec3::new(x, b.y0 - r * c + e * s, b.z_min + r * s + e * c)

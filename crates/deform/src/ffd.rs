@@ -18,6 +18,7 @@ use geom::{DMat3, DVec3};
 use rayon::prelude::*;
 
 use crate::basis::{Basis, bernstein_into, binomials, cubic_weight_derivs, cubic_weights};
+use crate::fastmath::dispatch;
 use crate::lattice::{Lattice, LatticeError};
 
 /// Tolerance on the `[0, 1]` membership test of [`OutsidePolicy::Untouched`]: points within
@@ -509,18 +510,34 @@ struct Kernel<'a> {
     lattice: &'a Lattice,
     opts: FfdOptions,
     data: KernelData,
-    /// AVX2 + FMA are available (explicit SIMD inner loops; bit-identical to the scalar ones).
-    simd: bool,
+    /// The vector extension of the explicit SIMD inner loops (bit-identical to the scalar ones).
+    simd: Simd,
 }
 
-#[cfg(target_arch = "x86_64")]
-fn has_avx2_fma() -> bool {
-    std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+/// Which explicit SIMD inner loops the CPU can run.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Simd {
+    /// AVX-512F (implies AVX2 + FMA here).
+    Avx512,
+    /// AVX2 + FMA.
+    Avx2,
+    /// Scalar code.
+    None,
 }
 
-#[cfg(not(target_arch = "x86_64"))]
-fn has_avx2_fma() -> bool {
-    false
+fn detect_simd() -> Simd {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let avx2 = std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma");
+        if avx2 && std::arch::is_x86_feature_detected!("avx512f") {
+            return Simd::Avx512;
+        }
+        if avx2 {
+            return Simd::Avx2;
+        }
+    }
+    Simd::None
 }
 
 impl<'a> Kernel<'a> {
@@ -568,28 +585,17 @@ impl<'a> Kernel<'a> {
         } else {
             KernelData::Mixed { d: disp }
         };
-        Ok(Kernel { lattice: rest, opts: *opts, data, simd: has_avx2_fma() })
+        Ok(Kernel { lattice: rest, opts: *opts, data, simd: detect_simd() })
     }
 }
 
-/// Evaluates one chunk, dispatching to an AVX2+FMA build of the same code when available.
+/// Evaluates one chunk in a build for the best vector extension of the CPU (the kernels use
+/// the same fused multiply-adds in the same order on every path).
 fn run_chunk(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            unsafe { run_chunk_avx2(k, rest, w, out) };
-            return;
-        }
-    }
-    run_chunk_generic(k, rest, w, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn run_chunk_avx2(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
-    run_chunk_generic(k, rest, w, out)
+    dispatch(
+        #[inline(always)]
+        || run_chunk_generic(k, rest, w, out),
+    )
 }
 
 #[inline(always)]
@@ -618,92 +624,6 @@ fn finish(p: DVec3, disp: DVec3, scale: f64, w: Option<&[f64]>, i: usize) -> DVe
         None => scale,
     };
     if s == 1.0 { p + disp } else { p + disp * s }
-}
-
-/// `Σ_jk B_j B_k Σ_i B_i ΔP_ijk` for a block of lanes (scalar reference order).
-#[inline(always)]
-fn bern_rows<const L: usize>(
-    bs: &[[f64; LANES]; L],
-    bt: &[[f64; LANES]],
-    bu: &[[f64; LANES]],
-    dx: &[f64],
-    dy: &[f64],
-    dz: &[f64],
-) -> [[f64; LANES]; 3] {
-    let mut acc = [[0.0; LANES]; 3];
-    let mut row = 0;
-    for wk in bu {
-        for wj in bt {
-            let rx: &[f64; L] = dx[row..row + L].try_into().expect("row");
-            let ry: &[f64; L] = dy[row..row + L].try_into().expect("row");
-            let rz: &[f64; L] = dz[row..row + L].try_into().expect("row");
-            let mut qx = [0.0; LANES];
-            let mut qy = [0.0; LANES];
-            let mut qz = [0.0; LANES];
-            for i in 0..L {
-                for l in 0..LANES {
-                    qx[l] = bs[i][l].mul_add(rx[i], qx[l]);
-                    qy[l] = bs[i][l].mul_add(ry[i], qy[l]);
-                    qz[l] = bs[i][l].mul_add(rz[i], qz[l]);
-                }
-            }
-            for l in 0..LANES {
-                let wjk = wj[l] * wk[l];
-                acc[0][l] = qx[l].mul_add(wjk, acc[0][l]);
-                acc[1][l] = qy[l].mul_add(wjk, acc[1][l]);
-                acc[2][l] = qz[l].mul_add(wjk, acc[2][l]);
-            }
-            row += L;
-        }
-    }
-    acc
-}
-
-/// [`bern_rows`] with AVX2 registers holding the 4 lanes: the same FMAs in the same order.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn bern_rows_avx2<const L: usize>(
-    bs: &[[f64; LANES]; L],
-    bt: &[[f64; LANES]],
-    bu: &[[f64; LANES]],
-    dx: &[f64],
-    dy: &[f64],
-    dz: &[f64],
-) -> [[f64; LANES]; 3] {
-    use std::arch::x86_64::*;
-    // SAFETY (whole body): unaligned loads/stores of `[f64; 4]` arrays, which are exactly 4
-    // f64 long; the CPU features are guaranteed by the caller.
-    unsafe {
-        let b: [__m256d; L] = std::array::from_fn(|i| _mm256_loadu_pd(bs[i].as_ptr()));
-        let (mut ax, mut ay, mut az) =
-            (_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd());
-        let mut row = 0;
-        for wk in bu {
-            let wkv = _mm256_loadu_pd(wk.as_ptr());
-            for wj in bt {
-                let rx: &[f64; L] = dx[row..row + L].try_into().expect("row");
-                let ry: &[f64; L] = dy[row..row + L].try_into().expect("row");
-                let rz: &[f64; L] = dz[row..row + L].try_into().expect("row");
-                let (mut qx, mut qy, mut qz) =
-                    (_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd());
-                for i in 0..L {
-                    qx = _mm256_fmadd_pd(b[i], _mm256_set1_pd(rx[i]), qx);
-                    qy = _mm256_fmadd_pd(b[i], _mm256_set1_pd(ry[i]), qy);
-                    qz = _mm256_fmadd_pd(b[i], _mm256_set1_pd(rz[i]), qz);
-                }
-                let wjk = _mm256_mul_pd(_mm256_loadu_pd(wj.as_ptr()), wkv);
-                ax = _mm256_fmadd_pd(qx, wjk, ax);
-                ay = _mm256_fmadd_pd(qy, wjk, ay);
-                az = _mm256_fmadd_pd(qz, wjk, az);
-                row += L;
-            }
-        }
-        let mut acc = [[0.0; LANES]; 3];
-        _mm256_storeu_pd(acc[0].as_mut_ptr(), ax);
-        _mm256_storeu_pd(acc[1].as_mut_ptr(), ay);
-        _mm256_storeu_pd(acc[2].as_mut_ptr(), az);
-        acc
-    }
 }
 
 /// The 16 tap rows of a local-basis vertex: `a_c[0..4] = Σ_{b,c} w_b w_c ΔP[base + b·su + c·sw + 0..4]`.
@@ -773,33 +693,191 @@ unsafe fn local_rows_avx2(
     }
 }
 
-/// Vertices per SIMD block of the Bernstein kernel.
-const LANES: usize = 4;
+/// Vertices per SIMD block of the Bernstein kernel (one AVX-512 register of `f64`).
+const LANES: usize = 8;
+/// Vertices per sub-block of the Bernstein kernel: its structure-of-arrays scratch (local
+/// coordinates, basis values, sums) stays in the L1/L2 cache.
+const SUB: usize = 128;
 
-/// Degree-`n` Bernstein weights of `LANES` coordinates at once: `out[i][lane]`.
+/// `[Σ_jk B_j B_k Σ_i B_i ΔP_ijk]` (x, y, z) for the [`LANES`] vertices from `b0` of a
+/// sub-block (scalar reference order). `bs[i·SUB + v]` is `B_i(s_v)`, likewise `bt`, `bu`.
 #[inline(always)]
-fn bernstein_lanes(binom: &[f64], t: &[f64; LANES], out: &mut [[f64; LANES]]) {
-    let n = binom.len() - 1;
-    let mut p = [1.0; LANES];
-    for o in out.iter_mut().take(n + 1) {
-        *o = p;
-        for l in 0..LANES {
-            p[l] *= t[l];
+fn bern_rows<const L: usize>(
+    bs: &[f64],
+    bt: &[f64],
+    bu: &[f64],
+    b0: usize,
+    d: [&[f64]; 3],
+) -> [[f64; LANES]; 3] {
+    let (m, n) = (bt.len() / SUB, bu.len() / SUB);
+    let lanes = |a: &[f64], i: usize| -> [f64; LANES] {
+        a[i * SUB + b0..i * SUB + b0 + LANES].try_into().expect("lanes")
+    };
+    let b: [[f64; LANES]; L] = std::array::from_fn(|i| lanes(bs, i));
+    let mut acc = [[0.0; LANES]; 3];
+    let mut row = 0;
+    for kk in 0..n {
+        let wk = lanes(bu, kk);
+        for j in 0..m {
+            let wj = lanes(bt, j);
+            for c in 0..3 {
+                let r: &[f64; L] = d[c][row..row + L].try_into().expect("row");
+                let mut q = [0.0; LANES];
+                for i in 0..L {
+                    for l in 0..LANES {
+                        q[l] = b[i][l].mul_add(r[i], q[l]);
+                    }
+                }
+                for l in 0..LANES {
+                    acc[c][l] = q[l].mul_add(wj[l] * wk[l], acc[c][l]);
+                }
+            }
+            row += L;
         }
     }
-    let mut q = [1.0; LANES];
+    acc
+}
+
+/// [`bern_rows`] with one AVX-512 register per 8 lanes: the same FMAs in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,fma")]
+unsafe fn bern_rows_avx512<const L: usize>(
+    bs: &[f64],
+    bt: &[f64],
+    bu: &[f64],
+    b0: usize,
+    d: [&[f64]; 3],
+) -> [[f64; LANES]; 3] {
+    use std::arch::x86_64::*;
+    let (m, n) = (bt.len() / SUB, bu.len() / SUB);
+    let rows = m * n;
+    assert!(d.iter().all(|d| rows * L <= d.len()), "displacements");
+    assert!(b0 + LANES <= SUB && L * SUB <= bs.len(), "scratch");
+    // SAFETY (whole body): loads of 8 f64 at `i·SUB + b0` with `b0 + 8 ≤ SUB` inside the
+    // scratch arrays of `L`, `m`, `n` rows of SUB, and reads `row + i < rows · L` of the
+    // displacement arrays (asserted above); the CPU features are guaranteed by the caller.
+    unsafe {
+        let b: [__m512d; L] =
+            std::array::from_fn(|i| _mm512_loadu_pd(bs.as_ptr().add(i * SUB + b0)));
+        let (mut ax, mut ay, mut az) =
+            (_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd());
+        let (px, py, pz) = (d[0].as_ptr(), d[1].as_ptr(), d[2].as_ptr());
+        let mut row = 0;
+        for kk in 0..n {
+            let wkv = _mm512_loadu_pd(bu.as_ptr().add(kk * SUB + b0));
+            for j in 0..m {
+                let (mut qx, mut qy, mut qz) =
+                    (_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd());
+                for i in 0..L {
+                    qx = _mm512_fmadd_pd(b[i], _mm512_set1_pd(*px.add(row + i)), qx);
+                    qy = _mm512_fmadd_pd(b[i], _mm512_set1_pd(*py.add(row + i)), qy);
+                    qz = _mm512_fmadd_pd(b[i], _mm512_set1_pd(*pz.add(row + i)), qz);
+                }
+                let wjk = _mm512_mul_pd(_mm512_loadu_pd(bt.as_ptr().add(j * SUB + b0)), wkv);
+                ax = _mm512_fmadd_pd(qx, wjk, ax);
+                ay = _mm512_fmadd_pd(qy, wjk, ay);
+                az = _mm512_fmadd_pd(qz, wjk, az);
+                row += L;
+            }
+        }
+        let mut acc = [[0.0; LANES]; 3];
+        _mm512_storeu_pd(acc[0].as_mut_ptr(), ax);
+        _mm512_storeu_pd(acc[1].as_mut_ptr(), ay);
+        _mm512_storeu_pd(acc[2].as_mut_ptr(), az);
+        acc
+    }
+}
+
+/// [`bern_rows`] with two AVX2 registers per 8 lanes: the same FMAs in the same order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn bern_rows_avx2<const L: usize>(
+    bs: &[f64],
+    bt: &[f64],
+    bu: &[f64],
+    b0: usize,
+    d: [&[f64]; 3],
+) -> [[f64; LANES]; 3] {
+    use std::arch::x86_64::*;
+    let (m, n) = (bt.len() / SUB, bu.len() / SUB);
+    let rows = m * n;
+    assert!(d.iter().all(|d| rows * L <= d.len()), "displacements");
+    assert!(b0 + LANES <= SUB && L * SUB <= bs.len(), "scratch");
+    let mut acc = [[0.0; LANES]; 3];
+    // SAFETY (whole body): as in `bern_rows_avx512`, with 4-lane loads at `b0` and `b0 + 4`.
+    unsafe {
+        let (px, py, pz) = (d[0].as_ptr(), d[1].as_ptr(), d[2].as_ptr());
+        for h in [0, 4] {
+            let o = b0 + h;
+            let b: [__m256d; L] =
+                std::array::from_fn(|i| _mm256_loadu_pd(bs.as_ptr().add(i * SUB + o)));
+            let (mut ax, mut ay, mut az) =
+                (_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd());
+            let mut row = 0;
+            for kk in 0..n {
+                let wkv = _mm256_loadu_pd(bu.as_ptr().add(kk * SUB + o));
+                for j in 0..m {
+                    let (mut qx, mut qy, mut qz) =
+                        (_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd());
+                    for i in 0..L {
+                        qx = _mm256_fmadd_pd(b[i], _mm256_set1_pd(*px.add(row + i)), qx);
+                        qy = _mm256_fmadd_pd(b[i], _mm256_set1_pd(*py.add(row + i)), qy);
+                        qz = _mm256_fmadd_pd(b[i], _mm256_set1_pd(*pz.add(row + i)), qz);
+                    }
+                    let wjk = _mm256_mul_pd(_mm256_loadu_pd(bt.as_ptr().add(j * SUB + o)), wkv);
+                    ax = _mm256_fmadd_pd(qx, wjk, ax);
+                    ay = _mm256_fmadd_pd(qy, wjk, ay);
+                    az = _mm256_fmadd_pd(qz, wjk, az);
+                    row += L;
+                }
+            }
+            _mm256_storeu_pd(acc[0].as_mut_ptr().add(h), ax);
+            _mm256_storeu_pd(acc[1].as_mut_ptr().add(h), ay);
+            _mm256_storeu_pd(acc[2].as_mut_ptr().add(h), az);
+        }
+    }
+    acc
+}
+
+/// Degree-`n` Bernstein weights of the `t[..len]` of a sub-block: `out[i·SUB + v]`.
+#[inline(always)]
+fn bernstein_soa(binom: &[f64], t: &[f64; SUB], len: usize, out: &mut [f64]) {
+    let n = binom.len() - 1;
+    for v in 0..len {
+        out[v] = 1.0;
+    }
+    for i in 1..=n {
+        let (prev, cur) = out.split_at_mut(i * SUB);
+        let prev = &prev[(i - 1) * SUB..];
+        for v in 0..len {
+            cur[v] = prev[v] * t[v];
+        }
+    }
+    let mut q = [1.0; SUB];
     for i in (0..=n).rev() {
-        for l in 0..LANES {
-            out[i][l] *= q[l] * binom[i];
-            q[l] *= 1.0 - t[l];
+        let o = &mut out[i * SUB..i * SUB + len];
+        for v in 0..len {
+            o[v] *= q[v] * binom[i];
+            q[v] *= 1.0 - t[v];
         }
     }
 }
 
-/// Bernstein FFD over blocks of [`LANES`] vertices (structure of arrays in registers): for each
-/// `(j, k)` row the s-axis sum `Q = Σᵢ Bᵢ(s) ΔP_ijk` is formed lane-wise, then weighted by
-/// `B_j(t) B_k(u)`. Same arithmetic per vertex, so the result does not depend on where a chunk
-/// starts.
+/// The scratch of the Bernstein kernel's sub-blocks.
+struct BernScratch {
+    q: [[f64; SUB]; 3],
+    scale: [f64; SUB],
+    /// 1 for a vertex to deform, 0 for one to leave untouched (f64 so the loops vectorise).
+    live: [f64; SUB],
+    acc: [[f64; SUB]; 3],
+    b: [Vec<f64>; 3],
+}
+
+/// Bernstein FFD in sub-blocks of [`SUB`] vertices, structure of arrays: local coordinates and
+/// the outside policy, then the per-axis Bernstein values, then for every block of [`LANES`]
+/// vertices and every `(j, k)` row the s-axis sum `Q = Σᵢ Bᵢ(s) ΔP_ijk` weighted by
+/// `B_j(t) B_k(u)`, then `P + scale · Σ`. The arithmetic of a vertex does not depend on its
+/// position in a chunk, so results are the same for any thread count.
 #[inline(always)]
 fn bern_lanes<const L: usize>(
     k: &Kernel<'_>,
@@ -809,67 +887,227 @@ fn bern_lanes<const L: usize>(
     w: Option<&[f64]>,
     out: &mut [DVec3],
 ) {
-    let [_, m, n] = k.lattice.resolution();
-    let frame = *k.lattice.frame();
-    let full = rest.len() / LANES * LANES;
-    let mut bt = vec![[0.0; LANES]; m];
-    let mut bu = vec![[0.0; LANES]; n];
-    let (dx, dy, dz) = (&d[0][..], &d[1][..], &d[2][..]);
-    let extend = matches!(k.opts.outside, OutsidePolicy::Extend);
-    for b0 in (0..full).step_by(LANES) {
-        let mut q = [[0.0; LANES]; 3];
-        let mut scale = [1.0; LANES];
-        let mut skip = [false; LANES];
-        for l in 0..LANES {
-            let p = rest[b0 + l];
-            let stu = frame.to_local(p);
-            match outside_adjust(k.lattice, k.opts.outside, p, stu) {
-                None => {
-                    skip[l] = true;
-                    q[0][l] = 0.5;
-                    q[1][l] = 0.5;
-                    q[2][l] = 0.5;
-                }
-                Some((c, s)) => {
-                    let c = if extend { c.clamp(DVec3::ZERO, DVec3::ONE) } else { c };
-                    q[0][l] = c.x;
-                    q[1][l] = c.y;
-                    q[2][l] = c.z;
-                    scale[l] = s;
-                }
-            }
-        }
-        let mut bs = [[0.0; LANES]; L];
-        bernstein_lanes(&binom[0], &q[0], &mut bs);
-        bernstein_lanes(&binom[1], &q[1], &mut bt);
-        bernstein_lanes(&binom[2], &q[2], &mut bu);
-        #[cfg(target_arch = "x86_64")]
-        let acc = if k.simd {
-            // SAFETY: `simd` is set only when the CPU has AVX2 and FMA.
-            unsafe { bern_rows_avx2::<L>(&bs, &bt, &bu, dx, dy, dz) }
-        } else {
-            bern_rows::<L>(&bs, &bt, &bu, dx, dy, dz)
-        };
-        #[cfg(not(target_arch = "x86_64"))]
-        let acc = bern_rows::<L>(&bs, &bt, &bu, dx, dy, dz);
-        for l in 0..LANES {
-            let p = rest[b0 + l];
-            out[b0 + l] = if skip[l] {
-                p
-            } else {
-                finish(p, DVec3::new(acc[0][l], acc[1][l], acc[2][l]), scale[l], w, b0 + l)
-            };
-        }
+    #[cfg(target_arch = "x86_64")]
+    if k.simd == Simd::Avx512 && !matches!(k.opts.outside, OutsidePolicy::Falloff { .. }) {
+        // SAFETY: the CPU has AVX-512F and FMA (`Simd` is detected).
+        unsafe { bern_fused_avx512::<L>(k, binom, d, rest, w, out) };
+        return;
     }
-    if full < rest.len() {
-        let tail_w = w.map(|w| &w[full..]);
-        bern_tail::<L>(k, binom, d, &rest[full..], tail_w, &mut out[full..]);
+    let res = k.lattice.resolution();
+    let mut sc = Box::new(BernScratch {
+        q: [[0.0; SUB]; 3],
+        scale: [1.0; SUB],
+        live: [1.0; SUB],
+        acc: [[0.0; SUB]; 3],
+        b: [vec![0.0; res[0] * SUB], vec![0.0; res[1] * SUB], vec![0.0; res[2] * SUB]],
+    });
+    for start in (0..rest.len()).step_by(SUB) {
+        let end = (start + SUB).min(rest.len());
+        let w = w.map(|w| &w[start..end]);
+        bern_sub::<L>(k, binom, d, &rest[start..end], w, &mut out[start..end], &mut sc);
     }
 }
 
-/// The last `< LANES` vertices of a chunk: padded to a full block (same arithmetic).
-#[inline(never)]
-fn bern_tail<const L: usize>(
+#[inline(always)]
+fn bern_sub<const L: usize>(
+    k: &Kernel<'_>,
+    binom: &[Vec<f64>; 3],
+    d: &[Vec<f64>; 3],
+    rest: &[DVec3],
+    w: Option<&[f64]>,
+    out: &mut [DVec3],
+    sc: &mut BernScratch,
+) {
+    let nv = rest.len();
+    let padded = nv.div_ceil(LANES) * LANES;
+    let frame = *k.lattice.frame();
+    let (inv, origin) = (frame.inverse_axes(), frame.origin());
+    // 1. Local coordinates (`Parallelepiped::to_local`, glam's order) and the outside policy.
+    match k.opts.outside {
+        OutsidePolicy::Falloff { .. } => {
+            for v in 0..nv {
+                let p = rest[v];
+                match outside_adjust(k.lattice, k.opts.outside, p, frame.to_local(p)) {
+                    None => {
+                        sc.live[v] = 0.0;
+                        sc.scale[v] = 1.0;
+                        for a in 0..3 {
+                            sc.q[a][v] = 0.5;
+                        }
+                    }
+                    Some((c, s)) => {
+                        sc.live[v] = 1.0;
+                        sc.scale[v] = s;
+                        for a in 0..3 {
+                            sc.q[a][v] = c[a];
+                        }
+                    }
+                }
+            }
+        }
+        policy => {
+            for v in 0..nv {
+                let d = rest[v] - origin;
+                for a in 0..3 {
+                    sc.q[a][v] = (inv.x_axis[a] * d.x + inv.y_axis[a] * d.y) + inv.z_axis[a] * d.z;
+                }
+            }
+            sc.scale[..nv].fill(1.0);
+            match policy {
+                OutsidePolicy::Untouched => {
+                    let (lo, hi) = (-MEMBERSHIP_EPS, 1.0 + MEMBERSHIP_EPS);
+                    for v in 0..nv {
+                        let (s, t, u) = (sc.q[0][v], sc.q[1][v], sc.q[2][v]);
+                        let inside =
+                            (s >= lo) & (s <= hi) & (t >= lo) & (t <= hi) & (u >= lo) & (u <= hi);
+                        sc.live[v] = if inside { 1.0 } else { 0.0 };
+                        for a in 0..3 {
+                            sc.q[a][v] = if inside { sc.q[a][v] } else { 0.5 };
+                        }
+                    }
+                }
+                OutsidePolicy::Extend => {
+                    sc.live[..nv].fill(1.0);
+                    for a in 0..3 {
+                        for v in 0..nv {
+                            sc.q[a][v] = sc.q[a][v].clamp(0.0, 1.0);
+                        }
+                    }
+                }
+                _ => sc.live[..nv].fill(1.0),
+            }
+        }
+    }
+    for v in nv..padded {
+        sc.live[v] = 0.0;
+        for a in 0..3 {
+            sc.q[a][v] = 0.5;
+        }
+    }
+    // 2. Per-axis Bernstein values.
+    for a in 0..3 {
+        bernstein_soa(&binom[a], &sc.q[a], padded, &mut sc.b[a]);
+    }
+    // 3. The tensor contraction, a block of LANES vertices at a time.
+    let dd = [&d[0][..], &d[1][..], &d[2][..]];
+    let [bs, bt, bu] = &sc.b;
+    for b0 in (0..padded).step_by(LANES) {
+        #[cfg(target_arch = "x86_64")]
+        let acc = match k.simd {
+            // SAFETY: the CPU has the features of the chosen function (`Simd` is detected).
+            Simd::Avx512 => unsafe { bern_rows_avx512::<L>(bs, bt, bu, b0, dd) },
+            // SAFETY: as above.
+            Simd::Avx2 => unsafe { bern_rows_avx2::<L>(bs, bt, bu, b0, dd) },
+            Simd::None => bern_rows::<L>(bs, bt, bu, b0, dd),
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let acc = bern_rows::<L>(bs, bt, bu, b0, dd);
+        for a in 0..3 {
+            sc.acc[a][b0..b0 + LANES].copy_from_slice(&acc[a]);
+        }
+    }
+    // 4. P + scale · w · Σ (x · 1 = x exactly, so no special case for unit scales).
+    for v in 0..nv {
+        let p = rest[v];
+        let s = match w {
+            Some(w) => sc.scale[v] * w[v],
+            None => sc.scale[v],
+        };
+        let disp = DVec3::new(sc.acc[0][v], sc.acc[1][v], sc.acc[2][v]);
+        out[v] = if sc.live[v] == 0.0 { p } else { p + disp * s };
+    }
+}
+
+/// Loads 8 consecutive `DVec3` (24 `f64`) as x, y, z registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn load_xyz8(
+    src: *const f64,
+) -> (std::arch::x86_64::__m512d, std::arch::x86_64::__m512d, std::arch::x86_64::__m512d) {
+    use std::arch::x86_64::*;
+    const IX: [[i64; 8]; 6] = [
+        [0, 3, 6, 9, 12, 15, 0, 0],
+        [0, 1, 2, 3, 4, 5, 10, 13],
+        [1, 4, 7, 10, 13, 0, 0, 0],
+        [0, 1, 2, 3, 4, 8, 11, 14],
+        [2, 5, 8, 11, 14, 0, 0, 0],
+        [0, 1, 2, 3, 4, 9, 12, 15],
+    ];
+    // SAFETY: the caller guarantees 24 readable f64 at `src`.
+    unsafe {
+        let ix = |i: usize| _mm512_loadu_si512(IX[i].as_ptr().cast());
+        let (a, b, c) =
+            (_mm512_loadu_pd(src), _mm512_loadu_pd(src.add(8)), _mm512_loadu_pd(src.add(16)));
+        let x = _mm512_permutex2var_pd(_mm512_permutex2var_pd(a, ix(0), b), ix(1), c);
+        let y = _mm512_permutex2var_pd(_mm512_permutex2var_pd(a, ix(2), b), ix(3), c);
+        let z = _mm512_permutex2var_pd(_mm512_permutex2var_pd(a, ix(4), b), ix(5), c);
+        (x, y, z)
+    }
+}
+
+/// Stores x, y, z registers as 8 consecutive `DVec3` (24 `f64`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn store_xyz8(
+    dst: *mut f64,
+    x: std::arch::x86_64::__m512d,
+    y: std::arch::x86_64::__m512d,
+    z: std::arch::x86_64::__m512d,
+) {
+    use std::arch::x86_64::*;
+    const IX: [[i64; 8]; 6] = [
+        [0, 8, 0, 1, 9, 0, 2, 10],
+        [0, 1, 8, 3, 4, 9, 6, 7],
+        [0, 3, 11, 0, 4, 12, 0, 5],
+        [10, 1, 2, 11, 4, 5, 12, 7],
+        [13, 0, 6, 14, 0, 7, 15, 0],
+        [0, 13, 2, 3, 14, 5, 6, 15],
+    ];
+    // SAFETY: the caller guarantees 24 writable f64 at `dst`.
+    unsafe {
+        let ix = |i: usize| _mm512_loadu_si512(IX[i].as_ptr().cast());
+        let a = _mm512_permutex2var_pd(_mm512_permutex2var_pd(x, ix(0), y), ix(1), z);
+        let b = _mm512_permutex2var_pd(_mm512_permutex2var_pd(x, ix(2), y), ix(3), z);
+        let c = _mm512_permutex2var_pd(_mm512_permutex2var_pd(x, ix(4), y), ix(5), z);
+        _mm512_storeu_pd(dst, a);
+        _mm512_storeu_pd(dst.add(8), b);
+        _mm512_storeu_pd(dst.add(16), c);
+    }
+}
+
+/// Degree-`n` Bernstein values of 8 lanes into `out[..=n]`, in [`bernstein_soa`]'s order.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+#[inline]
+unsafe fn bernstein8(
+    binom: &[f64],
+    t: std::arch::x86_64::__m512d,
+    out: &mut [std::arch::x86_64::__m512d],
+) {
+    use std::arch::x86_64::*;
+    let n = binom.len() - 1;
+    let one = _mm512_set1_pd(1.0);
+    let mut p = one;
+    for o in out.iter_mut().take(n + 1) {
+        *o = p;
+        p = _mm512_mul_pd(p, t);
+    }
+    let u = _mm512_sub_pd(one, t);
+    let mut q = one;
+    for i in (0..=n).rev() {
+        out[i] = _mm512_mul_pd(out[i], _mm512_mul_pd(q, _mm512_set1_pd(binom[i])));
+        q = _mm512_mul_pd(q, u);
+    }
+}
+
+/// The whole Bernstein FFD of a chunk in AVX-512 registers, 8 vertices at a time (policies
+/// `Untouched`, `Extend`, `Extrapolate`): the same operations in the same order as
+/// [`bern_lanes`], so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,fma")]
+unsafe fn bern_fused_avx512<const L: usize>(
     k: &Kernel<'_>,
     binom: &[Vec<f64>; 3],
     d: &[Vec<f64>; 3],
@@ -877,20 +1115,113 @@ fn bern_tail<const L: usize>(
     w: Option<&[f64]>,
     out: &mut [DVec3],
 ) {
-    // Pad the tail to a full block and reuse the block kernel.
-    let mut r = [DVec3::ZERO; LANES];
-    let mut o = [DVec3::ZERO; LANES];
-    let mut ww = [1.0; LANES];
-    let n = rest.len();
-    r[..n].copy_from_slice(rest);
-    for l in n..LANES {
-        r[l] = rest[n - 1];
+    use std::arch::x86_64::*;
+    let [_, m, n] = k.lattice.resolution();
+    assert!(binom[0].len() == L && binom[1].len() == m && binom[2].len() == n, "binomials");
+    assert!(d.iter().all(|d| d.len() >= L * m * n) && rest.len() == out.len(), "lengths");
+    assert!(w.is_none_or(|w| w.len() == rest.len()), "weights");
+    let frame = *k.lattice.frame();
+    let (inv, origin) = (frame.inverse_axes(), frame.origin());
+    let policy = k.opts.outside;
+    // SAFETY (whole body): 8-lane loads and stores of `rest`/`out`/`w` at `b0 .. b0 + 8` with
+    // `b0 + 8 ≤ len` (full blocks) or on 8-element local arrays (the tail); displacement reads
+    // at `row + i < m · n · L` (asserted); CPU features guaranteed by the caller.
+    unsafe {
+        let s = _mm512_set1_pd;
+        let inv_r: [[__m512d; 3]; 3] =
+            std::array::from_fn(|a| [s(inv.x_axis[a]), s(inv.y_axis[a]), s(inv.z_axis[a])]);
+        let org = [s(origin.x), s(origin.y), s(origin.z)];
+        let (lo, hi) = (s(-MEMBERSHIP_EPS), s(1.0 + MEMBERSHIP_EPS));
+        let (zero, one, half) = (s(0.0), s(1.0), s(0.5));
+        let (px, py, pz) = (d[0].as_ptr(), d[1].as_ptr(), d[2].as_ptr());
+        let mut bt = vec![zero; m];
+        let mut bu = vec![zero; n];
+        let block = |src: *const f64,
+                     wts: Option<*const f64>,
+                     dst: *mut f64,
+                     bt: &mut [__m512d],
+                     bu: &mut [__m512d]| {
+            let (x, y, z) = load_xyz8(src);
+            let dv = [_mm512_sub_pd(x, org[0]), _mm512_sub_pd(y, org[1]), _mm512_sub_pd(z, org[2])];
+            let mut q: [__m512d; 3] = std::array::from_fn(|a| {
+                _mm512_add_pd(
+                    _mm512_add_pd(
+                        _mm512_mul_pd(inv_r[a][0], dv[0]),
+                        _mm512_mul_pd(inv_r[a][1], dv[1]),
+                    ),
+                    _mm512_mul_pd(inv_r[a][2], dv[2]),
+                )
+            });
+            let mut live: __mmask8 = 0xff;
+            match policy {
+                OutsidePolicy::Untouched => {
+                    for c in &q {
+                        live &= _mm512_cmp_pd_mask::<_CMP_GE_OQ>(*c, lo)
+                            & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(*c, hi);
+                    }
+                    for c in &mut q {
+                        *c = _mm512_mask_blend_pd(live, half, *c);
+                    }
+                }
+                OutsidePolicy::Extend => {
+                    for c in &mut q {
+                        *c = _mm512_min_pd(_mm512_max_pd(*c, zero), one);
+                    }
+                }
+                _ => {}
+            }
+            let mut bs = [zero; L];
+            bernstein8(&binom[0], q[0], &mut bs);
+            bernstein8(&binom[1], q[1], bt);
+            bernstein8(&binom[2], q[2], bu);
+            let (mut ax, mut ay, mut az) = (zero, zero, zero);
+            let mut row = 0;
+            for wk in bu.iter() {
+                for wj in bt.iter() {
+                    let (mut qx, mut qy, mut qz) = (zero, zero, zero);
+                    for i in 0..L {
+                        qx = _mm512_fmadd_pd(bs[i], s(*px.add(row + i)), qx);
+                        qy = _mm512_fmadd_pd(bs[i], s(*py.add(row + i)), qy);
+                        qz = _mm512_fmadd_pd(bs[i], s(*pz.add(row + i)), qz);
+                    }
+                    let wjk = _mm512_mul_pd(*wj, *wk);
+                    ax = _mm512_fmadd_pd(qx, wjk, ax);
+                    ay = _mm512_fmadd_pd(qy, wjk, ay);
+                    az = _mm512_fmadd_pd(qz, wjk, az);
+                    row += L;
+                }
+            }
+            if let Some(wp) = wts {
+                let wv = _mm512_loadu_pd(wp);
+                ax = _mm512_mul_pd(ax, wv);
+                ay = _mm512_mul_pd(ay, wv);
+                az = _mm512_mul_pd(az, wv);
+            }
+            let ox = _mm512_mask_blend_pd(live, x, _mm512_add_pd(x, ax));
+            let oy = _mm512_mask_blend_pd(live, y, _mm512_add_pd(y, ay));
+            let oz = _mm512_mask_blend_pd(live, z, _mm512_add_pd(z, az));
+            store_xyz8(dst, ox, oy, oz);
+        };
+        let full = rest.len() / LANES * LANES;
+        let (src, dst) = (rest.as_ptr().cast::<f64>(), out.as_mut_ptr().cast::<f64>());
+        for b0 in (0..full).step_by(LANES) {
+            let wp = w.map(|w| w.as_ptr().add(b0));
+            block(src.add(3 * b0), wp, dst.add(3 * b0), &mut bt, &mut bu);
+        }
+        let tail = rest.len() - full;
+        if tail > 0 {
+            let mut r = [rest[rest.len() - 1]; LANES];
+            r[..tail].copy_from_slice(&rest[full..]);
+            let mut ww = [1.0; LANES];
+            if let Some(w) = w {
+                ww[..tail].copy_from_slice(&w[full..]);
+            }
+            let mut o = [DVec3::ZERO; LANES];
+            let wp = w.map(|_| ww.as_ptr());
+            block(r.as_ptr().cast(), wp, o.as_mut_ptr().cast(), &mut bt, &mut bu);
+            out[full..].copy_from_slice(&o[..tail]);
+        }
     }
-    if let Some(w) = w {
-        ww[..n].copy_from_slice(w);
-    }
-    bern_lanes::<L>(k, binom, d, &r, Some(&ww), &mut o);
-    out.copy_from_slice(&o[..n]);
 }
 
 #[inline(always)]
@@ -983,7 +1314,7 @@ fn local_chunk(
         let (ww, bw) = local_axis(b[2], res[2], q.z, extrapolate);
         let base = bu + su * bv + sw * bw;
         #[cfg(target_arch = "x86_64")]
-        let [ax, ay, az] = if k.simd {
+        let [ax, ay, az] = if k.simd != Simd::None {
             // SAFETY: `simd` is set only when the CPU has AVX2 and FMA.
             unsafe { local_rows_avx2(d, base, su, sw, &wv, &ww) }
         } else {
@@ -1116,6 +1447,52 @@ mod tests {
                 for (a, p) in out.iter().zip(&pts) {
                     let e = reference(&rest, &pz, &o, *p);
                     assert_close!(a.to_array(), e.to_array(), 1e-13, "{bases:?} {outside:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn ffd_simd_paths_are_bit_identical() {
+        // The AVX-512, AVX2 and scalar kernels do the same operations in the same order.
+        let rest = sheared();
+        let pts = cloud(803);
+        let pz = posed(&rest, 0.3);
+        let rp = rest.rest_points();
+        let weights: Vec<f64> = (0..pts.len()).map(|i| (i % 7) as f64 / 6.0).collect();
+        let available: Vec<Simd> = [Simd::Avx512, Simd::Avx2, Simd::None]
+            .into_iter()
+            .filter(|s| match (s, detect_simd()) {
+                (Simd::Avx512, d) => d == Simd::Avx512,
+                (Simd::Avx2, d) => d != Simd::None,
+                _ => true,
+            })
+            .collect();
+        for bases in [[Basis::Bernstein; 3], [Basis::BSpline; 3]] {
+            for outside in [
+                OutsidePolicy::Untouched,
+                OutsidePolicy::Extend,
+                OutsidePolicy::Extrapolate,
+                OutsidePolicy::Falloff { distance: 0.4 },
+            ] {
+                for w in [None, Some(&weights[..])] {
+                    let o = FfdOptions::DEFAULT.with_bases(bases).with_outside(outside);
+                    let mut results = Vec::new();
+                    for &simd in &available {
+                        let mut k = Kernel::new(&rest, &rp, &pz, &o).unwrap();
+                        k.simd = simd;
+                        let mut out = vec![DVec3::ZERO; pts.len()];
+                        run_chunk(&k, &pts, w, &mut out);
+                        results.push(out);
+                    }
+                    for r in &results[1..] {
+                        for (a, b) in r.iter().zip(&results[0]) {
+                            assert_eq!(
+                                a.to_array().map(f64::to_bits),
+                                b.to_array().map(f64::to_bits)
+                            );
+                        }
+                    }
                 }
             }
         }

@@ -145,6 +145,11 @@ impl Parallelepiped {
         self.origin
     }
 
+    /// The inverse of [`axes`](Parallelepiped::axes) (`to_local` is `inv · (p − origin)`).
+    pub(crate) fn inverse_axes(&self) -> DMat3 {
+        self.inv
+    }
+
     /// The edge vectors as columns `[S T U]`.
     pub fn axes(&self) -> DMat3 {
         self.axes

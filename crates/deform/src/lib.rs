@@ -37,6 +37,7 @@ mod barr;
 mod basis;
 mod compose;
 mod curvilinear;
+mod fastmath;
 mod ffd;
 mod grid2d;
 mod inverse;

@@ -6,6 +6,8 @@ use std::fmt;
 use geom::{DAffine3, DMat3, DVec3};
 use rayon::prelude::*;
 
+use crate::fastmath::{SINCOS_FAST_LIMIT, dispatch, sin_cos_reduced};
+
 /// A coordinate axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
 pub enum Axis {
@@ -63,6 +65,13 @@ pub enum SimpleDeformError {
         /// `"amount"`, `"limits"` or `"origin"`.
         field: &'static str,
     },
+    /// [`SimpleDeform::apply_to`]'s output buffer has the wrong length.
+    OutputLength {
+        /// Input length.
+        expected: usize,
+        /// Output length.
+        got: usize,
+    },
 }
 
 impl fmt::Display for SimpleDeformError {
@@ -70,6 +79,9 @@ impl fmt::Display for SimpleDeformError {
         match self {
             SimpleDeformError::NonFinite { field } => {
                 write!(f, "simple_deform {field} is not finite")
+            }
+            SimpleDeformError::OutputLength { expected, got } => {
+                write!(f, "simple_deform output has {got} positions, the input {expected}")
             }
         }
     }
@@ -153,6 +165,37 @@ impl SimpleDeform {
     /// Deforms `positions` in place (the limits are measured on these positions, as Blender
     /// measures them on the modifier's input).
     pub fn apply(&self, positions: &mut [DVec3]) -> Result<(), SimpleDeformError> {
+        let Some(prm) = self.prepare(positions)? else { return Ok(()) };
+        positions.par_chunks_mut(CHUNK).for_each(|chunk| {
+            for b in (0..chunk.len()).step_by(BLOCK) {
+                let end = (b + BLOCK).min(chunk.len());
+                let mut block = [DVec3::ZERO; BLOCK];
+                block[..end - b].copy_from_slice(&chunk[b..end]);
+                let input = block;
+                prm.run(&input[..end - b], &mut chunk[b..end]);
+            }
+        });
+        Ok(())
+    }
+
+    /// Writes the deformed `input` into `out` (same length), leaving `input` unchanged: the
+    /// same values as [`apply`](SimpleDeform::apply) without the copy.
+    pub fn apply_to(&self, input: &[DVec3], out: &mut [DVec3]) -> Result<(), SimpleDeformError> {
+        if out.len() != input.len() {
+            return Err(SimpleDeformError::OutputLength { expected: input.len(), got: out.len() });
+        }
+        let Some(prm) = self.prepare(input)? else {
+            out.copy_from_slice(input);
+            return Ok(());
+        };
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+            prm.run(&input[c * CHUNK..c * CHUNK + chunk.len()], chunk);
+        });
+        Ok(())
+    }
+
+    /// Validates and computes the per-apply constants (`None`: the identity).
+    fn prepare(&self, positions: &[DVec3]) -> Result<Option<Prepared>, SimpleDeformError> {
         if !self.amount.is_finite() {
             return Err(SimpleDeformError::NonFinite { field: "amount" });
         }
@@ -165,7 +208,7 @@ impl SimpleDeform {
             return Err(SimpleDeformError::NonFinite { field: "origin" });
         }
         if positions.is_empty() {
-            return Ok(());
+            return Ok(None);
         }
         let (to_local, to_world) = match self.origin {
             Some(o) => (o.inverse(), o),
@@ -176,39 +219,29 @@ impl SimpleDeform {
         // Twist/taper/stretch work with the deform axis mapped to "z"; bend in the origin frame.
         let map = if bend { [0, 1, 2] } else { [[1, 2, 0], [2, 0, 1], [0, 1, 2]][axis] };
         // The permutation as a matrix (rows e_map[i]): exact, so composing it is free.
-        let perm = DMat3::from_cols(
+        let e = |i: usize| {
             DVec3::new(
-                (map[0] == 0) as u8 as f64,
-                (map[1] == 0) as u8 as f64,
-                (map[2] == 0) as u8 as f64,
-            ),
-            DVec3::new(
-                (map[0] == 1) as u8 as f64,
-                (map[1] == 1) as u8 as f64,
-                (map[2] == 1) as u8 as f64,
-            ),
-            DVec3::new(
-                (map[0] == 2) as u8 as f64,
-                (map[1] == 2) as u8 as f64,
-                (map[2] == 2) as u8 as f64,
-            ),
-        );
+                (map[0] == i) as u8 as f64,
+                (map[1] == i) as u8 as f64,
+                (map[2] == i) as u8 as f64,
+            )
+        };
+        let perm = DMat3::from_cols(e(0), e(1), e(2));
         let to_m = DAffine3::from_mat3(perm) * to_local;
         let from_m = to_world * DAffine3::from_mat3(perm.transpose());
         // limit axis in mapped coordinates
         let lm = if !bend || axis < 2 { 2 } else { 0 };
+        let row = [to_m.matrix3.x_axis[lm], to_m.matrix3.y_axis[lm], to_m.matrix3.z_axis[lm]];
+        let tr = to_m.translation[lm];
         let (lo, hi) = positions
-            .par_iter()
-            .map(|p| {
-                let c = to_m.transform_point3(*p)[lm];
-                (c, c)
-            })
+            .par_chunks(CHUNK)
+            .map(|c| extent(c, row, tr))
             .reduce(|| (f64::INFINITY, f64::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
         let l0 = self.limits[0].clamp(0.0, 1.0).min(self.limits[1]);
         let lim = [lo + (hi - lo) * l0, lo + (hi - lo) * self.limits[1]];
         let k = self.amount / FLT_EPSILON.max(lim[1] - lim[0]);
         if bend && k.abs() < 1e-6 {
-            return Ok(());
+            return Ok(None);
         }
         let mut lock = self.lock;
         if bend {
@@ -216,72 +249,171 @@ impl SimpleDeform {
         }
         lock[axis] = false;
         let lock_m = [lock[map[0]], lock[map[1]], lock[map[2]]];
-        let mode = self.mode;
-        positions.par_chunks_mut(4096).for_each(|chunk| {
-            for p in chunk {
-                let c = to_m.transform_point3(*p);
-                let (mut x, mut y, mut z) = (c.x, c.y, c.z);
-                let mut d = DVec3::ZERO;
-                if lock_m[0] {
-                    d.x = x;
-                    x = 0.0;
+        // θ = k·(clamped coordinate) never leaves the polynomial sin/cos range?
+        let fast_trig = (k.abs() * lim[0].abs().max(lim[1].abs())) <= SINCOS_FAST_LIMIT;
+        Ok(Some(Prepared {
+            to_m,
+            from_m,
+            lock: lock_m,
+            lim,
+            k,
+            mode: self.mode,
+            axis,
+            limit_is_z: lm == 2,
+            fast_trig,
+        }))
+    }
+}
+
+/// Vertices per parallel task (fixed, so results do not depend on the thread count).
+const CHUNK: usize = 8192;
+/// Vertices per block of the in-place path.
+const BLOCK: usize = 64;
+
+/// `(min, max)` of `row · p + t` over `c`, in 8 independent lanes (vectorised).
+fn extent(c: &[DVec3], row: [f64; 3], t: f64) -> (f64, f64) {
+    dispatch(
+        #[inline(always)]
+        || {
+            let mut lo = [f64::INFINITY; 8];
+            let mut hi = [f64::NEG_INFINITY; 8];
+            let blocks = c.chunks_exact(8);
+            let tail = blocks.remainder();
+            for b in blocks {
+                for l in 0..8 {
+                    let p = b[l];
+                    let v = ((row[0] * p.x + row[1] * p.y) + row[2] * p.z) + t;
+                    lo[l] = if v < lo[l] { v } else { lo[l] };
+                    hi[l] = if v > hi[l] { v } else { hi[l] };
                 }
-                if lock_m[1] {
-                    d.y = y;
-                    y = 0.0;
-                }
-                if lock_m[2] {
-                    d.z = z;
-                    z = 0.0;
-                }
-                if lm == 2 {
-                    let cz = z.clamp(lim[0], lim[1]);
-                    d.z = z - cz;
-                    z = cz;
-                } else {
-                    let cx = x.clamp(lim[0], lim[1]);
-                    d.x = x - cx;
-                    x = cx;
-                }
-                let r = match mode {
-                    SimpleDeformMode::Twist => {
-                        let (s, c) = (z * k).sin_cos();
-                        DVec3::new(x * c - y * s, x * s + y * c, z) + d
-                    }
-                    SimpleDeformMode::Taper => {
-                        let s = z * k;
-                        DVec3::new(x + x * s, y + y * s, z) + d
-                    }
-                    SimpleDeformMode::Stretch => {
-                        let s = z * z * k - k + 1.0;
-                        DVec3::new(x * s, y * s, z * (1.0 + k)) + d
-                    }
-                    SimpleDeformMode::Bend => {
-                        let th = if axis < 2 { z } else { x } * k;
-                        let (s, c) = th.sin_cos();
-                        match axis {
-                            0 => DVec3::new(
-                                x + d.x,
-                                y * c + (1.0 - c) / k + s * d.z,
-                                -(y - 1.0 / k) * s + c * d.z,
-                            ),
-                            1 => DVec3::new(
-                                x * c + (1.0 - c) / k + s * d.z,
-                                y + d.y,
-                                -(x - 1.0 / k) * s + c * d.z,
-                            ),
-                            _ => DVec3::new(
-                                -(y - 1.0 / k) * s + c * d.x,
-                                y * c + (1.0 - c) / k + s * d.x,
-                                z + d.z,
-                            ),
-                        }
-                    }
-                };
-                *p = from_m.transform_point3(r);
             }
-        });
-        Ok(())
+            for p in tail {
+                let v = ((row[0] * p.x + row[1] * p.y) + row[2] * p.z) + t;
+                lo[0] = lo[0].min(v);
+                hi[0] = hi[0].max(v);
+            }
+            (
+                lo.iter().fold(f64::INFINITY, |a, b| a.min(*b)),
+                hi.iter().fold(f64::NEG_INFINITY, |a, b| a.max(*b)),
+            )
+        },
+    )
+}
+
+/// The per-apply constants of a [`SimpleDeform`].
+struct Prepared {
+    to_m: DAffine3,
+    from_m: DAffine3,
+    lock: [bool; 3],
+    lim: [f64; 2],
+    k: f64,
+    mode: SimpleDeformMode,
+    axis: usize,
+    limit_is_z: bool,
+    fast_trig: bool,
+}
+
+#[inline(always)]
+fn affine(m: &DAffine3, p: DVec3) -> DVec3 {
+    // glam's order: ((x_axis·x + y_axis·y) + z_axis·z) + translation
+    let (a, t) = (&m.matrix3, m.translation);
+    DVec3::new(
+        ((a.x_axis.x * p.x + a.y_axis.x * p.y) + a.z_axis.x * p.z) + t.x,
+        ((a.x_axis.y * p.x + a.y_axis.y * p.y) + a.z_axis.y * p.z) + t.y,
+        ((a.x_axis.z * p.x + a.y_axis.z * p.y) + a.z_axis.z * p.z) + t.z,
+    )
+}
+
+impl Prepared {
+    /// Deforms `input` into `out` (same length), vectorised over vertices.
+    fn run(&self, input: &[DVec3], out: &mut [DVec3]) {
+        use SimpleDeformMode::*;
+        match (self.mode, self.fast_trig) {
+            (Twist, true) => dispatch(
+                #[inline(always)]
+                || self.run_mode::<0, true>(input, out),
+            ),
+            (Twist, false) => self.run_mode::<0, false>(input, out),
+            (Taper, _) => dispatch(
+                #[inline(always)]
+                || self.run_mode::<1, true>(input, out),
+            ),
+            (Stretch, _) => dispatch(
+                #[inline(always)]
+                || self.run_mode::<2, true>(input, out),
+            ),
+            (Bend, true) => dispatch(
+                #[inline(always)]
+                || self.run_mode::<3, true>(input, out),
+            ),
+            (Bend, false) => self.run_mode::<3, false>(input, out),
+        }
+    }
+
+    #[inline(always)]
+    fn run_mode<const MODE: u8, const FAST: bool>(&self, input: &[DVec3], out: &mut [DVec3]) {
+        let trig = |th: f64| if FAST { sin_cos_reduced(th) } else { th.sin_cos() };
+        let [l0, l1] = self.lim;
+        let k = self.k;
+        let inv_k = 1.0 / k;
+        let lock = self.lock;
+        for (p, o) in input.iter().zip(out.iter_mut()) {
+            let c = affine(&self.to_m, *p);
+            let (mut x, mut y, mut z) = (c.x, c.y, c.z);
+            let dx0 = if lock[0] { x } else { 0.0 };
+            let dy = if lock[1] { y } else { 0.0 };
+            let dz0 = if lock[2] { z } else { 0.0 };
+            x = if lock[0] { 0.0 } else { x };
+            y = if lock[1] { 0.0 } else { y };
+            z = if lock[2] { 0.0 } else { z };
+            let (dx, dz) = if self.limit_is_z {
+                let cz = z.max(l0).min(l1);
+                let d = z - cz;
+                z = cz;
+                (dx0, d)
+            } else {
+                let cx = x.max(l0).min(l1);
+                let d = x - cx;
+                x = cx;
+                (d, dz0)
+            };
+            let r = match MODE {
+                0 => {
+                    let (s, c) = trig(z * k);
+                    DVec3::new((x * c - y * s) + dx, (x * s + y * c) + dy, z + dz)
+                }
+                1 => {
+                    let s = z * k;
+                    DVec3::new((x + x * s) + dx, (y + y * s) + dy, z + dz)
+                }
+                2 => {
+                    let s = z * z * k - k + 1.0;
+                    DVec3::new(x * s + dx, y * s + dy, z * (1.0 + k) + dz)
+                }
+                _ => {
+                    let th = if self.axis < 2 { z } else { x } * k;
+                    let (s, c) = trig(th);
+                    match self.axis {
+                        0 => DVec3::new(
+                            x + dx,
+                            (y * c + (1.0 - c) * inv_k) + s * dz,
+                            -(y - inv_k) * s + c * dz,
+                        ),
+                        1 => DVec3::new(
+                            (x * c + (1.0 - c) * inv_k) + s * dz,
+                            y + dy,
+                            -(x - inv_k) * s + c * dz,
+                        ),
+                        _ => DVec3::new(
+                            -(y - inv_k) * s + c * dx,
+                            (y * c + (1.0 - c) * inv_k) + s * dx,
+                            z + dz,
+                        ),
+                    }
+                }
+            };
+            *o = affine(&self.from_m, r);
+        }
     }
 }
 
