@@ -10,6 +10,7 @@
 //! | 4.4.2 | star-shaped polyhedra: kernel point by LP, rays, hits | [`kernel_point`], [`StarSampling`] |
 //! | 4.4.3 | axial slices (Chen 1989), single or segmented axis | [`axial_sample`] |
 //! | 4.4.4 | map to sphere (certified) and merged topology (Kent et al. 1992) | [`SphereMap`], [`merge`] |
+//! | 4.4.5 | recursive subdivision (Parent 1992): split both objects along corresponding paths | [`recursive_subdivision`] |
 //! | — | compatible remeshing through the sphere maps (A's mesh carried onto B) | [`resample`] |
 //!
 //! Terms used throughout: the *kernel* of a polyhedron is the set of points from which the whole
@@ -29,6 +30,7 @@ mod kernel;
 mod matching;
 mod merge;
 mod polar;
+mod recursive;
 mod sos;
 mod sparse;
 mod sphere;
@@ -41,6 +43,7 @@ pub use kernel::{Kernel, KernelError, kernel_point};
 pub use matching::{Interpolation, KeyShapes, MatchingError};
 pub use merge::{MergeError, MergedMesh, Provenance, merge, resample};
 pub use polar::polar_decomposition;
+pub use recursive::{RecursiveError, recursive_subdivision};
 pub use sos::{SphereSide, det3_sign, side_of_arc_sos};
 pub use sphere::{SphereMap, SphereMapError, SphereMapOptions, certify_embedding};
 pub use star::{StarError, StarOptions, StarSampling};

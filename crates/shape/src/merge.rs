@@ -91,6 +91,9 @@ pub enum Provenance {
     B(u32),
     /// A vertex of A and a vertex of B at the same sphere point.
     Both(u32, u32),
+    /// A vertex added on both objects (by [`recursive_subdivision`](crate::recursive_subdivision)'s
+    /// edge and face splits): on an edge or inside a face of each.
+    Inserted,
     /// Crossing of edge `(a0, a1)` of A with edge `(b0, b1)` of B.
     Crossing {
         /// The A edge (lower index first).

@@ -5,3 +5,4 @@
 mod data;
 mod merging;
 mod methods;
+mod recursive;

@@ -19,7 +19,7 @@ fn merged(a: &Mesh, b: &Mesh, central: bool) -> MergedMesh {
 /// The invariants every merge must satisfy: one closed genus-0 topology, every original
 /// vertex present bitwise on its own side, the surface of each end a subdivision of the input
 /// (same area and volume), no flipped triangle against the input faces.
-fn check_ends(m: &MergedMesh, a: &Mesh, b: &Mesh) -> (usize, usize) {
+pub(crate) fn check_ends(m: &MergedMesh, a: &Mesh, b: &Mesh) -> (usize, usize) {
     let ma = m.mesh_a();
     let mb = m.mesh_b();
     check_closed_genus0(&ma).unwrap();
@@ -41,7 +41,7 @@ fn check_ends(m: &MergedMesh, a: &Mesh, b: &Mesh) -> (usize, usize) {
                 seen_a[i as usize] = true;
                 seen_b[j as usize] = true;
             }
-            Provenance::Crossing { .. } => {}
+            Provenance::Crossing { .. } | Provenance::Inserted => {}
         }
     }
     assert!(seen_a.iter().all(|&s| s), "every A vertex is in the merge");

@@ -1,0 +1,1012 @@
+//! Recursive subdivision (§4.4.5; Parent 1992): compatible meshes by splitting both objects
+//! along corresponding paths until every piece is a single triangle on both.
+//!
+//! Algorithm, as in the chapter:
+//!
+//! 1. **Front and back meshes.** Shortest paths (Dijkstra on edge lengths) join the topmost,
+//!    rightmost, bottommost and leftmost vertices (or the user's landmarks, in their order),
+//!    each avoiding the vertices already used, into one closed path that splits the object
+//!    into two discs. When the extreme vertices are not distinct or the paths would touch,
+//!    the closed path is the boundary of the face holding the topmost vertex (that face is
+//!    one disc, the rest the other).
+//! 2. **Boundary association** by normalized distance (Fig. 4.41): each section of a path is
+//!    measured along its own object; the section with fewer vertices gets new ones, one at a
+//!    time, at the middle of its largest gap in normalized distance, until both have the same
+//!    count; then vertices at the same index are associated. New vertices split an edge of
+//!    the object ("these vertices must be added to the original object definition").
+//! 3. **Recursive splitting.** A pair of associated discs is split along a path between two
+//!    boundary vertices: pairs halfway around are tried first, then one less than halfway,
+//!    and so on; a pair joined by existing interior edges on *both* objects is preferred
+//!    (Dijkstra through interior vertices). Where one object has no such path, one is made
+//!    (the chapter's "trickiest part"): the interior edges crossed by a shortest walk of
+//!    faces from one end to the other are split at their midpoints, which joins the ends by
+//!    new edges; a single triangle gets a vertex at its centroid. The two paths are then
+//!    associated as in step 2 and both discs are divided along them. The recursion ends when
+//!    both discs are single triangles.
+//!
+//! Every new vertex lies on an edge or inside a face of the object, and every new face inside
+//! an old one, so frame 0 is exactly A (original vertices bitwise, the surface unchanged up to
+//! the rounding of the split points) and the last frame exactly B, with no flipped triangle.
+//! No sphere map and no predicate is needed: the correspondence is combinatorial.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap, HashSet, VecDeque};
+use std::fmt;
+
+use geom::{DVec3, Mesh};
+
+use crate::input::{InputError, check_closed_genus0};
+use crate::merge::{MergedMesh, Provenance};
+
+/// Why recursive subdivision failed.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RecursiveError {
+    /// An input is not a closed genus-0 triangle mesh.
+    Input {
+        /// `"A"` or `"B"`.
+        object: &'static str,
+        /// The problem.
+        error: InputError,
+    },
+    /// A landmark index is out of range, repeated, or there are fewer than 3 of them.
+    Landmark {
+        /// Index of the landmark pair.
+        pair: usize,
+        /// The problem.
+        what: String,
+    },
+    /// The landmark paths of the first split cannot be made disjoint on one object.
+    LandmarkPaths {
+        /// `"A"` or `"B"`.
+        object: &'static str,
+        /// The landmark pair at the start of the failing path.
+        from: usize,
+    },
+    /// An internal invariant failed (a bug: please report the meshes).
+    Internal {
+        /// What failed.
+        what: String,
+    },
+}
+
+impl fmt::Display for RecursiveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RecursiveError::Input { object, error } => write!(f, "object {object}: {error}"),
+            RecursiveError::Landmark { pair, what } => write!(f, "landmark pair {pair}: {what}"),
+            RecursiveError::LandmarkPaths { object, from } => write!(
+                f,
+                "object {object}: no path from landmark pair {from} to the next one that avoids the other landmark paths"
+            ),
+            RecursiveError::Internal { what } => {
+                write!(
+                    f,
+                    "internal error in recursive subdivision ({what}); please report the meshes"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for RecursiveError {}
+
+fn internal(what: impl Into<String>) -> RecursiveError {
+    RecursiveError::Internal { what: what.into() }
+}
+
+/// One object being refined: positions and faces, with a directed-edge → face map.
+struct Work {
+    pos: Vec<DVec3>,
+    tris: Vec<[u32; 3]>,
+    he: HashMap<(u32, u32), u32>,
+    originals: usize,
+}
+
+impl Work {
+    fn new(mesh: &Mesh) -> Work {
+        let tris = mesh.triangles();
+        let mut he = HashMap::with_capacity(tris.len() * 3);
+        for (f, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                he.insert((t[k], t[(k + 1) % 3]), f as u32);
+            }
+        }
+        Work { pos: mesh.positions.clone(), tris, he, originals: mesh.vertex_count() }
+    }
+
+    fn set_face(&mut self, f: u32, t: [u32; 3]) {
+        for k in 0..3 {
+            self.he.insert((t[k], t[(k + 1) % 3]), f);
+        }
+        if (f as usize) < self.tris.len() {
+            self.tris[f as usize] = t;
+        } else {
+            self.tris.push(t);
+        }
+    }
+
+    /// Splits edge `u v` at its midpoint; both faces are split in two.
+    fn split_edge(&mut self, u: u32, v: u32) -> Result<u32, RecursiveError> {
+        let (Some(&f), Some(&g)) = (self.he.get(&(u, v)), self.he.get(&(v, u))) else {
+            return Err(internal(format!("edge ({u}, {v}) to split does not exist")));
+        };
+        let p = self.pos.len() as u32;
+        self.pos.push(self.pos[u as usize].lerp(self.pos[v as usize], 0.5));
+        let w = third(self.tris[f as usize], u, v);
+        let x = third(self.tris[g as usize], v, u);
+        self.he.remove(&(u, v));
+        self.he.remove(&(v, u));
+        let n = self.tris.len() as u32;
+        self.set_face(f, [u, p, w]);
+        self.set_face(n, [p, v, w]);
+        self.set_face(g, [v, p, x]);
+        self.set_face(n + 1, [p, u, x]);
+        Ok(p)
+    }
+
+    /// Splits face `f` at its centroid into three.
+    fn split_face(&mut self, f: u32) -> u32 {
+        let [a, b, c] = self.tris[f as usize];
+        let p = self.pos.len() as u32;
+        let centroid = (self.pos[a as usize] + self.pos[b as usize] + self.pos[c as usize]) / 3.0;
+        self.pos.push(centroid);
+        let n = self.tris.len() as u32;
+        self.set_face(f, [a, b, p]);
+        self.set_face(n, [b, c, p]);
+        self.set_face(n + 1, [c, a, p]);
+        p
+    }
+
+    fn length(&self, u: u32, v: u32) -> f64 {
+        self.pos[u as usize].distance(self.pos[v as usize])
+    }
+
+    /// Faces of the disc on the left of the closed `cycle`.
+    fn disc(&self, cycle: &[u32]) -> Result<Vec<u32>, RecursiveError> {
+        let n = cycle.len();
+        let wall: HashSet<(u32, u32)> = (0..n)
+            .map(|k| {
+                let (a, b) = (cycle[k], cycle[(k + 1) % n]);
+                (a.min(b), a.max(b))
+            })
+            .collect();
+        let &start = self
+            .he
+            .get(&(cycle[0], cycle[1 % n]))
+            .ok_or_else(|| internal("a boundary edge of a piece does not exist"))?;
+        let mut seen = HashSet::from([start]);
+        let mut queue = VecDeque::from([start]);
+        let mut out = Vec::new();
+        while let Some(f) = queue.pop_front() {
+            out.push(f);
+            let t = self.tris[f as usize];
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                if wall.contains(&(a.min(b), a.max(b))) {
+                    continue;
+                }
+                if let Some(&g) = self.he.get(&(b, a))
+                    && seen.insert(g)
+                {
+                    queue.push_back(g);
+                }
+            }
+        }
+        out.sort_unstable();
+        Ok(out)
+    }
+}
+
+fn third(t: [u32; 3], u: u32, v: u32) -> u32 {
+    t.into_iter().find(|&w| w != u && w != v).unwrap_or(u)
+}
+
+/// Shortest path from `from` to `to` by Dijkstra on edge lengths, through vertices allowed by
+/// `ok` (the ends are always allowed), over the edges listed in `adj`.
+fn dijkstra(
+    w: &Work,
+    adj: &HashMap<u32, Vec<u32>>,
+    from: u32,
+    to: u32,
+    forbid_direct: bool,
+    ok: impl Fn(u32) -> bool,
+) -> Option<Vec<u32>> {
+    #[derive(PartialEq)]
+    struct Item(f64, u32);
+    impl Eq for Item {}
+    impl PartialOrd for Item {
+        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Item {
+        fn cmp(&self, o: &Self) -> Ordering {
+            o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+        }
+    }
+    let mut dist: HashMap<u32, (f64, u32)> = HashMap::from([(from, (0.0, u32::MAX))]);
+    let mut heap = BinaryHeap::from([Item(0.0, from)]);
+    while let Some(Item(d, v)) = heap.pop() {
+        if v == to {
+            let mut path = vec![to];
+            let mut cur = to;
+            while cur != from {
+                cur = dist[&cur].1;
+                path.push(cur);
+            }
+            path.reverse();
+            return Some(path);
+        }
+        if dist.get(&v).is_some_and(|x| x.0 < d) {
+            continue;
+        }
+        for &u in adj.get(&v).map_or(&[][..], |x| x.as_slice()) {
+            if (u != to && !ok(u)) || (forbid_direct && v == from && u == to) {
+                continue;
+            }
+            let nd = d + w.length(v, u);
+            if dist.get(&u).is_none_or(|x| nd < x.0) {
+                dist.insert(u, (nd, v));
+                heap.push(Item(nd, u));
+            }
+        }
+    }
+    None
+}
+
+fn adjacency_of(w: &Work, faces: &[u32]) -> HashMap<u32, Vec<u32>> {
+    let mut adj: HashMap<u32, Vec<u32>> = HashMap::new();
+    for &f in faces {
+        let t = w.tris[f as usize];
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            adj.entry(a).or_default().push(b);
+            adj.entry(b).or_default().push(a);
+        }
+    }
+    for l in adj.values_mut() {
+        l.sort_unstable();
+        l.dedup();
+    }
+    adj
+}
+
+/// Normalized distances along a path.
+fn normalized(w: &Work, path: &[u32]) -> Vec<f64> {
+    let mut s = vec![0.0];
+    for k in 1..path.len() {
+        s.push(s[k - 1] + w.length(path[k - 1], path[k]));
+    }
+    let total = *s.last().unwrap_or(&0.0);
+    if total > 0.0 {
+        for x in &mut s {
+            *x /= total;
+        }
+    } else {
+        let n = (path.len().max(2) - 1) as f64;
+        for (k, x) in s.iter_mut().enumerate() {
+            *x = k as f64 / n;
+        }
+    }
+    s
+}
+
+/// Fig. 4.41: adds vertices to the shorter of two paths (same ends' association) at the
+/// middle of its largest gap in normalized distance, one at a time, until both have the same
+/// number of vertices.
+fn equalize(
+    wa: &mut Work,
+    pa: &mut Vec<u32>,
+    wb: &mut Work,
+    pb: &mut Vec<u32>,
+) -> Result<(), RecursiveError> {
+    let (w, p, target) = match pa.len().cmp(&pb.len()) {
+        Ordering::Equal => return Ok(()),
+        Ordering::Less => (wa, pa, pb.len()),
+        Ordering::Greater => (wb, pb, pa.len()),
+    };
+    let mut s = normalized(w, p);
+    while p.len() < target {
+        let mut best = (f64::NEG_INFINITY, 0usize);
+        for k in 0..s.len() - 1 {
+            let g = s[k + 1] - s[k];
+            if g > best.0 {
+                best = (g, k);
+            }
+        }
+        let k = best.1;
+        let v = w.split_edge(p[k], p[k + 1])?;
+        p.insert(k + 1, v);
+        s.insert(k + 1, 0.5 * (s[k] + s[k + 1]));
+    }
+    Ok(())
+}
+
+/// Associates vertices of A and B into common vertices.
+struct Assoc {
+    of_a: Vec<u32>,
+    of_b: Vec<u32>,
+    /// Vertex of A and of B of each common vertex (`u32::MAX` for vertices of the polygon
+    /// overlays, which exist on neither work mesh).
+    pairs: Vec<(u32, u32)>,
+    /// Positions of the overlay vertices (common id → positions on A and B).
+    free: HashMap<u32, (DVec3, DVec3)>,
+}
+
+impl Assoc {
+    fn add_free(&mut self, pa: DVec3, pb: DVec3) -> u32 {
+        let c = self.pairs.len() as u32;
+        self.pairs.push((u32::MAX, u32::MAX));
+        self.free.insert(c, (pa, pb));
+        c
+    }
+
+    fn link(&mut self, a: u32, b: u32) -> Result<(), RecursiveError> {
+        for (list, v) in [(&mut self.of_a, a), (&mut self.of_b, b)] {
+            if list.len() <= v as usize {
+                list.resize(v as usize + 1, u32::MAX);
+            }
+        }
+        let (ca, cb) = (self.of_a[a as usize], self.of_b[b as usize]);
+        match (ca, cb) {
+            (u32::MAX, u32::MAX) => {
+                let c = self.pairs.len() as u32;
+                self.pairs.push((a, b));
+                self.of_a[a as usize] = c;
+                self.of_b[b as usize] = c;
+                Ok(())
+            }
+            (x, y) if x == y => Ok(()),
+            _ => Err(internal(format!("vertex {a} of A and {b} of B associated twice"))),
+        }
+    }
+
+    fn link_paths(&mut self, pa: &[u32], pb: &[u32]) -> Result<(), RecursiveError> {
+        if pa.len() != pb.len() {
+            return Err(internal("associated paths differ in length"));
+        }
+        pa.iter().zip(pb).try_for_each(|(&a, &b)| self.link(a, b))
+    }
+}
+
+/// The interior graph of one disc: which pairs of boundary vertices are joined by interior
+/// edges.
+struct Piece {
+    faces: Vec<u32>,
+    adj: HashMap<u32, Vec<u32>>,
+    on_boundary: HashSet<u32>,
+    /// Connected component of every interior vertex (interior edges only).
+    comp: HashMap<u32, u32>,
+}
+
+impl Piece {
+    fn new(w: &Work, cycle: &[u32]) -> Result<Piece, RecursiveError> {
+        let faces = w.disc(cycle)?;
+        let adj = adjacency_of(w, &faces);
+        let on_boundary: HashSet<u32> = cycle.iter().copied().collect();
+        let mut comp = HashMap::new();
+        let mut keys: Vec<u32> = adj.keys().copied().filter(|v| !on_boundary.contains(v)).collect();
+        keys.sort_unstable();
+        let mut next = 0u32;
+        for &s in &keys {
+            if comp.contains_key(&s) {
+                continue;
+            }
+            comp.insert(s, next);
+            let mut stack = vec![s];
+            while let Some(v) = stack.pop() {
+                for &u in &adj[&v] {
+                    if !on_boundary.contains(&u) && !comp.contains_key(&u) {
+                        comp.insert(u, next);
+                        stack.push(u);
+                    }
+                }
+            }
+            next += 1;
+        }
+        Ok(Piece { faces, adj, on_boundary, comp })
+    }
+
+    /// How boundary vertices `u`, `v` are joined: through interior vertices, and by a
+    /// diagonal (an interior edge `u v`).
+    fn joined(&self, u: u32, v: u32, consecutive: bool) -> (bool, bool) {
+        let nu = &self.adj[&u];
+        let diagonal = !consecutive && nu.binary_search(&v).is_ok();
+        let cu: HashSet<u32> = nu.iter().filter_map(|x| self.comp.get(x).copied()).collect();
+        let interior = self.adj[&v].iter().filter_map(|x| self.comp.get(x)).any(|c| cu.contains(c));
+        (interior, diagonal)
+    }
+
+    /// Shortest path through interior vertices (`through_interior`) or any interior path.
+    fn path(&self, w: &Work, u: u32, v: u32, through_interior: bool) -> Option<Vec<u32>> {
+        dijkstra(w, &self.adj, u, v, through_interior, |x| !self.on_boundary.contains(&x))
+    }
+}
+
+/// Makes a path of new edges across the disc from `u` to `v` (see the module docs).
+fn make_path(w: &mut Work, piece: &Piece, u: u32, v: u32) -> Result<Vec<u32>, RecursiveError> {
+    let inside: HashSet<u32> = piece.faces.iter().copied().collect();
+    let crossable = |a: u32, b: u32| {
+        a != u
+            && a != v
+            && b != u
+            && b != v
+            && !(piece.on_boundary.contains(&a)
+                && piece.on_boundary.contains(&b)
+                && w.he.get(&(b, a)).is_none_or(|g| !inside.contains(g)))
+    };
+    // Breadth-first walk over faces from those at u, crossing interior edges not at u or v.
+    let mut prev: HashMap<u32, (u32, u32, u32)> = HashMap::new();
+    let mut queue = VecDeque::new();
+    for &f in &piece.faces {
+        if w.tris[f as usize].contains(&u) {
+            prev.insert(f, (u32::MAX, 0, 0));
+            queue.push_back(f);
+        }
+    }
+    let mut found = None;
+    'bfs: while let Some(f) = queue.pop_front() {
+        let t = w.tris[f as usize];
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if !crossable(a, b) {
+                continue;
+            }
+            let Some(&g) = w.he.get(&(b, a)) else { continue };
+            if !inside.contains(&g) || prev.contains_key(&g) {
+                continue;
+            }
+            prev.insert(g, (f, a, b));
+            if w.tris[g as usize].contains(&v) {
+                found = Some(g);
+                break 'bfs;
+            }
+            queue.push_back(g);
+        }
+    }
+    if let Some(g) = found {
+        let mut crossed = Vec::new();
+        let mut cur = g;
+        while let Some(&(f, a, b)) = prev.get(&cur) {
+            if f == u32::MAX {
+                break;
+            }
+            crossed.push((a, b));
+            cur = f;
+        }
+        crossed.reverse();
+        let mut path = vec![u];
+        for (a, b) in crossed {
+            path.push(w.split_edge(a, b)?);
+        }
+        path.push(v);
+        return Ok(path);
+    }
+    // A face with both ends (u v is a boundary edge): split it at its centroid.
+    let Some(&f) = piece.faces.iter().find(|&&f| {
+        let t = w.tris[f as usize];
+        t.contains(&u) && t.contains(&v)
+    }) else {
+        return Err(internal(format!("no path can be made from {u} to {v}")));
+    };
+    let c = w.split_face(f);
+    Ok(vec![u, c, v])
+}
+
+/// How the path of a split is found on one object.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Route {
+    /// Shortest path through interior vertices (they become boundary: the recursion
+    /// progresses).
+    Interior,
+    /// The diagonal joining the two ends.
+    Diagonal,
+    /// A new path of split edges ([`make_path`]).
+    Make,
+}
+
+/// Picks the split of a pair of discs with boundary length `n`, at least one of which has
+/// interior vertices: `(i, j, route on A, route on B)`, with at least one [`Route::Interior`].
+fn choose_split(
+    n: usize,
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+) -> Result<(usize, usize, Route, Route), RecursiveError> {
+    let route = |(interior, diagonal): (bool, bool)| {
+        if interior {
+            Route::Interior
+        } else if diagonal {
+            Route::Diagonal
+        } else {
+            Route::Make
+        }
+    };
+    let mut offsets: Vec<usize> = (1..n).collect();
+    let half = n as f64 / 2.0;
+    offsets.sort_by(|x, y| {
+        (*x as f64 - half).abs().total_cmp(&(*y as f64 - half).abs()).then(x.cmp(y))
+    });
+    let budget = 4 * n + 64;
+    let mut tried = 0;
+    let mut fallback = None;
+    'scan: for &d in &offsets {
+        let consecutive = d == 1 || d == n - 1;
+        for i in 0..n {
+            let j = (i + d) % n;
+            let ra = route(pa.joined(ca[i], ca[j], consecutive));
+            let rb = route(pb.joined(cb[i], cb[j], consecutive));
+            if ra == Route::Interior || rb == Route::Interior {
+                if ra != Route::Make && rb != Route::Make {
+                    return Ok((i, j, ra, rb));
+                }
+                fallback.get_or_insert((i, j, ra, rb));
+            }
+            tried += 1;
+            if tried > budget && fallback.is_some() {
+                break 'scan;
+            }
+        }
+    }
+    fallback.ok_or_else(|| internal("no boundary pair is joined through interior vertices"))
+}
+
+/// The extreme vertices used for the first split: top (max y), right (max x), bottom (min y),
+/// left (min x); lowest index on ties.
+fn extremes(m: &Mesh) -> [u32; 4] {
+    let pick = |key: &dyn Fn(DVec3) -> f64| -> u32 {
+        let mut best = (f64::NEG_INFINITY, 0u32);
+        for (i, p) in m.positions.iter().enumerate() {
+            let k = key(*p);
+            if k > best.0 {
+                best = (k, i as u32);
+            }
+        }
+        best.1
+    };
+    [pick(&|p| p.y), pick(&|p| p.x), pick(&|p| -p.y), pick(&|p| -p.x)]
+}
+
+/// Closed path through `corners` (in order) by shortest paths that avoid each other.
+fn corner_loop(
+    w: &Work,
+    adj: &HashMap<u32, Vec<u32>>,
+    corners: &[u32],
+) -> Result<Vec<Vec<u32>>, usize> {
+    let mut used: HashSet<u32> = corners.iter().copied().collect();
+    let mut sections = Vec::new();
+    for k in 0..corners.len() {
+        let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
+        let p = dijkstra(w, adj, a, b, false, |x| !used.contains(&x)).ok_or(k)?;
+        if p.len() == 2 && corners.len() == 2 {
+            return Err(k);
+        }
+        used.extend(p.iter().copied());
+        sections.push(p);
+    }
+    // The same edge twice (a loop of two sections along one edge) is not a simple cycle.
+    let mut edges = HashSet::new();
+    for s in &sections {
+        for e in s.windows(2) {
+            if !edges.insert((e[0].min(e[1]), e[0].max(e[1]))) {
+                return Err(0);
+            }
+        }
+    }
+    Ok(sections)
+}
+
+/// Compatible meshes of `a` and `b` by recursive subdivision (see the module docs).
+///
+/// `landmarks` (vertex of A, vertex of B) pairs, if given (at least 3), replace the extreme
+/// vertices as the corners of the first split: each becomes one common vertex. The result has
+/// one connectivity with `positions_a` reproducing A and `positions_b` reproducing B;
+/// [`MergedMesh::crossings`] is 0.
+pub fn recursive_subdivision(
+    a: &Mesh,
+    b: &Mesh,
+    landmarks: &[(u32, u32)],
+) -> Result<MergedMesh, RecursiveError> {
+    check_closed_genus0(a).map_err(|error| RecursiveError::Input { object: "A", error })?;
+    check_closed_genus0(b).map_err(|error| RecursiveError::Input { object: "B", error })?;
+    let (mut wa, mut wb) = (Work::new(a), Work::new(b));
+    let (ca, cb): (Vec<u32>, Vec<u32>) = if landmarks.is_empty() {
+        (extremes(a).to_vec(), extremes(b).to_vec())
+    } else {
+        check_landmarks(landmarks, a.vertex_count(), b.vertex_count())?;
+        landmarks.iter().copied().unzip()
+    };
+    let adj_a = adjacency_of(&wa, &(0..wa.tris.len() as u32).collect::<Vec<_>>());
+    let adj_b = adjacency_of(&wb, &(0..wb.tris.len() as u32).collect::<Vec<_>>());
+    let distinct = |c: &[u32]| c.iter().collect::<HashSet<_>>().len() == c.len();
+    let loops = if distinct(&ca) && distinct(&cb) {
+        match (corner_loop(&wa, &adj_a, &ca), corner_loop(&wb, &adj_b, &cb)) {
+            (Ok(x), Ok(y)) => Some((x, y)),
+            (Err(k), _) if !landmarks.is_empty() => {
+                return Err(RecursiveError::LandmarkPaths { object: "A", from: k });
+            }
+            (_, Err(k)) if !landmarks.is_empty() => {
+                return Err(RecursiveError::LandmarkPaths { object: "B", from: k });
+            }
+            _ => None,
+        }
+    } else if !landmarks.is_empty() {
+        return Err(internal("landmarks not distinct"));
+    } else {
+        None
+    };
+    let mut assoc =
+        Assoc { of_a: Vec::new(), of_b: Vec::new(), pairs: Vec::new(), free: HashMap::new() };
+    let (cycle_a, cycle_b) = match loops {
+        Some((sa, sb)) => {
+            let (mut la, mut lb) = (Vec::new(), Vec::new());
+            for (mut pa, mut pb) in sa.into_iter().zip(sb) {
+                equalize(&mut wa, &mut pa, &mut wb, &mut pb)?;
+                assoc.link_paths(&pa, &pb)?;
+                la.extend_from_slice(&pa[..pa.len() - 1]);
+                lb.extend_from_slice(&pb[..pb.len() - 1]);
+            }
+            (la, lb)
+        }
+        None => {
+            // The face at the topmost vertex of each object, rotated to start there.
+            let face_at = |w: &Work, v: u32| -> Vec<u32> {
+                let t = w.tris.iter().find(|t| t.contains(&v)).copied().unwrap_or([0, 1, 2]);
+                let k = t.iter().position(|&x| x == v).unwrap_or(0);
+                (0..3).map(|s| t[(k + s) % 3]).collect()
+            };
+            let (la, lb) = (face_at(&wa, extremes(a)[0]), face_at(&wb, extremes(b)[0]));
+            assoc.link_paths(&la, &lb)?;
+            (la, lb)
+        }
+    };
+    let mut stack: Vec<(Vec<u32>, Vec<u32>)> = vec![
+        (cycle_a.iter().rev().copied().collect(), cycle_b.iter().rev().copied().collect()),
+        (cycle_a, cycle_b),
+    ];
+    let mut out_tris: Vec<[u32; 3]> = Vec::new();
+    let limit = 64 * (a.face_count() + b.face_count()) + 1024;
+    let mut steps = 0usize;
+    while let Some((ca, cb)) = stack.pop() {
+        steps += 1;
+        if steps > limit {
+            return Err(internal("the recursion does not end"));
+        }
+        let n = ca.len();
+        let (pa, pb) = (Piece::new(&wa, &ca)?, Piece::new(&wb, &cb)?);
+        if pa.faces.len() == 1 && pb.faces.len() == 1 {
+            if n != 3 {
+                return Err(internal("a single face with a boundary of more than 3 vertices"));
+            }
+            out_tris.push([0, 1, 2].map(|k| assoc.of_a[ca[k] as usize]));
+            continue;
+        }
+        if pa.comp.is_empty() && pb.comp.is_empty() {
+            overlay_polygons(&ca, &cb, &pa, &pb, &wa, &wb, &mut assoc, &mut out_tris)?;
+            continue;
+        }
+        let (i, j, ra, rb) = choose_split(n, &ca, &cb, &pa, &pb)?;
+
+        let mut path_a = match ra {
+            Route::Make => None,
+            r => pa.path(&wa, ca[i], ca[j], r == Route::Interior),
+        };
+        if path_a.is_none() {
+            path_a = Some(make_path(&mut wa, &pa, ca[i], ca[j])?);
+        }
+        let mut path_b = match rb {
+            Route::Make => None,
+            r => pb.path(&wb, cb[i], cb[j], r == Route::Interior),
+        };
+        if path_b.is_none() {
+            path_b = Some(make_path(&mut wb, &pb, cb[i], cb[j])?);
+        }
+        let (mut path_a, mut path_b) = (path_a.unwrap_or_default(), path_b.unwrap_or_default());
+        equalize(&mut wa, &mut path_a, &mut wb, &mut path_b)?;
+        assoc.link_paths(&path_a, &path_b)?;
+        let sub = |c: &[u32], p: &[u32]| -> (Vec<u32>, Vec<u32>) {
+            let m = p.len();
+            // From i forward to j, then the path back.
+            let mut one: Vec<u32> = (0..=((j + n - i) % n)).map(|s| c[(i + s) % n]).collect();
+            one.extend(p[1..m - 1].iter().rev());
+            // From j forward to i, then the path forward.
+            let mut two: Vec<u32> = (0..=((i + n - j) % n)).map(|s| c[(j + s) % n]).collect();
+            two.extend(p[1..m - 1].iter());
+            (one, two)
+        };
+        let (a1, a2) = sub(&ca, &path_a);
+        let (b1, b2) = sub(&cb, &path_b);
+        stack.push((a2, b2));
+        stack.push((a1, b1));
+    }
+    let na = a.vertex_count() as u32;
+    let nb = b.vertex_count() as u32;
+    let mut positions_a = Vec::with_capacity(assoc.pairs.len());
+    let mut positions_b = Vec::with_capacity(assoc.pairs.len());
+    let mut provenance = Vec::with_capacity(assoc.pairs.len());
+    for (c, &(va, vb)) in assoc.pairs.iter().enumerate() {
+        if let Some(&(pa, pb)) = assoc.free.get(&(c as u32)) {
+            positions_a.push(pa);
+            positions_b.push(pb);
+            provenance.push(Provenance::Inserted);
+            continue;
+        }
+        positions_a.push(wa.pos[va as usize]);
+        positions_b.push(wb.pos[vb as usize]);
+        provenance.push(match (va < na, vb < nb) {
+            (true, true) => Provenance::Both(va, vb),
+            (true, false) => Provenance::A(va),
+            (false, true) => Provenance::B(vb),
+            (false, false) => Provenance::Inserted,
+        });
+    }
+    if out_tris.iter().flatten().any(|&c| c == u32::MAX) {
+        return Err(internal("a vertex of an output triangle was never associated"));
+    }
+    if let Some(v) = (0..wa.originals).find(|&v| assoc.of_a.get(v).is_none_or(|&c| c == u32::MAX)) {
+        return Err(internal(format!("vertex {v} of A is in no output triangle")));
+    }
+    if let Some(v) = (0..wb.originals).find(|&v| assoc.of_b.get(v).is_none_or(|&c| c == u32::MAX)) {
+        return Err(internal(format!("vertex {v} of B is in no output triangle")));
+    }
+    Ok(MergedMesh { triangles: out_tris, positions_a, positions_b, provenance, crossings: 0 })
+}
+
+fn check_landmarks(l: &[(u32, u32)], na: usize, nb: usize) -> Result<(), RecursiveError> {
+    if l.len() < 3 {
+        return Err(RecursiveError::Landmark {
+            pair: l.len(),
+            what: format!("recursive subdivision needs at least 3 landmark pairs, got {}", l.len()),
+        });
+    }
+    let (mut sa, mut sb) = (HashSet::new(), HashSet::new());
+    for (k, &(x, y)) in l.iter().enumerate() {
+        if x as usize >= na || y as usize >= nb {
+            return Err(RecursiveError::Landmark {
+                pair: k,
+                what: format!("vertex ({x}, {y}) out of range (A has {na}, B has {nb} vertices)"),
+            });
+        }
+        if !sa.insert(x) || !sb.insert(y) {
+            return Err(RecursiveError::Landmark { pair: k, what: "vertex used twice".into() });
+        }
+    }
+    Ok(())
+}
+
+/// The last step for a pair of discs without interior vertices (two triangulations of one
+/// polygon): their common refinement. The polygon is in convex position combinatorially, so
+/// a diagonal of A crosses one of B exactly when their ends interleave around the boundary,
+/// and the crossings along a diagonal are ordered by their ends; no geometry decides
+/// anything. A crossing lies on its diagonal on each object (evenly spaced in that order, the
+/// only constraint being the order), every cell lies inside one face of each object and is
+/// fanned from the corner that maximises its smallest triangle on both (or from a new centre
+/// vertex when a fan would be degenerate).
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the two objects' pieces, work meshes and the outputs"
+)]
+fn overlay_polygons(
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &Work,
+    wb: &Work,
+    assoc: &mut Assoc,
+    out: &mut Vec<[u32; 3]>,
+) -> Result<(), RecursiveError> {
+    let n = ca.len();
+    let diagonals =
+        |c: &[u32], piece: &Piece, w: &Work| -> Result<Vec<(usize, usize)>, RecursiveError> {
+            let index: HashMap<u32, usize> = c.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+            let mut d = Vec::new();
+            for &f in &piece.faces {
+                for e in 0..3 {
+                    let t = w.tris[f as usize];
+                    let (Some(&x), Some(&y)) = (index.get(&t[e]), index.get(&t[(e + 1) % 3]))
+                    else {
+                        return Err(internal("a polygon piece has an interior vertex"));
+                    };
+                    let (p, q) = (x.min(y), x.max(y));
+                    if q - p != 1 && !(p == 0 && q == n - 1) {
+                        d.push((p, q));
+                    }
+                }
+            }
+            d.sort_unstable();
+            d.dedup();
+            Ok(d)
+        };
+    let da = diagonals(ca, pa, wa)?;
+    let db = diagonals(cb, pb, wb)?;
+    let strictly_inside = |p: usize, q: usize, r: usize| p < r && r < q;
+    // Crossings: (index in da, index in db).
+    let mut xs: Vec<(usize, usize)> = Vec::new();
+    for (ia, &(p, q)) in da.iter().enumerate() {
+        for (ib, &(r, s)) in db.iter().enumerate() {
+            if [r, s].iter().any(|&x| x == p || x == q) {
+                continue;
+            }
+            if strictly_inside(p, q, r) != strictly_inside(p, q, s) {
+                xs.push((ia, ib));
+            }
+        }
+    }
+    // Order along a diagonal p→q of the chords (r, s) crossing it: by the end inside (p, q),
+    // nearest p first, then by the other end, nearest p (going backwards) first.
+    let key = |p: usize, q: usize, r: usize, s: usize| {
+        let (inner, outer) = if strictly_inside(p, q, r) { (r, s) } else { (s, r) };
+        ((inner + n - p) % n, n - (outer + n - q) % n)
+    };
+    let mut along_a: Vec<Vec<usize>> = vec![Vec::new(); da.len()];
+    let mut along_b: Vec<Vec<usize>> = vec![Vec::new(); db.len()];
+    for (x, &(ia, ib)) in xs.iter().enumerate() {
+        along_a[ia].push(x);
+        along_b[ib].push(x);
+    }
+    for (ia, list) in along_a.iter_mut().enumerate() {
+        let (p, q) = da[ia];
+        list.sort_by_key(|&x| {
+            let (r, s) = db[xs[x].1];
+            key(p, q, r, s)
+        });
+    }
+    for (ib, list) in along_b.iter_mut().enumerate() {
+        let (r, s) = db[ib];
+        list.sort_by_key(|&x| {
+            let (p, q) = da[xs[x].0];
+            key(r, s, p, q)
+        });
+    }
+    let mut rank_a = vec![0usize; xs.len()];
+    let mut rank_b = vec![0usize; xs.len()];
+    for list in &along_a {
+        for (k, &x) in list.iter().enumerate() {
+            rank_a[x] = k;
+        }
+    }
+    for list in &along_b {
+        for (k, &x) in list.iter().enumerate() {
+            rank_b[x] = k;
+        }
+    }
+    // Planar graph: polygon vertices 0..n, crossings n.. .
+    let xv = |x: usize| n + x;
+    let first_from = |k: usize, j: usize| -> usize {
+        let (p, q) = (k.min(j), k.max(j));
+        let in_a = da.binary_search(&(p, q)).ok();
+        let in_b = db.binary_search(&(p, q)).ok();
+        let list = match (in_a, in_b) {
+            (Some(ia), None) => &along_a[ia],
+            (None, Some(ib)) => &along_b[ib],
+            _ => return j,
+        };
+        match (list.first(), list.last()) {
+            (Some(&f), Some(&l)) => xv(if k == p { f } else { l }),
+            _ => j,
+        }
+    };
+    let mut rot: Vec<Vec<usize>> = Vec::with_capacity(n + xs.len());
+    for k in 0..n {
+        let mut targets: Vec<usize> = vec![(k + 1) % n, (k + n - 1) % n];
+        for &(p, q) in da.iter().chain(&db) {
+            if p == k {
+                targets.push(q);
+            } else if q == k {
+                targets.push(p);
+            }
+        }
+        targets.sort_by_key(|&j| (j + n - k) % n);
+        targets.dedup();
+        rot.push(targets.into_iter().map(|j| first_from(k, j)).collect());
+    }
+    for (x, &(ia, ib)) in xs.iter().enumerate() {
+        let ((p, q), (r, s)) = (da[ia], db[ib]);
+        let (la, lb) = (&along_a[ia], &along_b[ib]);
+        let (ka, kb) = (rank_a[x], rank_b[x]);
+        let prev_a = if ka == 0 { p } else { xv(la[ka - 1]) };
+        let next_a = if ka + 1 == la.len() { q } else { xv(la[ka + 1]) };
+        let prev_b = if kb == 0 { r } else { xv(lb[kb - 1]) };
+        let next_b = if kb + 1 == lb.len() { s } else { xv(lb[kb + 1]) };
+        // r on the right of p→q (the polygon is counter-clockwise).
+        rot.push(if strictly_inside(p, q, r) {
+            vec![next_a, next_b, prev_a, prev_b]
+        } else {
+            vec![next_a, prev_b, prev_a, next_b]
+        });
+    }
+    // Faces: orbits of next(u→v) = v→(neighbour of v after u), counter-clockwise.
+    let nv = rot.len();
+    let mut seen: HashSet<(usize, usize)> = HashSet::new();
+    let mut cells: Vec<Vec<usize>> = Vec::new();
+    for v in 0..nv {
+        for &w0 in &rot[v] {
+            if seen.contains(&(v, w0)) {
+                continue;
+            }
+            let mut cell = Vec::new();
+            let (mut u, mut w) = (v, w0);
+            while seen.insert((u, w)) {
+                cell.push(u);
+                let Some(iu) = rot[w].iter().position(|&z| z == u) else {
+                    return Err(internal("polygon overlay rotation is not symmetric"));
+                };
+                let d = rot[w].len();
+                let nxt = rot[w][(iu + d - 1) % d];
+                u = w;
+                w = nxt;
+                if cell.len() > 4 * nv + 8 {
+                    return Err(internal("polygon overlay face does not close"));
+                }
+            }
+            cells.push(cell);
+        }
+    }
+    // The outer face runs around the boundary backwards.
+    let outer = |c: &[usize]| c.len() == n && (0..n).all(|k| c[(k + 1) % n] == (c[k] + n - 1) % n);
+    let outer_count = cells.iter().filter(|c| outer(c)).count();
+    if outer_count != 1 {
+        return Err(internal(format!("polygon overlay has {outer_count} outer faces")));
+    }
+    let edges: usize = rot.iter().map(Vec::len).sum::<usize>() / 2;
+    if nv as i64 - edges as i64 + cells.len() as i64 != 2 {
+        return Err(internal("polygon overlay Euler characteristic"));
+    }
+    // Common ids and positions.
+    let mut id = Vec::with_capacity(nv);
+    let mut qa = Vec::with_capacity(nv);
+    let mut qb = Vec::with_capacity(nv);
+    for k in 0..n {
+        id.push(assoc.of_a[ca[k] as usize]);
+        qa.push(wa.pos[ca[k] as usize]);
+        qb.push(wb.pos[cb[k] as usize]);
+    }
+    for (x, &(ia, ib)) in xs.iter().enumerate() {
+        let ((p, q), (r, s)) = (da[ia], db[ib]);
+        let ta = (rank_a[x] + 1) as f64 / (along_a[ia].len() + 1) as f64;
+        let tb = (rank_b[x] + 1) as f64 / (along_b[ib].len() + 1) as f64;
+        let pa = wa.pos[ca[p] as usize].lerp(wa.pos[ca[q] as usize], ta);
+        let pb = wb.pos[cb[r] as usize].lerp(wb.pos[cb[s] as usize], tb);
+        id.push(assoc.add_free(pa, pb));
+        qa.push(pa);
+        qb.push(pb);
+    }
+    let area =
+        |q: &[DVec3], i: usize, j: usize, k: usize| (q[j] - q[i]).cross(q[k] - q[i]).length();
+    for cell in cells.iter().filter(|c| !outer(c)) {
+        let m = cell.len();
+        if m < 3 {
+            return Err(internal("polygon overlay cell with fewer than 3 corners"));
+        }
+        let mut best = (f64::NEG_INFINITY, 0usize);
+        for apex in 0..m {
+            let mut worst = f64::INFINITY;
+            for s in 1..m - 1 {
+                let (i, j, k) = (cell[apex], cell[(apex + s) % m], cell[(apex + s + 1) % m]);
+                worst = worst.min(area(&qa, i, j, k)).min(area(&qb, i, j, k));
+            }
+            if worst > best.0 {
+                best = (worst, apex);
+            }
+        }
+        let scale =
+            |q: &[DVec3]| cell.iter().map(|&i| q[i].distance(q[cell[0]])).fold(0.0f64, f64::max);
+        let tiny = 1e-9 * scale(&qa).powi(2).min(scale(&qb).powi(2));
+        if m > 3 && best.0 <= tiny {
+            let ca_ = cell.iter().map(|&i| qa[i]).sum::<DVec3>() / m as f64;
+            let cb_ = cell.iter().map(|&i| qb[i]).sum::<DVec3>() / m as f64;
+            let c = assoc.add_free(ca_, cb_);
+            for s in 0..m {
+                out.push([id[cell[s]], id[cell[(s + 1) % m]], c]);
+            }
+        } else {
+            let apex = best.1;
+            for s in 1..m - 1 {
+                out.push([id[cell[apex]], id[cell[(apex + s) % m]], id[cell[(apex + s + 1) % m]]]);
+            }
+        }
+    }
+    Ok(())
+}
