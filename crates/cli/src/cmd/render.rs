@@ -2,8 +2,8 @@
 //! sequences), animations (GIF, APNG, MP4, `WebM`) and scene files (glTF, USDA).
 //!
 //! Farm conventions: `--frames 1-100,120,200-240x10`, `--shard I/N` (a contiguous share of
-//! the selected frames, 0-based I), `--no-overwrite` (skip frames whose file exists, to resume),
-//! `--placeholders` (claim each frame by creating its file first, so workers sharing a folder
+//! the selected frames, I from 1 to N as farm managers count), `--no-overwrite` (skip frames
+//! whose file exists, to resume), `--placeholders` (claim each frame by creating its file first, so workers sharing a folder
 //! never render the same frame). Every file is written as `NAME.part` and renamed; Ctrl-C stops
 //! after the current frame, removes its `.part` file and says how far it got (exit 130).
 //! Progress: a bar on a terminal, plain `frame N/M` lines otherwise (for farm managers).
@@ -33,7 +33,7 @@ pub(crate) struct RenderArgs {
     /// Frames: `N`, `A-B`, `A-BxS`, comma-separated (default: the scene's range).
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub(crate) frames: Option<String>,
-    /// Render only share I of N (0-based) of the selected frames, split contiguously.
+    /// Render only share I of N (1 ≤ I ≤ N) of the selected frames, split contiguously.
     #[arg(long, value_name = "I/N")]
     pub(crate) shard: Option<String>,
     /// Skip frames whose output file already exists and is not empty.
@@ -98,16 +98,20 @@ impl Format {
     }
 }
 
-/// Parses `I/N` with `0 ≤ I < N`.
+/// Parses `I/N` with `1 ≤ I ≤ N` (as farm managers number tasks) into the 0-based share.
 fn parse_shard(spec: &str) -> Result<(usize, usize), Failure> {
-    let bad = || Failure::input(format!("--shard {spec:?}: expected I/N with 0 ≤ I < N (0-based)"));
+    let bad = || {
+        Failure::input(format!(
+            "--shard {spec:?}: expected I/N with 1 ≤ I ≤ N (1/2 and 2/2 split in halves)"
+        ))
+    };
     let (i, n) = spec.split_once('/').ok_or_else(bad)?;
     let (i, n): (usize, usize) =
         (i.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);
-    if n == 0 || i >= n {
+    if n == 0 || i == 0 || i > n {
         return Err(bad());
     }
-    Ok((i, n))
+    Ok((i - 1, n))
 }
 
 /// Share `i` of `n` of `frames`, contiguous: `frames[len·i/n .. len·(i+1)/n]`.
@@ -406,8 +410,9 @@ mod tests {
         let frames: Vec<i64> = (1..=10).collect();
         let parts: Vec<Vec<i64>> = (0..3).map(|i| shard(&frames, i, 3)).collect();
         assert_eq!(parts, vec![vec![1, 2, 3], vec![4, 5, 6], vec![7, 8, 9, 10]]);
-        assert_eq!(parse_shard("2/8").unwrap(), (2, 8));
-        for bad in ["8/8", "1", "a/2", "0/0"] {
+        assert_eq!(parse_shard("3/8").unwrap(), (2, 8));
+        assert_eq!(parse_shard("2/2").unwrap(), (1, 2));
+        for bad in ["9/8", "0/8", "1", "a/2", "0/0"] {
             assert!(parse_shard(bad).is_err(), "{bad}");
         }
         assert!(Format::parse("tiff").is_err());

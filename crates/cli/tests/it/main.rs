@@ -3,6 +3,7 @@
 mod blend;
 mod corpus;
 mod eval;
+mod interrupt;
 mod mesh;
 
 use std::path::{Path, PathBuf};
