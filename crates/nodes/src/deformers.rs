@@ -317,8 +317,10 @@ impl BarrMode {
 ///   `dropoff`, `low`, `high`; `wave`: the same with `min_radius`, `max_radius`;
 /// - then `origin` (vector): where the deformer's frame sits.
 ///
-/// The handle frame maps the local z (the chapter's deform axis) to the chosen axis with an
-/// exact signed permutation, so parameters that give the identity give it bit for bit.
+/// The handle frame maps the local z (the chapter's deform axis) to the chosen axis and the
+/// local x, y to the next two axes in cyclic order (for `y`: local x is world z and local y
+/// world x, so a bend about local x bends towards world +x), an exact permutation, so
+/// parameters that give the identity give it bit for bit.
 #[derive(Debug)]
 pub struct BarrNode {
     mode: BarrMode,
@@ -356,11 +358,12 @@ impl BarrNode {
         Ok(BarrNode { mode, axis })
     }
 
-    /// Local → world linear part: local z goes to the deform axis (a signed permutation).
+    /// Local → world linear part: local z goes to the deform axis, local x and y to the two
+    /// axes after it in cyclic order (`y`: local x → z, local y → x), a permutation.
     fn axes(&self) -> DMat3 {
         match self.axis {
             Axis::Z => DMat3::IDENTITY,
-            Axis::Y => DMat3::from_cols(DVec3::X, DVec3::NEG_Z, DVec3::Y),
+            Axis::Y => DMat3::from_cols(DVec3::Z, DVec3::X, DVec3::Y),
             Axis::X => DMat3::from_cols(DVec3::Y, DVec3::Z, DVec3::X),
         }
     }
@@ -689,10 +692,10 @@ mod tests {
             out_mesh(node.eval(&inputs(&node, &mesh, &[("b", Value::Scalar(30.0))])).unwrap());
         for (p, q) in mesh.positions.iter().zip(&out.positions) {
             let th = (30.0 * p.y).to_radians();
-            // Local (x, y, z) = (x, −z, y); rotate local (x, y) by θ; back.
-            let (lx, ly) = (p.x, -p.z);
+            // Local (x, y, z) = (z, x, y) of the world; rotate local (x, y) by θ; back.
+            let (lx, ly) = (p.z, p.x);
             let (rx, ry) = (lx * th.cos() - ly * th.sin(), lx * th.sin() + ly * th.cos());
-            assert_close!((*q - DVec3::new(rx, p.y, -ry)).length(), 0.0, 1e-14);
+            assert_close!((*q - DVec3::new(ry, p.y, rx)).length(), 0.0, 1e-14);
             // A twist keeps the distance to the axis.
             assert_close!(q.x.hypot(q.z), p.x.hypot(p.z), 1e-14);
         }
