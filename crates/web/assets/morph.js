@@ -1,0 +1,161 @@
+// The morph panel: images A and B side by side with their feature lines (the morph project
+// JSON's "pairs", centre coordinates), drawn, moved and deleted with the mouse; a preview at
+// any t computed by the Rust morph crate, and playback of the sequence.
+import { fileUrl, post } from './api.js';
+
+export class MorphPanel {
+  constructor(els, onChange) {
+    this.els = els; this.onChange = onChange;
+    this.project = null; this.path = ''; this.sel = -1; this.drag = null;
+    this.imgs = [new Image(), new Image()];
+    for (const im of this.imgs) im.addEventListener('load', () => this.draw());
+    for (const [side, cv] of [[0, els.a], [1, els.b]]) {
+      cv.addEventListener('mousedown', (e) => this.down(side, e));
+      cv.tabIndex = 0;
+      cv.addEventListener('keydown', (e) => { if (e.key === 'Delete' || e.key === 'Backspace') { this.remove(); e.preventDefault(); } });
+    }
+    window.addEventListener('mousemove', (e) => this.move(e));
+    window.addEventListener('mouseup', () => this.up());
+    els.t.addEventListener('input', () => this.preview());
+    els.del.addEventListener('click', () => this.remove());
+    els.play.addEventListener('click', () => this.play());
+    this.pending = false; this.again = false;
+  }
+
+  open(path, text) {
+    this.path = path;
+    this.project = JSON.parse(text);
+    if (!Array.isArray(this.project.pairs)) this.project.pairs = [];
+    const dir = path.includes('/') ? path.slice(0, path.lastIndexOf('/') + 1) : '';
+    const im = this.project.images || {};
+    if (im.a) this.imgs[0].src = fileUrl(dir + im.a);
+    if (im.b) this.imgs[1].src = fileUrl(dir + im.b);
+    this.sel = -1;
+    this.draw();
+    this.preview();
+  }
+
+  text() { return JSON.stringify(this.project, null, 2) + '\n'; }
+
+  setText(text) { this.project = JSON.parse(text); this.draw(); this.preview(); }
+
+  // Canvas pixel -> image centre coordinates.
+  pos(side, e) {
+    const cv = side ? this.els.b : this.els.a, im = this.imgs[side];
+    const r = cv.getBoundingClientRect();
+    const sx = (im.naturalWidth || cv.width) / r.width, sy = (im.naturalHeight || cv.height) / r.height;
+    return [(e.clientX - r.left) * sx - 0.5, (e.clientY - r.top) * sy - 0.5];
+  }
+
+  line(side, i) { const p = this.project.pairs[i]; return side ? p.dst : p.src; }
+
+  down(side, e) {
+    if (!this.project) return;
+    const [x, y] = this.pos(side, e);
+    const tol = 6 * ((this.imgs[side].naturalWidth || 256) / 256);
+    // An endpoint?
+    for (let i = 0; i < this.project.pairs.length; i++) {
+      const l = this.line(side, i);
+      for (let j = 0; j < 2; j++) {
+        if (Math.hypot(l[j][0] - x, l[j][1] - y) < tol) {
+          this.sel = i; this.drag = { side, i, j, moved: false }; this.draw(); e.preventDefault(); return;
+        }
+      }
+    }
+    // A line body: select it.
+    for (let i = 0; i < this.project.pairs.length; i++) {
+      const [p, q] = this.line(side, i);
+      const dx = q[0] - p[0], dy = q[1] - p[1], L = dx * dx + dy * dy;
+      const u = L ? Math.max(0, Math.min(1, ((x - p[0]) * dx + (y - p[1]) * dy) / L)) : 0;
+      if (Math.hypot(p[0] + u * dx - x, p[1] + u * dy - y) < tol) { this.sel = i; this.draw(); return; }
+    }
+    // Draw a new line on A (its partner on B starts at the same place).
+    if (side === 0) {
+      const pt = [+x.toFixed(2), +y.toFixed(2)];
+      this.project.pairs.push({ src: [pt, [...pt]], dst: [[...pt], [...pt]] });
+      this.sel = this.project.pairs.length - 1;
+      this.drag = { side: 0, i: this.sel, j: 1, moved: false, fresh: true };
+      this.draw();
+    }
+    e.preventDefault();
+  }
+
+  move(e) {
+    const d = this.drag;
+    if (!d) return;
+    const [x, y] = this.pos(d.side, e);
+    const pt = [+x.toFixed(2), +y.toFixed(2)];
+    const p = this.project.pairs[d.i];
+    (d.side ? p.dst : p.src)[d.j] = pt;
+    if (d.fresh) p.dst[d.j] = [...pt];
+    d.moved = true;
+    this.draw();
+  }
+
+  up() {
+    const d = this.drag;
+    this.drag = null;
+    if (!d) return;
+    if (d.fresh) {
+      const [a, b] = this.project.pairs[d.i].src;
+      if (Math.hypot(a[0] - b[0], a[1] - b[1]) < 2) { this.project.pairs.splice(d.i, 1); this.sel = -1; this.draw(); return; }
+    }
+    if (d.moved) { this.onChange(this.text()); this.preview(); }
+  }
+
+  remove() {
+    if (this.sel < 0 || !this.project) return;
+    this.project.pairs.splice(this.sel, 1);
+    this.sel = -1;
+    this.draw();
+    this.onChange(this.text());
+    this.preview();
+  }
+
+  draw() {
+    if (!this.project) return;
+    this.els.count.textContent = `${this.project.pairs.length} line pair(s)`;
+    for (const side of [0, 1]) {
+      const cv = side ? this.els.b : this.els.a, g = cv.getContext('2d'), im = this.imgs[side];
+      const w = im.naturalWidth || cv.width, h = im.naturalHeight || cv.height;
+      g.clearRect(0, 0, cv.width, cv.height);
+      if (im.complete && im.naturalWidth) g.drawImage(im, 0, 0, cv.width, cv.height);
+      const sx = cv.width / w, sy = cv.height / h;
+      this.project.pairs.forEach((_, i) => {
+        const [p, q] = this.line(side, i);
+        g.strokeStyle = i === this.sel ? '#ffeb3b' : '#4fc3f7'; g.lineWidth = 2;
+        g.beginPath(); g.moveTo((p[0] + 0.5) * sx, (p[1] + 0.5) * sy); g.lineTo((q[0] + 0.5) * sx, (q[1] + 0.5) * sy); g.stroke();
+        g.fillStyle = '#fff'; g.fillRect((p[0] + 0.5) * sx - 3, (p[1] + 0.5) * sy - 3, 6, 6);
+        g.fillStyle = '#f55'; g.fillRect((q[0] + 0.5) * sx - 3, (q[1] + 0.5) * sy - 3, 6, 6);
+        g.fillStyle = '#fff'; g.font = '10px sans-serif'; g.fillText(String(i + 1), (p[0] + 0.5) * sx + 4, (p[1] + 0.5) * sy - 4);
+      });
+    }
+  }
+
+  async preview() {
+    if (!this.project) return;
+    if (this.pending) { this.again = true; return; }
+    this.pending = true;
+    const t = +this.els.t.value;
+    this.els.tLabel.textContent = t.toFixed(2);
+    try {
+      const blob = await post('/api/morph', { path: this.path, text: this.text(), t }, 'blob');
+      const old = this.els.out.src;
+      this.els.out.src = URL.createObjectURL(blob);
+      if (old && old.startsWith('blob:')) URL.revokeObjectURL(old);
+      this.els.out.dataset.t = String(t);
+    } catch (e) {
+      this.els.out.removeAttribute('src');
+      this.els.count.textContent += ` — ${e.message}`;
+    }
+    this.pending = false;
+    if (this.again) { this.again = false; this.preview(); }
+  }
+
+  async play() {
+    for (let k = 0; k <= 10; k++) {
+      this.els.t.value = String(k / 10);
+      await this.preview();
+    }
+  }
+}

@@ -1,0 +1,53 @@
+// The 3D preview: the glTF of the evaluated scene (exported by the Rust server, the same
+// code as `inbetween render --format gltf`), an orbit camera, scrubbing and playback.
+import * as THREE from './vendor/three.module.min.js';
+import { OrbitControls } from './vendor/addons/controls/OrbitControls.js';
+import { GLTFLoader } from './vendor/addons/loaders/GLTFLoader.js';
+
+export class Preview {
+  constructor(canvas) {
+    this.canvas = canvas;
+    this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
+    this.renderer.setSize(canvas.width, canvas.height, false);
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(0x141517);
+    this.camera = new THREE.PerspectiveCamera(45, canvas.width / canvas.height, 0.05, 2000);
+    this.camera.position.set(8, 6, 12);
+    this.controls = new OrbitControls(this.camera, canvas);
+    this.controls.addEventListener('change', () => this.render());
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x333344, 2.2));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.5); sun.position.set(5, 10, 7); this.scene.add(sun);
+    this.scene.add(new THREE.GridHelper(20, 20, 0x444444, 0x2a2a2a));
+    this.root = null; this.mixer = null; this.fps = 24; this.start = 1;
+    this.loader = new GLTFLoader();
+    this.render();
+  }
+
+  load(buffer, settings) {
+    return new Promise((resolve, reject) => {
+      this.loader.parse(buffer, '', (gltf) => {
+        if (this.root) this.scene.remove(this.root);
+        this.root = gltf.scene;
+        // Objects without geometry get a small marker so their motion is visible.
+        const marker = new THREE.BoxGeometry(0.4, 0.4, 0.4);
+        const mat = new THREE.MeshStandardMaterial({ color: 0xe8735a });
+        const nodes = [];
+        this.root.traverse((o) => { if (o !== this.root && !o.isMesh && !o.isCamera && o.children.every((c) => !c.isMesh)) nodes.push(o); });
+        for (const o of nodes) if (o.name !== 'camera') o.add(new THREE.Mesh(marker, mat));
+        this.scene.add(this.root);
+        this.fps = settings.fps; this.start = settings.start;
+        this.mixer = new THREE.AnimationMixer(this.root);
+        for (const clip of gltf.animations) this.mixer.clipAction(clip).play();
+        this.render();
+        resolve();
+      }, reject);
+    });
+  }
+
+  setFrame(frame) {
+    if (this.mixer) this.mixer.setTime(Math.max(0, (frame - this.start) / this.fps));
+    this.render();
+  }
+
+  render() { this.renderer.render(this.scene, this.camera); }
+}

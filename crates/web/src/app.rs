@@ -262,8 +262,9 @@ fn scene_result(loaded: script::Loaded, text: &str, only: Option<&[String]>) -> 
     }
     // The key curves of the editable statements, as the compiler builds them (same keys,
     // same interpolation), for their handles.
+    let wanted = |c: &str| only.is_none_or(|o| o.iter().any(|x| x == c));
     let mut per_channel: HashMap<&str, Vec<(f64, f64, curves::Interpolation)>> = HashMap::new();
-    for st in &stmts {
+    for st in stmts.iter().filter(|s| s.channels.iter().any(|c| wanted(c))) {
         for k in &st.keys {
             for (c, v) in st.channels.iter().zip(&k.values) {
                 if let (Some(f), Some(v)) = (k.frame, v) {
@@ -291,8 +292,10 @@ fn scene_result(loaded: script::Loaded, text: &str, only: Option<&[String]>) -> 
         .filter(|(_, n)| only.is_none_or(|o| o.iter().any(|x| x == *n)))
         .map(|(i, n)| json!({"name": n, "samples": values.iter().map(|v| v[i]).collect::<Vec<f64>>()}))
         .collect();
+    // Only the statements of the requested channels (each keeps its index).
     let statements: Vec<Value> = stmts
         .iter()
+        .filter(|s| s.channels.iter().any(|c| wanted(c)))
         .map(|s| {
             json!({
                 "index": s.index, "editable": s.editable, "channels": s.channels, "interp": s.interp,

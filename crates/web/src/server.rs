@@ -5,7 +5,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 
 use crate::app::{App, Request, Response, SECURITY_HEADERS};
-use crate::security::{MAX_BODY, Refusal, new_token, read_body};
+use crate::security::{MAX_BODY, new_token, read_body};
 
 /// How to start the editor.
 #[derive(Clone, Debug)]
@@ -152,6 +152,5 @@ pub fn start(config: &Config) -> Result<Running, StartError> {
             })
         })
         .collect();
-    let _ = Refusal::Token;
     Ok(Running { url, port, token, server, workers })
 }

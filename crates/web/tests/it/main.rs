@@ -47,7 +47,7 @@ fn serves_the_page_and_assets_without_token_but_not_the_api() {
     let a = app(&d);
     let r = a.handle(&Request::new("GET", "/").header("Host", HOST));
     assert_eq!(r.status, 200);
-    assert!(String::from_utf8_lossy(&r.body).contains("<script type=\"importmap\">"));
+    assert!(String::from_utf8_lossy(&r.body).contains("/assets/app.js"));
     let r =
         a.handle(&Request::new("GET", "/assets/vendor/three.module.min.js").header("Host", HOST));
     assert_eq!(r.status, 200);

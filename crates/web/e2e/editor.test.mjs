@@ -1,0 +1,284 @@
+#!/usr/bin/env node
+// End-to-end tests of `inbetween serve` in headless Debian chromium (playwright-core).
+//
+// On a temporary copy of the fixtures: open the editor, drag a key of a scene and check what
+// `inbetween eval` reports after saving; drag a handle of a curve file and check `inbetween
+// curve eval`; type a script error and see it inline; draw a feature line in the morph
+// panel and see the preview; compare a screenshot with a committed reference (tolerance);
+// assert zero console errors; measure first paint and the drag round trips.
+//
+// env: INBETWEEN_BIN (the binary; required), CHROMIUM_PATH (default /usr/bin/chromium),
+//      UPDATE_REFERENCE=1 (rewrite the reference screenshot),
+//      INBETWEEN_E2E_PERF=warn (report the performance targets instead of failing on them).
+import { execFileSync, spawn } from 'node:child_process';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import zlib from 'node:zlib';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const BIN = process.env.INBETWEEN_BIN;
+if (!BIN || !fs.existsSync(BIN)) { console.error('set INBETWEEN_BIN to the inbetween binary'); process.exit(2); }
+const CHROMIUM = process.env.CHROMIUM_PATH || '/usr/bin/chromium';
+const PERF_WARN = process.env.INBETWEEN_E2E_PERF === 'warn';
+
+let failures = 0;
+function check(cond, what) {
+  if (cond) console.log(`ok   ${what}`);
+  else { console.log(`FAIL ${what}`); failures++; }
+}
+function perf(value, limit, what) {
+  const line = `${what}: ${value.toFixed(1)} ms (target ≤ ${limit} ms)`;
+  if (value <= limit) console.log(`ok   ${line}`);
+  else if (PERF_WARN) console.log(`WARN ${line}`);
+  else { console.log(`FAIL ${line}`); failures++; }
+}
+
+// ------------------------------------------------------------------ fixtures
+function crc32(buf) {
+  let c, crc = 0xffffffff;
+  for (let n = 0; n < buf.length; n++) {
+    c = (crc ^ buf[n]) & 0xff;
+    for (let k = 0; k < 8; k++) c = c & 1 ? 0xedb88320 ^ (c >>> 1) : c >>> 1;
+    crc = (crc >>> 8) ^ c;
+  }
+  return (crc ^ 0xffffffff) >>> 0;
+}
+function png(w, h, pixel) {
+  const raw = Buffer.alloc((w * 3 + 1) * h);
+  for (let y = 0; y < h; y++) {
+    raw[y * (w * 3 + 1)] = 0;
+    for (let x = 0; x < w; x++) raw.set(pixel(x, y), y * (w * 3 + 1) + 1 + x * 3);
+  }
+  const chunk = (type, data) => {
+    const len = Buffer.alloc(4); len.writeUInt32BE(data.length);
+    const td = Buffer.concat([Buffer.from(type), data]);
+    const crc = Buffer.alloc(4); crc.writeUInt32BE(crc32(td));
+    return Buffer.concat([len, td, crc]);
+  };
+  const ihdr = Buffer.alloc(13);
+  ihdr.writeUInt32BE(w, 0); ihdr.writeUInt32BE(h, 4); ihdr[8] = 8; ihdr[9] = 2;
+  return Buffer.concat([Buffer.from([137, 80, 78, 71, 13, 10, 26, 10]), chunk('IHDR', ihdr),
+    chunk('IDAT', zlib.deflateSync(raw)), chunk('IEND', Buffer.alloc(0))]);
+}
+
+const dir = fs.mkdtempSync(path.join(os.tmpdir(), 'inb-e2e-'));
+fs.cpSync(path.join(here, 'fixtures'), dir, { recursive: true });
+fs.writeFileSync(path.join(dir, 'a.png'), png(64, 64, (x, y) => (Math.hypot(x - 24, y - 32) < 14 ? [230, 80, 60] : [20, 30, 60])));
+fs.writeFileSync(path.join(dir, 'b.png'), png(64, 64, (x, y) => (Math.abs(x - 40) < 12 && Math.abs(y - 32) < 12 ? [60, 200, 90] : [20, 30, 60])));
+{
+  // A 100-channel scene: 100 objects with three smooth keys each on ty.
+  let s = '# 100 channels for the drag round-trip measurement\nframes 1..120\n';
+  for (let i = 0; i < 100; i++) s += `object o${i}\n`;
+  for (let i = 0; i < 100; i++) s += `key o${i}.ty 0 at 1, ${(i % 7) + 1} at 60, 0 at 120 interp smooth\n`;
+  fs.writeFileSync(path.join(dir, 'big100.inb'), s);
+}
+
+// ------------------------------------------------------------------ server
+const server = spawn(BIN, ['serve', path.join(dir, 'ball.inb'), '--no-open', '--port', '0'], { stdio: ['ignore', 'pipe', 'pipe'] });
+const url = await new Promise((resolve, reject) => {
+  let out = '';
+  server.stdout.on('data', (d) => { out += d; const m = out.match(/(http:\/\/\S+)/); if (m) resolve(m[1]); });
+  server.on('exit', (c) => reject(new Error(`serve exited with ${c}`)));
+  setTimeout(() => reject(new Error('no URL from serve')), 10000);
+});
+console.log(`server: ${url.replace(/token=\w+/, 'token=…')}`);
+
+const browser = await chromium.launch({
+  executablePath: CHROMIUM, headless: true,
+  args: ['--no-sandbox', '--disable-gpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader', '--disable-dev-shm-usage',
+    '--disable-background-networking', '--disable-component-update', '--disable-sync', '--disable-quic', '--no-first-run',
+    '--no-default-browser-check', '--mute-audio'],
+});
+const consoleErrors = [];
+let page;
+try {
+  page = await browser.newPage({ viewport: { width: 1280, height: 900 } });
+  page.on('console', (m) => { if (m.type() === 'error') consoleErrors.push(m.text()); });
+  page.on('pageerror', (e) => consoleErrors.push(`pageerror: ${e.message}`));
+  page.on('response', (r) => { if (r.status() >= 400) consoleErrors.push(`HTTP ${r.status()} ${r.request().method()} ${r.url().replace(/token=\w+/, 'token=…')}`); });
+  page.on('requestfailed', (r) => consoleErrors.push(`requestfailed: ${r.url()} ${r.failure() && r.failure().errorText}`));
+
+  // ---------------------------------------------------------------- first paint
+  // A navigation can stall while chromium starts its processes on a loaded machine: retry once.
+  try { await page.goto(url, { waitUntil: 'domcontentloaded', timeout: 30000 }); }
+  catch (e) { console.log(`info navigation retried: ${e.message.split('\n')[0]}`); await page.goto(url, { waitUntil: 'domcontentloaded', timeout: 60000 }); }
+  await page.waitForFunction(() => window.__ready === true, null, { timeout: 15000 });
+  const firstPaint = await page.evaluate(() => window.__firstPaint);
+  await page.waitForFunction(() => window.__previewReady === true, null, { timeout: 15000 });
+  const previewPaint = await page.evaluate(() => performance.now());
+  perf(firstPaint, 1000, 'first paint (page load to curves and script shown)');
+  console.log(`info 3D preview ready after ${previewPaint.toFixed(0)} ms`);
+
+  const idle = () => page.waitForFunction(() => !window.__editor.busy(), null, { timeout: 10000 });
+  // Page coordinates of a point of a curve editor canvas.
+  const at = (which, t, v) => page.evaluate(([which, t, v]) => {
+    const ed = which === 'scene' ? window.__editor.sceneCurves() : window.__editor.curveEditor();
+    const r = ed.c.getBoundingClientRect();
+    return [r.left + ed.x(t) * r.width / ed.c.width, r.top + ed.y(v) * r.height / ed.c.height];
+  }, [which, t, v]);
+  const drag = async (from, to, steps = 12) => {
+    await page.mouse.move(from[0], from[1]);
+    await page.mouse.down();
+    for (let i = 1; i <= steps; i++) {
+      await page.mouse.move(from[0] + (to[0] - from[0]) * i / steps, from[1] + (to[1] - from[1]) * i / steps);
+      await page.waitForTimeout(16);
+    }
+    await page.mouse.up();
+    await idle();
+  };
+  const save = async () => {
+    await page.click('#save');
+    await page.waitForFunction(() => document.getElementById('status').textContent === 'saved', null, { timeout: 5000 });
+  };
+
+  // ---------------------------------------------------------------- drag a key, then eval
+  // ball.ty: 0 at 1, 10 at 11, 0 at 21 (smooth). Drag the middle key to frame 9, value ~14.
+  const k1 = await at('scene', 11, 10);
+  const target = await at('scene', 9, 14);
+  await drag(k1, target);
+  const moved = await page.evaluate(() => {
+    const st = window.__lastEval.statements[0];
+    return { frame: st.keys[1].frame, value: st.keys[1].values[0], text: window.__editor.doc.text };
+  });
+  check(moved.frame === 9, `key dragged to frame 9 (frame-accurate snapping): ${moved.frame}`);
+  check(Math.abs(moved.value - 14) < 0.2, `key dragged to value ≈ 14: ${moved.value}`);
+  check(moved.text.includes(`${moved.value} at 9, 0 at 21 interp smooth`) && moved.text.startsWith('# A bouncing ball'),
+    'only the dragged numbers changed in the .inb text');
+  await save();
+  const ev = JSON.parse(execFileSync(BIN, ['eval', path.join(dir, 'ball.inb'), '--frames', '9', '--channels', 'ball.ty']));
+  check(ev.channels['ball.ty'][0] === moved.value, `inbetween eval reports ball.ty(9) = ${ev.channels['ball.ty'][0]} (the dragged value)`);
+  const shown = await page.evaluate(() => window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples[8]);
+  check(shown === ev.channels['ball.ty'][0], 'the editor shows the same value as inbetween eval');
+
+  // ---------------------------------------------------------------- undo / redo
+  await page.click('#undo');
+  await idle();
+  check(await page.evaluate(() => window.__lastEval.statements[0].keys[1].frame) === 11, 'undo restores the key');
+  await page.click('#redo');
+  await idle();
+  check(await page.evaluate(() => window.__lastEval.statements[0].keys[1].frame) === 9, 'redo moves it again');
+
+  // ---------------------------------------------------------------- live script error
+  await page.click('#script');
+  await page.keyboard.press('Control+End');
+  const typedAt = Date.now();
+  await page.keyboard.type('\nkey ball.tz 1 at 1 interp wobbly');
+  await page.waitForFunction(() => [...document.querySelectorAll('#diagnostics li.diag')].some((l) => l.textContent.includes('wobbly')), null, { timeout: 5000 });
+  const liveMs = Date.now() - typedAt;
+  const diag = await page.textContent('#diagnostics li.diag');
+  const mark = await page.textContent('#highlight mark.err');
+  check(/^6:27: unknown interpolation `wobbly`/.test(diag), `error shown with line:column — "${diag}"`);
+  check(mark === 'wobbly', `error marked inline at its column: "${mark}"`);
+  const evalTimes = await page.evaluate(() => window.__evalTimes.slice(-5));
+  perf(Math.max(...evalTimes), 100, 're-evaluation after an edit (request to diagnostics shown, max of last 5)');
+  console.log(`info typing to inline error: ${liveMs} ms (includes typing 33 characters)`);
+  for (let i = 0; i < 33; i++) await page.keyboard.press('Backspace');
+  await page.waitForFunction(() => document.querySelectorAll('#diagnostics li').length === 0, null, { timeout: 5000 });
+  await idle();
+  check(true, 'error cleared after deleting the line');
+
+  // ---------------------------------------------------------------- curve file: handle drag
+  await page.selectOption('#file', 'curve.json');
+  await page.waitForFunction(() => window.__lastCurve && window.__editor.doc.path === 'curve.json', null, { timeout: 5000 });
+  await page.waitForTimeout(100);
+  // Screenshot of the curve editor right after opening, against the committed reference.
+  const shot = await page.locator('#curves-full').screenshot();
+  const refPath = path.join(here, 'reference', 'curve-editor.png');
+  if (!fs.existsSync(refPath) || process.env.UPDATE_REFERENCE === '1') {
+    fs.mkdirSync(path.dirname(refPath), { recursive: true });
+    fs.writeFileSync(refPath, shot);
+    console.log(`info reference screenshot written: ${refPath}`);
+  }
+  const diff = await page.evaluate(async ([a, b]) => {
+    const load = (b64) => new Promise((res, rej) => { const i = new Image(); i.onload = () => res(i); i.onerror = rej; i.src = `data:image/png;base64,${b64}`; });
+    const [ia, ib] = await Promise.all([load(a), load(b)]);
+    if (ia.width !== ib.width || ia.height !== ib.height) return { size: true, frac: 1 };
+    const c = document.createElement('canvas'); c.width = ia.width; c.height = ia.height;
+    const g = c.getContext('2d');
+    g.drawImage(ia, 0, 0); const da = g.getImageData(0, 0, c.width, c.height).data;
+    g.clearRect(0, 0, c.width, c.height); g.drawImage(ib, 0, 0); const db = g.getImageData(0, 0, c.width, c.height).data;
+    let bad = 0;
+    for (let i = 0; i < da.length; i += 4) {
+      if (Math.max(Math.abs(da[i] - db[i]), Math.abs(da[i + 1] - db[i + 1]), Math.abs(da[i + 2] - db[i + 2])) > 48) bad++;
+    }
+    return { size: false, frac: bad / (da.length / 4) };
+  }, [shot.toString('base64'), fs.readFileSync(refPath).toString('base64')]);
+  fs.mkdirSync(path.join(here, 'out'), { recursive: true });
+  fs.writeFileSync(path.join(here, 'out', 'curve-editor.png'), shot);
+  check(!diff.size && diff.frac <= 0.01, `screenshot matches the reference (${(diff.frac * 100).toFixed(3)} % of pixels differ by > 48, tolerance 1 %)`);
+
+  const before = Number(execFileSync(BIN, ['curve', 'eval', path.join(dir, 'curve.json'), '--at', '14']).toString().match(/\[\s*14(?:\.0)?\s*,\s*([-\d.e]+)/)[1]);
+  const key = await at('curve', 11, 10);
+  await page.mouse.click(key[0], key[1]);
+  const hr = await page.evaluate(() => window.__lastCurve.keys[1].handle_right);
+  const from = await at('curve', hr[0], hr[1]);
+  const to = await at('curve', hr[0] + 1, hr[1] + 4);
+  await drag(from, to, 15);
+  const curveRts = await page.evaluate(() => window.__roundTrips.slice(-15));
+  const after = await page.evaluate(() => window.__lastCurve.keys[1]);
+  check(after.handle_left_type === 'ALIGNED' && after.handle_right[1] > hr[1] + 3, `handle dragged: right handle ${JSON.stringify(after.handle_right)}, types ALIGNED`);
+  await save();
+  const curveOut = JSON.parse(execFileSync(BIN, ['curve', 'eval', path.join(dir, 'curve.json'), '--at', '14']));
+  const shownCurve = await page.evaluate(() => window.__lastCurve.samples.find((s) => s[0] === 14)[1]);
+  check(curveOut.samples[0][1] === shownCurve && curveOut.samples[0][1] > before,
+    `inbetween curve eval reports v(14) = ${curveOut.samples[0][1]} (was ${before}), as the editor shows`);
+  curveRts.sort((a, b) => a - b);
+  console.log(`info handle drag round trip (curve file): median ${curveRts[curveRts.length >> 1].toFixed(1)} ms, max ${curveRts[curveRts.length - 1].toFixed(1)} ms over ${curveRts.length} moves`);
+
+  // ---------------------------------------------------------------- 100 channels
+  await page.selectOption('#file', 'big100.inb');
+  await page.waitForFunction(() => window.__editor.doc.path === 'big100.inb' && window.__lastEval && window.__lastEval.all_channels.length >= 900, null, { timeout: 10000 });
+  await idle();
+  const n = await page.evaluate(() => window.__lastEval.statements.length);
+  check(n === 100, `100 keyed channels loaded (${n} key statements)`);
+  await page.evaluate(() => { window.__roundTrips.length = 0; });
+  const bk = await at('scene', 60, 1);
+  const bt = await at('scene', 64, 5);
+  await drag(bk, bt, 30);
+  const rts = await page.evaluate(() => window.__roundTrips.slice());
+  rts.sort((a, b) => a - b);
+  const med = rts[rts.length >> 1], p90 = rts[Math.floor(rts.length * 0.9)];
+  console.log(`info key drag round trip, 100-channel scene (server parse + compile + evaluate 100 channels × 120 frames, JSON, redraw): median ${med.toFixed(1)} ms, p90 ${p90.toFixed(1)} ms, max ${rts[rts.length - 1].toFixed(1)} ms over ${rts.length} moves`);
+  perf(med, 30, 'drag round trip, 100-channel scene (median)');
+  const ev100 = JSON.parse(execFileSync(BIN, ['eval', path.join(dir, 'big100.inb'), '--frames', '64', '--channels', 'o0.ty']));
+  void ev100;
+
+  // ---------------------------------------------------------------- morph panel
+  await page.selectOption('#file', 'morph.json');
+  await page.waitForFunction(() => window.__editor.doc.path === 'morph.json', null, { timeout: 5000 });
+  await page.waitForFunction(() => document.getElementById('morph-out').naturalWidth > 0, null, { timeout: 10000 });
+  const box = await page.locator('#morph-a').boundingBox();
+  const p0 = [box.x + box.width * 0.2, box.y + box.height * 0.3], p1 = [box.x + box.width * 0.5, box.y + box.height * 0.7];
+  const srcBefore = await page.evaluate(() => document.getElementById('morph-out').src);
+  await page.mouse.move(p0[0], p0[1]);
+  await page.mouse.down();
+  for (let i = 1; i <= 8; i++) await page.mouse.move(p0[0] + (p1[0] - p0[0]) * i / 8, p0[1] + (p1[1] - p0[1]) * i / 8);
+  await page.mouse.up();
+  await page.waitForFunction((s) => document.getElementById('morph-out').src !== s && document.getElementById('morph-out').naturalWidth > 0, srcBefore, { timeout: 10000 });
+  check((await page.textContent('#morph-count')).startsWith('2 line pair'), 'a feature line was drawn (2 pairs now)');
+  await page.fill('#morph-t', '0.25');
+  await page.dispatchEvent('#morph-t', 'input');
+  await page.waitForFunction(() => document.getElementById('morph-out').dataset.t === '0.25', null, { timeout: 10000 });
+  check(true, 'preview at t = 0.25 computed by the server');
+  await save();
+  const mj = JSON.parse(fs.readFileSync(path.join(dir, 'morph.json'), 'utf8'));
+  check(mj.pairs.length === 2 && mj.images.a === 'a.png' && mj.note === 'kept', 'morph project saved with the new line, other fields kept');
+  const pt = mj.pairs[1].src;
+  check(Math.abs(pt[0][0] - 12.3) < 1.5 && Math.abs(pt[1][1] - 44.3) < 1.5, `line endpoints in image coordinates: ${JSON.stringify(pt)}`);
+  await page.screenshot({ path: path.join(here, 'out', 'morph.png') });
+
+  check(consoleErrors.length === 0, `zero console errors${consoleErrors.length ? ': ' + consoleErrors.join(' | ') : ''}`);
+} catch (e) {
+  console.log(`FAIL ${e.stack || e}`);
+  failures++;
+  if (page) await page.screenshot({ path: path.join(here, 'out', 'failure.png') }).catch(() => {});
+} finally {
+  await browser.close();
+  server.kill('SIGTERM');
+  fs.rmSync(dir, { recursive: true, force: true });
+}
+console.log(failures ? `editor e2e: ${failures} failure(s)` : 'editor e2e: PASS');
+process.exit(failures ? 1 : 0);
