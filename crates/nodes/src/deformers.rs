@@ -699,6 +699,27 @@ mod tests {
             // A twist keeps the distance to the axis.
             assert_close!(q.x.hypot(q.z), p.x.hypot(p.z), 1e-14);
         }
+        // Bend about the centre y0 = 1/rate: points on the axis (local y = 0) keep their arc
+        // length, z − z_min = y0·θ, on the circle of radius y0 around (y0, z_min).
+        let line: Vec<DVec3> = (0..=10).map(|i| DVec3::new(0.0, 0.0, 0.2 * i as f64)).collect();
+        let line = Arc::new(Mesh::from_triangles(line, &[[0, 1, 2]]).unwrap());
+        let bend = BarrNode::from_args(&s(&["bend", "z"])).unwrap();
+        let set = [
+            ("rate", Value::Scalar(45.0)),
+            ("z_min", Value::Scalar(0.4)),
+            ("z_max", Value::Scalar(1.6)),
+        ];
+        let out = out_mesh(bend.eval(&inputs(&bend, &line, &set)).unwrap());
+        let y0 = 1.0 / 45f64.to_radians();
+        for (p, q) in line.positions.iter().zip(&out.positions) {
+            if p.z < 0.4 {
+                assert_eq!(p, q, "below z_min: unmoved");
+            } else if p.z <= 1.6 {
+                let th = (p.z - 0.4) / y0;
+                assert_close!(q.y, y0 - y0 * th.cos(), 1e-14);
+                assert_close!(q.z, 0.4 + y0 * th.sin(), 1e-14);
+            }
+        }
         assert!(BarrNode::from_args(&s(&["w"])).is_err());
         assert!(BarrNode::from_args(&s(&["y"])).is_err());
     }

@@ -6,7 +6,8 @@
 //! `frame_####.png`, `animation.gif`, `animation.mp4` (when `ffmpeg` is on `PATH`; otherwise the
 //! install hint is printed and the GIF stands in), `scene.glb` (3D shots), a contact sheet
 //! `sheet.png` and a copy of the scene source; `out/index.html` is a contact page linking
-//! everything. Outputs are deterministic: the same bytes at any thread count (the MP4 depends
+//! everything. The 2D in-betweening shot (the egg splat) is drawn by the `tween2d` crate from
+//! its key drawings and goes through the same image outputs. Outputs are deterministic: the same bytes at any thread count (the MP4 depends
 //! on the local ffmpeg).
 
 use std::fmt::Write as _;
@@ -44,10 +45,37 @@ struct Shot {
     title: &'static str,
     /// What it shows.
     about: &'static str,
-    /// The scene source (`examples/demo/<name>.inb`).
-    source: &'static str,
+    /// What is rendered.
+    source: Source,
     /// Whether the shot is 3D (gets a glTF file).
     gltf: bool,
+}
+
+/// Where a shot's frames come from.
+enum Source {
+    /// A scene (`examples/demo/<name>.inb`), rendered by `inbetween render`'s code path.
+    Scene(&'static str),
+    /// The 2D in-betweening example of the `tween2d` crate (egg splat, Parent Fig. 4.3),
+    /// drawn by that crate; its keys are JSON, not a scene.
+    Tween2d,
+}
+
+impl Shot {
+    /// The file name of the shot's source, copied next to its outputs.
+    fn source_file(&self) -> String {
+        match self.source {
+            Source::Scene(_) => format!("{}.inb", self.name),
+            Source::Tween2d => "egg_splat.json".into(),
+        }
+    }
+
+    /// The source text.
+    fn source_text(&self) -> &'static str {
+        match self.source {
+            Source::Scene(s) => s,
+            Source::Tween2d => tween2d::examples::EGG_SPLAT_JSON,
+        }
+    }
 }
 
 /// The shots, in page order.
@@ -56,55 +84,62 @@ const SHOTS: &[Shot] = &[
         name: "ball",
         title: "Bouncing ball with squash and stretch",
         about: "Key frames (§4.1): parabolic arcs from eased spans, the scale keyed against the bounce.",
-        source: include_str!("../../../../examples/demo/ball.inb"),
+        source: Source::Scene(include_str!("../../../../examples/demo/ball.inb")),
         gltf: true,
     },
     Shot {
         name: "maya",
         title: "The chapter's Maya expression",
         about: "§4.2.2 as printed: the sphere circles, the slab's rotation follows its depth.",
-        source: include_str!("../../../../examples/demo/maya.inb"),
+        source: Source::Scene(include_str!("../../../../examples/demo/maya.inb")),
         gltf: true,
     },
     Shot {
         name: "anima",
         title: "ANIMA II statements",
         about: "§4.2.1: set position, set rotation, change position, change rotation, exactly as printed.",
-        source: include_str!("../../../../examples/demo/anima.inb"),
+        source: Source::Scene(include_str!("../../../../examples/demo/anima.inb")),
         gltf: true,
     },
     Shot {
         name: "deform",
         title: "Deformers",
         about: "§4.3: a SimpleDeform twist, a Bernstein FFD lattice with moving control points, Barr's bend; all scene nodes driven by channels.",
-        source: include_str!("../../../../examples/demo/deform.inb"),
+        source: Source::Scene(include_str!("../../../../examples/demo/deform.inb")),
         gltf: true,
     },
     Shot {
         name: "shape",
         title: "3D shape interpolation",
         about: "§4.4: a cube becomes a bunny-like blob through certified sphere maps and a merged topology.",
-        source: include_str!("../../../../examples/demo/shape.inb"),
+        source: Source::Scene(include_str!("../../../../examples/demo/shape.inb")),
         gltf: true,
     },
     Shot {
         name: "morph",
         title: "2D image morph",
         about: "§4.5: a Beier–Neely feature-line morph between two procedural images.",
-        source: include_str!("../../../../examples/demo/morph.inb"),
+        source: Source::Scene(include_str!("../../../../examples/demo/morph.inb")),
         gltf: false,
     },
     Shot {
         name: "face",
         title: "Facial blend shapes",
         about: "§4.3: smile, blink and jaw targets and a smile × jaw corrective on a procedural head, weights keyed.",
-        source: include_str!("../../../../examples/demo/face.inb"),
+        source: Source::Scene(include_str!("../../../../examples/demo/face.inb")),
         gltf: true,
     },
-    // TWEEN2D SHOT: the 2D in-betweening shot (egg splat, crates/tween2d) goes here once
-    // that crate exposes a render function; it is not a .inb scene, so it needs its own arm
-    // in `render_shot` (frames from tween2d, then the same GIF/MP4/sheet/page steps).
+    Shot {
+        name: "egg",
+        title: "2D key-frame in-betweening: the egg splat",
+        about: "§4.1, Fig. 4.3: an egg outline flies to a wall and splats; in-betweens from three key drawings with a moving-point constraint.",
+        source: Source::Tween2d,
+        gltf: false,
+    },
 ];
+
+/// Frames per second of the egg-splat example (its keys are in frames at 24 fps).
+const TWEEN2D_FPS: f64 = 24.0;
 
 /// What one rendered shot left in its folder, for the page.
 struct Done {
@@ -176,10 +211,49 @@ fn render_shot(
 ) -> Result<Done, Failure> {
     let t0 = Instant::now();
     let dir = args.output.join(shot.name);
-    let file = format!("{}.inb", shot.name);
+    let file = shot.source_file();
+    let (frames, images) = match shot.source {
+        Source::Scene(text) => render_scene_shot(shot, text, &file, &dir, args, ffmpeg)?,
+        Source::Tween2d => render_tween2d_shot(&dir, args, ffmpeg)?,
+    };
+    // The source, so the page's links work offline.
+    let src = dir.join(&file);
+    export::write_bytes_atomic(&src, shot.source_text().as_bytes())
+        .map_err(|e| Failure::input(format!("{}: {e}", src.display())))?;
+    // A contact sheet of up to eight frames, evenly spaced.
+    let n = images.len();
+    let picks: Vec<usize> =
+        if n <= 8 { (0..n).collect() } else { (0..8).map(|i| i * (n - 1) / 7).collect() };
+    let tiles: Vec<geom::Raster> = picks.iter().map(|&i| images[i].clone()).collect();
+    let labels: Vec<String> = picks.iter().map(|&i| format!("frame {}", frames[i])).collect();
+    let sheet = render::contact_sheet(&tiles, &labels, &render::SheetOptions::DEFAULT)
+        .map_err(|e| Failure::internal(format!("{}: contact sheet: {e}", shot.name)))?;
+    let sheet_path = dir.join("sheet.png");
+    let bytes = inbetween_io::image::encode_png(&sheet).map_err(Failure::internal)?;
+    export::write_bytes_atomic(&sheet_path, &bytes)
+        .map_err(|e| Failure::input(format!("{}: {e}", sheet_path.display())))?;
+    ctx.info(format!(
+        "{:8} {} frames, {:.2} s → {}",
+        shot.name,
+        frames.len(),
+        t0.elapsed().as_secs_f64(),
+        dir.display()
+    ));
+    Ok(Done { shot, frames, mp4: ffmpeg })
+}
+
+/// A scene shot through `inbetween render`'s code path: the frame numbers and images.
+fn render_scene_shot(
+    shot: &Shot,
+    text: &str,
+    file: &str,
+    dir: &Path,
+    args: &DemoArgs,
+    ffmpeg: bool,
+) -> Result<(Vec<i64>, Vec<geom::Raster>), Failure> {
     let loader = scene::NoAssets;
     // The scene's frame range and size, for --quick.
-    let loaded = script::load_with(&file, shot.source, &loader, &nodes::registry())
+    let loaded = script::load_with(file, text, &loader, &nodes::registry())
         .map_err(|f| Failure::internal(format!("demo scene {file}: {}", f.render())))?;
     let s = &loaded.scene.settings;
     let (first, last) = (s.start.ceil() as i64, s.end.floor() as i64);
@@ -192,8 +266,8 @@ fn render_shot(
         formats.push("gltf".into());
     }
     let render_args = RenderArgs {
-        scene: PathBuf::from(&file),
-        output: dir.clone(),
+        scene: PathBuf::from(file),
+        output: dir.to_path_buf(),
         frames: args.quick.then(|| format!("{first}-{last}x4")),
         shard: None,
         no_overwrite: false,
@@ -204,33 +278,39 @@ fn render_shot(
         size: args.quick.then(|| ((w / 2).max(2) & !1, (h / 2).max(2) & !1)),
     };
     let quiet = Ctx { quiet: true, verbose: 0 };
-    let rendered = render_source(&render_args, &file, shot.source, &loader, &quiet)?;
-    // The scene source, so the page's links work offline.
-    let src = dir.join(&file);
-    export::write_bytes_atomic(&src, shot.source.as_bytes())
-        .map_err(|e| Failure::input(format!("{}: {e}", src.display())))?;
-    // A contact sheet of up to eight frames, evenly spaced.
-    let n = rendered.images.len();
-    let picks: Vec<usize> =
-        if n <= 8 { (0..n).collect() } else { (0..8).map(|i| i * (n - 1) / 7).collect() };
-    let tiles: Vec<geom::Raster> = picks.iter().map(|&i| rendered.images[i].clone()).collect();
-    let labels: Vec<String> =
-        picks.iter().map(|&i| format!("frame {}", rendered.frames[i])).collect();
-    let sheet = render::contact_sheet(&tiles, &labels, &render::SheetOptions::DEFAULT)
-        .map_err(|e| Failure::internal(format!("{}: contact sheet: {e}", shot.name)))?;
-    let sheet_path = dir.join("sheet.png");
-    let bytes = inbetween_io::image::encode_png(&sheet).map_err(Failure::internal)?;
-    export::write_bytes_atomic(&sheet_path, &bytes)
-        .map_err(|e| Failure::input(format!("{}: {e}", sheet_path.display())))?;
-    let seconds = t0.elapsed().as_secs_f64();
-    ctx.info(format!(
-        "{:8} {} frames, {:.2} s → {}",
-        shot.name,
-        rendered.frames.len(),
-        seconds,
-        dir.display()
-    ));
-    Ok(Done { shot, frames: rendered.frames, mp4: ffmpeg })
+    let rendered = render_source(&render_args, file, text, &loader, &quiet)?;
+    Ok((rendered.frames, rendered.images))
+}
+
+/// The egg splat of the `tween2d` crate: 24 frames (every fourth with `--quick`) drawn by that
+/// crate, written as PNG frames, GIF and MP4 like a scene shot.
+fn render_tween2d_shot(
+    dir: &Path,
+    args: &DemoArgs,
+    ffmpeg: bool,
+) -> Result<(Vec<i64>, Vec<geom::Raster>), Failure> {
+    let all: Vec<i64> = (1..=24).collect();
+    let frames: Vec<i64> = if args.quick { all.iter().copied().step_by(4).collect() } else { all };
+    let images = tween2d::examples::egg_splat_frames(24, &tween2d::DrawOptions::DEFAULT)
+        .map_err(|e| Failure::internal(format!("egg splat: {e}")))?;
+    let images: Vec<geom::Raster> =
+        frames.iter().map(|&f| images[(f - 1) as usize].clone()).collect();
+    std::fs::create_dir_all(dir)
+        .map_err(|e| Failure::input(format!("{}: cannot create the folder: {e}", dir.display())))?;
+    let err = |p: &Path, e: String| Failure::input(format!("{}: {e}", p.display()));
+    for (&f, img) in frames.iter().zip(&images) {
+        let p = frame_file(dir, f, "png");
+        let bytes = inbetween_io::image::encode_png(img).map_err(Failure::internal)?;
+        export::write_bytes_atomic(&p, &bytes).map_err(|e| err(&p, e.to_string()))?;
+    }
+    let gif = dir.join("animation.gif");
+    export::save_gif(&gif, &images, TWEEN2D_FPS).map_err(|e| err(&gif, e.to_string()))?;
+    if ffmpeg {
+        let mp4 = dir.join("animation.mp4");
+        export::encode_video(&mp4, &images, TWEEN2D_FPS, export::VideoFormat::Mp4)
+            .map_err(|e| err(&mp4, e.to_string()))?;
+    }
+    Ok((frames, images))
 }
 
 /// Escapes text for HTML.
@@ -308,7 +388,12 @@ fn index_html(done: &[Done], quick: bool) -> String {
         if d.shot.gltf {
             let _ = write!(h, "<a href=\"{name}/scene.glb\">glTF (.glb)</a>");
         }
-        let _ = writeln!(h, "<a href=\"{name}/{name}.inb\">scene source</a></p>\n</section>");
+        let what = match d.shot.source {
+            Source::Scene(_) => "scene source",
+            Source::Tween2d => "key drawings (JSON)",
+        };
+        let _ =
+            writeln!(h, "<a href=\"{name}/{}\">{what}</a></p>\n</section>", d.shot.source_file());
     }
     h.push_str("</body>\n</html>\n");
     h
@@ -321,10 +406,10 @@ mod tests {
     #[test]
     fn every_shot_loads_with_the_full_registry() {
         for shot in SHOTS {
-            let file = format!("{}.inb", shot.name);
-            let loaded =
-                script::load_with(&file, shot.source, &scene::NoAssets, &nodes::registry())
-                    .unwrap_or_else(|f| panic!("{file}: {}", f.render()));
+            let Source::Scene(text) = shot.source else { continue };
+            let file = shot.source_file();
+            let loaded = script::load_with(&file, text, &scene::NoAssets, &nodes::registry())
+                .unwrap_or_else(|f| panic!("{file}: {}", f.render()));
             assert!(loaded.scene.settings.end > loaded.scene.settings.start, "{file}");
         }
         let names: Vec<&str> = SHOTS.iter().map(|s| s.name).collect();

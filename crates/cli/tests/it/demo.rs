@@ -97,7 +97,7 @@ fn unknown_shot_is_a_clear_error_and_list_names_them() {
     assert!(!d.join("x").exists(), "nothing written before the error");
     let out = crate::run_in(&d, &["demo", "--list"]);
     let s = String::from_utf8_lossy(&out.stdout);
-    for shot in ["ball", "maya", "anima", "deform", "shape", "morph", "face"] {
+    for shot in ["ball", "maya", "anima", "deform", "shape", "morph", "face", "egg"] {
         assert!(s.contains(shot), "{s}");
     }
 }
