@@ -143,6 +143,7 @@ fn open(
     bytes: &[u8],
     limits: &Limits,
 ) -> Result<(::gltf::Gltf, Vec<::gltf::buffer::Data>), Error> {
+    precheck_accessor_refs(path, bytes)?;
     let doc = ::gltf::Gltf::from_slice(bytes)
         .map_err(|e| Error::new(path, format!("not a valid glTF/GLB file: {e}")))?;
     let nodes = doc.document.nodes().len();
@@ -261,6 +262,61 @@ fn open(
         }
     }
     Ok((doc, buffers))
+}
+
+/// The JSON of a `.gltf` or of a GLB's first chunk, when it can be found.
+fn json_part(bytes: &[u8]) -> Option<&[u8]> {
+    if bytes.starts_with(b"glTF") {
+        let len = u32::from_le_bytes(bytes.get(12..16)?.try_into().ok()?) as usize;
+        (bytes.get(16..20)? == b"JSON").then_some(())?;
+        bytes.get(20..20usize.checked_add(len)?)
+    } else {
+        Some(bytes)
+    }
+}
+
+/// Refuses a primitive attribute, index or morph-target accessor number beyond the accessor
+/// list. `gltf-json` 1.4 validates the `POSITION` accessor by indexing the list unchecked and
+/// panics on such a file (found by the `gltf` fuzz target), so the check runs before it.
+fn precheck_accessor_refs(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let Some(json) = json_part(bytes) else { return Ok(()) };
+    // Not JSON at all: the glTF parser gives the better message.
+    let Ok(v) = serde_json::from_slice::<serde_json::Value>(json) else { return Ok(()) };
+    let n = v.get("accessors").and_then(|a| a.as_array()).map_or(0, Vec::len) as u64;
+    let meshes = v.get("meshes").and_then(|m| m.as_array()).map_or(&[][..], Vec::as_slice);
+    for (mi, m) in meshes.iter().enumerate() {
+        let prims = m.get("primitives").and_then(|p| p.as_array()).map_or(&[][..], Vec::as_slice);
+        for (pi, p) in prims.iter().enumerate() {
+            let mut refs: Vec<(String, &serde_json::Value)> = Vec::new();
+            if let Some(a) = p.get("attributes").and_then(|a| a.as_object()) {
+                refs.extend(a.iter().map(|(k, x)| (format!("attribute {k}"), x)));
+            }
+            if let Some(i) = p.get("indices") {
+                refs.push(("indices".into(), i));
+            }
+            let targets =
+                p.get("targets").and_then(|t| t.as_array()).map_or(&[][..], Vec::as_slice);
+            for (ti, t) in targets.iter().enumerate() {
+                if let Some(a) = t.as_object() {
+                    refs.extend(a.iter().map(|(k, x)| (format!("target {ti} {k}"), x)));
+                }
+            }
+            for (what, x) in refs {
+                if let Some(i) = x.as_u64()
+                    && i >= n
+                {
+                    return Err(Error::new(
+                        path,
+                        format!(
+                            "mesh {mi} primitive {pi}: {what} refers to accessor {i}, but there \
+                             are {n} accessors"
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// `%XX` escapes decoded (invalid escapes kept as written).
@@ -497,6 +553,30 @@ mod tests {
             parse_str(&doc(&data, r#"[{"mesh": 0}]"#).replace("\"count\": 3", "\"count\": 300"))
                 .unwrap_err();
         assert!(e.to_string().contains("accessor 0: 300 elements"), "{e}");
+    }
+
+    /// The `gltf` fuzz target's first finding: POSITION names an accessor that does not exist
+    /// (`gltf-json` panicked indexing its accessor list).
+    #[test]
+    fn fuzz_regression_position_accessor_out_of_range() {
+        let data = format!("data:application/octet-stream;base64,{TRI}");
+        let text = doc(&data, r#"[{"mesh": 0}]"#).replace("\"accessors\"", "\"aclessors\"");
+        let e = parse_str(&text).unwrap_err();
+        assert!(e.to_string().contains("refers to accessor 0, but there are 0"), "{e}");
+        // The same JSON inside a GLB.
+        let mut glb = b"glTF".to_vec();
+        let mut json = text.into_bytes();
+        while json.len() % 4 != 0 {
+            json.push(b' ');
+        }
+        glb.extend(2u32.to_le_bytes());
+        glb.extend((20 + json.len() as u32).to_le_bytes());
+        glb.extend((json.len() as u32).to_le_bytes());
+        glb.extend(b"JSON");
+        glb.extend(&json);
+        let dir = std::env::temp_dir();
+        let e = parse(&dir.join("t.glb"), &glb, &Limits::DEFAULT).unwrap_err();
+        assert!(e.to_string().contains("refers to accessor 0"), "{e}");
     }
 
     #[test]
