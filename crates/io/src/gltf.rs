@@ -566,7 +566,7 @@ mod tests {
         // The same JSON inside a GLB.
         let mut glb = b"glTF".to_vec();
         let mut json = text.into_bytes();
-        while json.len() % 4 != 0 {
+        while !json.len().is_multiple_of(4) {
             json.push(b' ');
         }
         glb.extend(2u32.to_le_bytes());

@@ -2,7 +2,8 @@
 """Writes the bad-input corpus (run from this folder; the files are committed).
 
 Each file is hostile or broken in one way; cases.txt says which command reads it and what
-the error message must say. Generated files (10^6-line scripts, deep nesting) are made by the
+the error message must say. Files named fuzz_* are what the fuzz targets found, kept as they
+were found (not made here). Generated files (10^6-line scripts, deep nesting) are made by the
 test itself so they are not committed.
 """
 import json, os, struct, zlib
