@@ -89,7 +89,13 @@ function channelList(r) {
 }
 
 function applySceneResult(r) {
-  if (r.text !== undefined && r.text !== doc.text) { doc.text = r.text; script.text = r.text; changed(); }
+  if (r.text !== undefined && r.text !== doc.text) {
+    doc.text = r.text;
+    // While dragging, the source view is refreshed once at the end (cheaper per move).
+    if (dragBase === null) script.text = r.text;
+    changed();
+  }
+  if (!r.all_channels && last) r.all_channels = last.all_channels;
   if (!r.ok) { script.setDiagnostics(r.diagnostics || []); status('the scene has errors', 'error'); clearTimeout(gltfTimer); return; }
   script.setDiagnostics([]);
   last = r;
@@ -148,11 +154,12 @@ async function sendDrag() {
   dragBusy = true;
   try {
     const body = doc.kind === 'scene'
-      ? { path: doc.path, text: dragBase, edit, channels: [...visible] }
+      ? { path: doc.path, text: dragBase, edit, channels: [...visible], names: false }
       : { text: dragBase, edit };
     const r = await post(url, body);
     if (doc.kind === 'scene') applySceneResult(r); else applyCurveResult(r);
     window.__roundTrips.push(performance.now() - t0);
+    if (r.server_ms !== undefined) (window.__serverMs = window.__serverMs || []).push(r.server_ms);
   } catch (e) { status(e.message, 'error'); }
   dragBusy = false;
   if (dragPending) sendDrag();
@@ -164,7 +171,7 @@ function startDrag() { if (dragBase === null) { dragBase = doc.text; dragEnded =
 function finishDrag() {
   if (dragBase !== null && dragBase !== doc.text) pushUndo(dragBase);
   dragBase = null; dragEnded = false;
-  if (doc.kind === 'scene') scheduleGltf();
+  if (doc.kind === 'scene') { script.text = doc.text; scheduleGltf(); }
 }
 
 function occupied(k, t) {

@@ -234,14 +234,15 @@ try {
   await idle();
   const n = await page.evaluate(() => window.__lastEval.statements.length);
   check(n === 100, `100 keyed channels loaded (${n} key statements)`);
-  await page.evaluate(() => { window.__roundTrips.length = 0; });
+  await page.evaluate(() => { window.__roundTrips.length = 0; window.__serverMs = []; });
   const bk = await at('scene', 60, 1);
   const bt = await at('scene', 64, 5);
   await drag(bk, bt, 30);
   const rts = await page.evaluate(() => window.__roundTrips.slice());
+  const srv = (await page.evaluate(() => window.__serverMs.slice())).sort((a, b) => a - b);
   rts.sort((a, b) => a - b);
   const med = rts[rts.length >> 1], p90 = rts[Math.floor(rts.length * 0.9)];
-  console.log(`info key drag round trip, 100-channel scene (server parse + compile + evaluate 100 channels × 120 frames, JSON, redraw): median ${med.toFixed(1)} ms, p90 ${p90.toFixed(1)} ms, max ${rts[rts.length - 1].toFixed(1)} ms over ${rts.length} moves`);
+  console.log(`info key drag round trip, 100-channel scene (server parse + compile + evaluate 100 channels × 120 frames, JSON, redraw): median ${med.toFixed(1)} ms, p90 ${p90.toFixed(1)} ms, max ${rts[rts.length - 1].toFixed(1)} ms over ${rts.length} moves; server part median ${srv[srv.length >> 1].toFixed(1)} ms`);
   perf(med, 30, 'drag round trip, 100-channel scene (median)');
   const ev100 = JSON.parse(execFileSync(BIN, ['eval', path.join(dir, 'big100.inb'), '--frames', '64', '--channels', 'o0.ty']));
   void ev100;

@@ -623,12 +623,18 @@ impl App {
             };
         }
         let mut r = scene_result(loaded, &text, only.as_deref());
+        if b.get("names").and_then(Value::as_bool) == Some(false)
+            && let Some(o) = r.as_object_mut()
+        {
+            o.remove("all_channels");
+        }
         r["text"] = json!(text);
         r["server_ms"] = json!(t0.elapsed().as_secs_f64() * 1e3);
         Ok(Response::json(200, &r))
     }
 
     fn curve(&self, b: &Value, edit: Option<CurveEdit>) -> Result<Response, Response> {
+        let t0 = Instant::now();
         let text = str_field(b, "text")?;
         let mut d = CurveDoc::parse(text).map_err(|e| Response::error(422, &e.to_string()))?;
         let mut out_text = text.to_string();
@@ -638,6 +644,7 @@ impl App {
         }
         let mut r = curve_result(&d);
         r["text"] = json!(out_text);
+        r["server_ms"] = json!(t0.elapsed().as_secs_f64() * 1e3);
         Ok(Response::json(200, &r))
     }
 

@@ -127,10 +127,50 @@ fn serve_one(app: &App, mut req: tiny_http::Request) {
     respond(req, r);
 }
 
+/// Turns Nagle's algorithm off on the listening socket; Linux copies the option to every
+/// accepted connection. Without it, a keep-alive connection waits for the client's delayed
+/// ACK (40 ms) between the response's header and body segments — longer than the whole
+/// evaluation of a drag step.
+#[cfg(target_os = "linux")]
+fn no_delay(listener: &std::net::TcpListener) {
+    use std::os::fd::AsRawFd;
+    unsafe extern "C" {
+        fn setsockopt(
+            fd: i32,
+            level: i32,
+            name: i32,
+            value: *const core::ffi::c_void,
+            len: u32,
+        ) -> i32;
+    }
+    const IPPROTO_TCP: i32 = 6;
+    const TCP_NODELAY: i32 = 1;
+    let one: i32 = 1;
+    // SAFETY: a valid socket descriptor owned by `listener`, a pointer to a live i32 and its
+    // size; setsockopt does not keep the pointer.
+    let _ = unsafe {
+        setsockopt(
+            listener.as_raw_fd(),
+            IPPROTO_TCP,
+            TCP_NODELAY,
+            (&raw const one).cast(),
+            size_of::<i32>() as u32,
+        )
+    };
+}
+
+#[cfg(not(target_os = "linux"))]
+fn no_delay(_listener: &std::net::TcpListener) {}
+
 /// Starts the server; the answer carries the URL to print.
 pub fn start(config: &Config) -> Result<Running, StartError> {
-    let server = tiny_http::Server::http((config.bind.as_str(), config.port))
-        .map_err(|e| StartError::Bind(format!("{}:{}: {e}", config.bind, config.port)))?;
+    let bind_err = |e: &dyn std::fmt::Display| {
+        StartError::Bind(format!("{}:{}: {e}", config.bind, config.port))
+    };
+    let listener = std::net::TcpListener::bind((config.bind.as_str(), config.port))
+        .map_err(|e| bind_err(&e))?;
+    no_delay(&listener);
+    let server = tiny_http::Server::from_listener(listener, None).map_err(|e| bind_err(&e))?;
     let port = server.server_addr().to_ip().map_or(config.port, |a| a.port());
     let token = new_token();
     let app = Arc::new(
