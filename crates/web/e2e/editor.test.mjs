@@ -272,6 +272,25 @@ try {
   await page.screenshot({ path: path.join(here, 'out', 'morph.png') });
 
   check(consoleErrors.length === 0, `zero console errors${consoleErrors.length ? ': ' + consoleErrors.join(' | ') : ''}`);
+
+  // ---------------------------------------------------------------- autosave and conflicts
+  // (after the console check: the refused save is an HTTP 409, which chromium logs.)
+  await page.selectOption('#file', 'ball.inb');
+  await page.waitForFunction(() => window.__editor.doc.path === 'ball.inb' && window.__lastEval, null, { timeout: 5000 });
+  await idle();
+  await page.click('#script');
+  await page.keyboard.press('Control+End');
+  await page.keyboard.type('# unsaved note\n');
+  await page.waitForTimeout(1500);
+  const side = path.join(dir, '.ball.inb.autosave');
+  check(fs.existsSync(side) && fs.readFileSync(side, 'utf8').endsWith('# unsaved note\n'), 'unsaved work autosaved to .ball.inb.autosave');
+  fs.writeFileSync(path.join(dir, 'ball.inb'), 'object changed_elsewhere\n');
+  await page.click('#save');
+  await page.waitForSelector('#conflict:not(.hidden)', { timeout: 5000 });
+  check(fs.readFileSync(path.join(dir, 'ball.inb'), 'utf8') === 'object changed_elsewhere\n', 'a file changed on disk is detected and not overwritten');
+  await page.click('#conflict-overwrite');
+  await page.waitForFunction(() => document.getElementById('status').textContent === 'saved', null, { timeout: 5000 });
+  check(fs.readFileSync(path.join(dir, 'ball.inb'), 'utf8').endsWith('# unsaved note\n') && !fs.existsSync(side), 'overwrite after confirmation saves and removes the autosave file');
 } catch (e) {
   console.log(`FAIL ${e.stack || e}`);
   failures++;

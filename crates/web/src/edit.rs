@@ -519,6 +519,50 @@ mod tests {
         assert!(matches!(apply(SRC, &s, &bad, &|_, _| 0.0), Err(EditError::BadInterpolation(_))));
     }
 
+    /// Every key of a scene with comments, `let`s, vector and ANIMA forms moved to a new
+    /// frame and value: the evaluator then reports the value at the frame, and the text
+    /// differs from the original only inside the key's two terms.
+    #[test]
+    fn every_move_is_lossless_and_takes_effect() {
+        let src = "# header comment\nobject a  # trailing\nobject b\nlet h = 3\n\n\
+                   key a.tx 0 at 1,   h*2 at 10 , -1 at 20   # spaced\n\
+                   key position b 1 2 3 at frame 1, 4 5 6 at frame 30 interp smooth\n\
+                   key b.rz 90 at 5\n";
+        let s = scene(src);
+        let stmts = key_statements(src, &s).unwrap();
+        for st in &stmts {
+            for (ki, k) in st.keys.iter().enumerate() {
+                for comp in 0..st.channels.len() {
+                    let (frame, value) = (
+                        k.frame.unwrap() + 0.0 + 2.0 * (ki as f64 + 1.0) - 1.0,
+                        -7.25 + comp as f64,
+                    );
+                    // Keep frames distinct from the statement's other keys.
+                    let frame = if st.keys.iter().any(|o| o.frame == Some(frame)) {
+                        frame + 0.5
+                    } else {
+                        frame
+                    };
+                    let e = KeyEdit::Move {
+                        stmt: st.index,
+                        key: ki,
+                        comp,
+                        frame: Some(frame),
+                        value: Some(value),
+                    };
+                    let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+                    assert_eq!(eval(&out, &st.channels[comp], frame), value, "{out}");
+                    // Outside the edited terms the bytes are the same.
+                    let first = k.value_spans.first().unwrap().0.min(k.frame_span.0);
+                    let last = k.frame_span.1.max(k.value_spans.last().unwrap().1);
+                    assert_eq!(&out[..first], &src[..first]);
+                    let tail = src.len() - last;
+                    assert_eq!(&out[out.len() - tail..], &src[last..]);
+                }
+            }
+        }
+    }
+
     #[test]
     fn numbers_read_back_exactly() {
         for v in [0.1, -2.5, 1.0 / 3.0, 1e-7, 12345.678] {
