@@ -27,6 +27,7 @@ Examples:
   inbetween shape a.obj b.obj --method sphere --frames 30 -o out/
   inbetween morph a.png b.png --lines lines.json --frames 30 -o out/
   inbetween blend head.obj --target smile=smile.obj --weights w.json -o out/
+  inbetween tween2d keys.json --frames 24 -o out/   2D key drawings in-betweened (SVG/PNG/GIF)
 
 Run `inbetween COMMAND --help` for each command's options and more examples.
 Exit codes: 0 ok, 2 bad input, 1 internal error, 130 interrupted.";
@@ -69,6 +70,8 @@ enum Command {
     Eval(cmd::eval::EvalArgs),
     /// Interpolate between two 3D shapes (§4.4): matching, star, axial, sphere, remesh.
     Shape(cmd::shape::ShapeCommand),
+    /// In-between 2D key drawings (§4.1): correspondence, moving point constraints, SVG/PNG/GIF.
+    Tween2d(cmd::tween2d::Tween2dArgs),
     /// Validate a .inb scene (errors with file, line, column and a caret; exit 2).
     Check(cmd::eval::CheckArgs),
 }
@@ -93,6 +96,7 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Render(a) => cmd::render::run(a, &ctx),
         Command::Eval(a) => cmd::eval::eval(a, &ctx),
         Command::Shape(c) => cmd::shape::run(c, &ctx),
+        Command::Tween2d(a) => cmd::tween2d::run(a, &ctx),
         Command::Check(a) => cmd::eval::check(a, &ctx),
     }
 }

@@ -1,6 +1,10 @@
 //! Built-in examples.
 
+use geom::Raster;
+
+use crate::draw::{DrawError, DrawOptions, render_frames};
 use crate::keys::{Keys, NoSvg};
+use crate::tween::Tween;
 
 /// The egg splatting against a wall (Parent Fig. 4.3), as shipped in
 /// `examples/tween2d/egg_splat.json`: an egg outline flies to a wall (keys at frames 1 and
@@ -30,4 +34,16 @@ pub fn by_name(name: &str) -> Option<Keys> {
         "egg-splat" | "egg_splat" => Some(egg_splat()),
         _ => None,
     }
+}
+
+/// `count` frames of the egg-splat example, evenly from its first key to its last, rasterized
+/// with `opts` (320 × 240 pixels at scale 1): the hook for demo reels.
+///
+/// ```
+/// let frames = tween2d::examples::egg_splat_frames(3, &tween2d::DrawOptions::DEFAULT).unwrap();
+/// assert_eq!((frames.len(), frames[0].width(), frames[0].height()), (3, 320, 240));
+/// ```
+pub fn egg_splat_frames(count: usize, opts: &DrawOptions) -> Result<Vec<Raster>, DrawError> {
+    let tween = Tween::new(&egg_splat()).expect("the built-in example is valid");
+    render_frames(&tween, &tween.even_frames(count), opts)
 }

@@ -63,6 +63,7 @@
 //!   keys of its span, through each key's point.
 //! - A constraint's path must pass through the constrained point at every key of its span, at
 //!   the distance the speed gives then (within `tolerance`, default 1e-6 × (1 + curve size)).
+//!   A path of one point (or of zero length) holds the point still.
 //!
 //! # Example
 //! ```

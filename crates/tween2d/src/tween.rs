@@ -473,6 +473,17 @@ impl Tween {
         frames.par_iter().map(|&f| self.eval(f)).collect()
     }
 
+    /// Evaluates `frames` in parallel without keeping them: `visit(i, frame)` is called once
+    /// per frame (from any thread, in any order) with frame `i` in a reused buffer. For
+    /// long sequences of large drawings, where [`eval_many`](Self::eval_many) would hold every
+    /// frame in memory.
+    pub fn for_each_frame<F: Fn(usize, &Frame) + Sync>(&self, frames: &[f64], visit: F) {
+        frames.par_iter().enumerate().for_each_init(Frame::default, |buf, (i, &f)| {
+            self.eval_into(f, buf);
+            visit(i, buf);
+        });
+    }
+
     /// Evaluates output frame `frame` into `out`, reusing its buffers.
     pub fn eval_into(&self, frame: f64, out: &mut Frame) {
         let t = self.key_time(frame);
@@ -606,27 +617,37 @@ impl Tween {
             }
         }
         let spans = if track.closed { bounds.len() } else { bounds.len() - 1 };
+        let mut cum: Vec<f64> = Vec::with_capacity(n + 1);
         for s in 0..spans {
             let (a, da, _) = bounds[s];
             let (b, db, _) = bounds[(s + 1) % bounds.len()];
-            // Indices a..=b, wrapping for closed curves (b ≤ a wraps; one bound: a full loop).
-            let len = if b > a { b - a } else { b + n - a };
-            let idx = |j: usize| (a + j) % n;
-            let mut total = 0.0;
-            for j in 0..len {
-                total += (pts[idx(j + 1)] - pts[idx(j)]).length();
-            }
+            // Indices a..=b as contiguous ranges, wrapping for closed curves (b ≤ a wraps;
+            // one bound: a full loop back to a).
+            let ranges = if b > a { [(a, b + 1), (0, 0)] } else { [(a, n), (0, b + 1)] };
+            cum.clear();
             let mut acc = 0.0;
             let mut prev = pts[a];
-            for j in 1..len {
-                let i = idx(j);
-                acc += (pts[i] - prev).length();
-                prev = pts[i];
-                let u = if total > 0.0 { acc / total } else { j as f64 / len as f64 };
-                let (u2, u3) = (u * u, u * u * u);
-                let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
-                let h01 = -2.0 * u3 + 3.0 * u2;
-                pts[i] += da * h00 + db * h01;
+            for &(lo, hi) in &ranges {
+                for p in &pts[lo..hi] {
+                    acc += (*p - prev).length();
+                    prev = *p;
+                    cum.push(acc);
+                }
+            }
+            let len = cum.len() - 1;
+            let total = acc;
+            let mut j = 0;
+            for &(lo, hi) in &ranges {
+                for p in &mut pts[lo..hi] {
+                    if j > 0 && j < len {
+                        let u = if total > 0.0 { cum[j] / total } else { j as f64 / len as f64 };
+                        let (u2, u3) = (u * u, u * u * u);
+                        let h00 = 2.0 * u3 - 3.0 * u2 + 1.0;
+                        let h01 = -2.0 * u3 + 3.0 * u2;
+                        *p += da * h00 + db * h01;
+                    }
+                    j += 1;
+                }
             }
         }
         for (i, _, exact) in bounds {

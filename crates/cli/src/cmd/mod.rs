@@ -8,3 +8,4 @@ pub(crate) mod mesh;
 pub(crate) mod morph;
 pub(crate) mod render;
 pub(crate) mod shape;
+pub(crate) mod tween2d;

@@ -5,6 +5,7 @@ mod corpus;
 mod eval;
 mod interrupt;
 mod mesh;
+mod tween2d;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
