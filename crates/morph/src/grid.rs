@@ -510,6 +510,7 @@ struct LineScratch {
     xs: Vec<f64>,
     xd: Vec<f64>,
     bounds: Vec<f64>,
+    slopes: Vec<f64>,
 }
 
 /// One output line's map: the source positions of its pixel edges `k − ½`, `k = 0..=npix`
@@ -526,9 +527,38 @@ fn line_map(
     basis.eval(ks, &tangents(ks, spline), &mut sc.xs);
     basis.eval(kd, &tangents(kd, spline), &mut sc.xd);
     let bad = force_monotone(&mut sc.xd);
-    sc.bounds.clear();
-    interp_sorted((0..=npix).map(|k| k as f64 - 0.5), &sc.xd, &sc.xs, &mut sc.bounds);
+    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.slopes, &mut sc.bounds);
     bad
+}
+
+/// [`interp_sorted`] at the pixel edges `k − ½`, `k = 0..=npix`, into `out` (cleared), with the
+/// slope of every segment computed once (the same quotient, so the same values) and a
+/// forward-only search: `xp` is non-decreasing and finite (forced monotone), the queries
+/// increase.
+fn interp_edges(npix: usize, xp: &[f64], fp: &[f64], slopes: &mut Vec<f64>, out: &mut Vec<f64>) {
+    let n = xp.len();
+    slopes.clear();
+    // Flat segments (0/0) are never used: the search skips past equal abscissas.
+    slopes.extend((0..n - 1).map(|j| (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])));
+    out.clear();
+    out.reserve(npix + 1);
+    let (first, last) = (xp[0], xp[n - 1]);
+    let mut j = 0usize;
+    for k in 0..=npix {
+        let x = k as f64 - 0.5;
+        let v = if x < first {
+            fp[0]
+        } else if x >= last {
+            fp[n - 1]
+        } else {
+            // x < xp[n − 1], so the search stops at some j + 1 ≤ n − 1.
+            while xp[j + 1] <= x {
+                j += 1;
+            }
+            if xp[j] == x { fp[j] } else { slopes[j] * (x - xp[j]) + fp[j] }
+        };
+        out.push(v);
+    }
 }
 
 /// Pixel `j` of a line stored with a stride.
