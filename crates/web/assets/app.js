@@ -443,6 +443,6 @@ async function main() {
   window.__ready = true;
 }
 
-window.__editor = { doc, undo: doUndo, redo: doRedo, save, open, sceneCurves: () => sceneCurves, curveEditor: () => curveEd,
+window.__editor = { doc, undo: doUndo, redo: doRedo, save, open, sceneCurves: () => sceneCurves, curveEditor: () => curveEd, preview: () => preview,
   busy: () => dragBusy || dragPending !== null || dragBase !== null || evalBusy };
 main().catch((e) => status(e.message, 'error'));

@@ -25,7 +25,9 @@ export class MorphPanel {
   open(path, text) {
     this.path = path;
     this.project = JSON.parse(text);
-    if (!Array.isArray(this.project.pairs)) this.project.pairs = [];
+    this.mesh = Array.isArray(this.project.src_mesh) && Array.isArray(this.project.dst_mesh);
+    if (!this.mesh && !Array.isArray(this.project.pairs) && !this.project.keys) this.project.pairs = [];
+    this.readOnly = !this.mesh && !Array.isArray(this.project.pairs); // animated line keys: preview only
     const dir = path.includes('/') ? path.slice(0, path.lastIndexOf('/') + 1) : '';
     const im = this.project.images || {};
     if (im.a) this.imgs[0].src = fileUrl(dir + im.a);
@@ -37,7 +39,7 @@ export class MorphPanel {
 
   text() { return JSON.stringify(this.project, null, 2) + '\n'; }
 
-  setText(text) { this.project = JSON.parse(text); this.draw(); this.preview(); }
+  setText(text) { this.project = JSON.parse(text); this.mesh = Array.isArray(this.project.src_mesh); this.draw(); this.preview(); }
 
   // Canvas pixel -> image centre coordinates.
   pos(side, e) {
@@ -50,9 +52,18 @@ export class MorphPanel {
   line(side, i) { const p = this.project.pairs[i]; return side ? p.dst : p.src; }
 
   down(side, e) {
-    if (!this.project) return;
+    if (!this.project || this.readOnly) return;
     const [x, y] = this.pos(side, e);
     const tol = 6 * ((this.imgs[side].naturalWidth || 256) / 256);
+    if (this.mesh) {
+      // Grid points: drag the nearest one (the grid's topology is fixed).
+      const g = side ? this.project.dst_mesh : this.project.src_mesh;
+      let best = null, bd = tol;
+      g.forEach((row, r) => row.forEach((p, c) => { const d = Math.hypot(p[0] - x, p[1] - y); if (d < bd) { bd = d; best = { r, c }; } }));
+      if (best) this.drag = { side, grid: true, ...best, moved: false };
+      e.preventDefault();
+      return;
+    }
     // An endpoint?
     for (let i = 0; i < this.project.pairs.length; i++) {
       const l = this.line(side, i);
@@ -85,6 +96,12 @@ export class MorphPanel {
     if (!d) return;
     const [x, y] = this.pos(d.side, e);
     const pt = [+x.toFixed(2), +y.toFixed(2)];
+    if (d.grid) {
+      (d.side ? this.project.dst_mesh : this.project.src_mesh)[d.r][d.c] = pt;
+      d.moved = true;
+      this.draw();
+      return;
+    }
     const p = this.project.pairs[d.i];
     (d.side ? p.dst : p.src)[d.j] = pt;
     if (d.fresh) p.dst[d.j] = [...pt];
@@ -104,7 +121,7 @@ export class MorphPanel {
   }
 
   remove() {
-    if (this.sel < 0 || !this.project) return;
+    if (this.sel < 0 || !this.project || this.mesh || this.readOnly) return;
     this.project.pairs.splice(this.sel, 1);
     this.sel = -1;
     this.draw();
@@ -114,14 +131,26 @@ export class MorphPanel {
 
   draw() {
     if (!this.project) return;
-    this.els.count.textContent = `${this.project.pairs.length} line pair(s)`;
+    this.els.count.textContent = this.mesh
+      ? `${this.project.src_mesh.length}×${(this.project.src_mesh[0] || []).length} grid points`
+      : this.readOnly ? 'animated line keys (preview only)' : `${this.project.pairs.length} line pair(s)`;
     for (const side of [0, 1]) {
       const cv = side ? this.els.b : this.els.a, g = cv.getContext('2d'), im = this.imgs[side];
       const w = im.naturalWidth || cv.width, h = im.naturalHeight || cv.height;
       g.clearRect(0, 0, cv.width, cv.height);
       if (im.complete && im.naturalWidth) g.drawImage(im, 0, 0, cv.width, cv.height);
       const sx = cv.width / w, sy = cv.height / h;
-      this.project.pairs.forEach((_, i) => {
+      if (this.mesh) {
+        const grid = side ? this.project.dst_mesh : this.project.src_mesh;
+        const X = (p) => (p[0] + 0.5) * sx, Y = (p) => (p[1] + 0.5) * sy;
+        g.strokeStyle = '#4fc3f7'; g.lineWidth = 1;
+        for (const row of grid) { g.beginPath(); row.forEach((p, i) => (i ? g.lineTo(X(p), Y(p)) : g.moveTo(X(p), Y(p)))); g.stroke(); }
+        for (let c = 0; c < (grid[0] || []).length; c++) { g.beginPath(); grid.forEach((row, i) => (i ? g.lineTo(X(row[c]), Y(row[c])) : g.moveTo(X(row[c]), Y(row[c])))); g.stroke(); }
+        g.fillStyle = '#fff';
+        for (const row of grid) for (const p of row) g.fillRect(X(p) - 2.5, Y(p) - 2.5, 5, 5);
+        continue;
+      }
+      (this.project.pairs || []).forEach((_, i) => {
         const [p, q] = this.line(side, i);
         g.strokeStyle = i === this.sel ? '#ffeb3b' : '#4fc3f7'; g.lineWidth = 2;
         g.beginPath(); g.moveTo((p[0] + 0.5) * sx, (p[1] + 0.5) * sy); g.lineTo((q[0] + 0.5) * sx, (q[1] + 0.5) * sy); g.stroke();
@@ -133,7 +162,7 @@ export class MorphPanel {
   }
 
   async preview() {
-    if (!this.project) return;
+    if (!this.project || (!this.mesh && !this.readOnly && !this.project.pairs.length)) return;
     if (this.pending) { this.again = true; return; }
     this.pending = true;
     const t = +this.els.t.value;

@@ -112,6 +112,17 @@ try {
   perf(firstPaint, 1000, 'first paint (page load to curves and script shown)');
   console.log(`info 3D preview ready after ${previewPaint.toFixed(0)} ms`);
 
+  // Scrub the timeline: the ball node of the glTF preview is where the scene puts it.
+  await page.fill('#timeline', '6');
+  await page.dispatchEvent('#timeline', 'input');
+  const scrub = await page.evaluate(() => {
+    let ball = null;
+    window.__editor.preview().root.traverse((o) => { if (o.name === 'ball') ball = o; });
+    const ty = window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples[5];
+    return { y: ball.position.y, ty };
+  });
+  check(Math.abs(scrub.y - scrub.ty) < 1e-4, `3D preview at frame 6 (scrubbed): ball y = ${scrub.y.toFixed(5)}, scene ty = ${scrub.ty.toFixed(5)}`);
+
   const idle = () => page.waitForFunction(() => !window.__editor.busy(), null, { timeout: 10000 });
   // Page coordinates of a point of a curve editor canvas.
   const at = (which, t, v) => page.evaluate(([which, t, v]) => {
@@ -270,6 +281,22 @@ try {
   const pt = mj.pairs[1].src;
   check(Math.abs(pt[0][0] - 12.3) < 1.5 && Math.abs(pt[1][1] - 44.3) < 1.5, `line endpoints in image coordinates: ${JSON.stringify(pt)}`);
   await page.screenshot({ path: path.join(here, 'out', 'morph.png') });
+
+  // Grid points of a mesh-warp project: drag the middle point of B.
+  await page.selectOption('#file', 'mesh.json');
+  await page.waitForFunction(() => window.__editor.doc.path === 'mesh.json', null, { timeout: 5000 });
+  await page.waitForFunction(() => document.getElementById('morph-out').naturalWidth > 0 && document.getElementById('morph-count').textContent.includes('grid'), null, { timeout: 10000 });
+  const bb = await page.locator('#morph-b').boundingBox();
+  const gsrc = await page.evaluate(() => document.getElementById('morph-out').src);
+  const g0 = [bb.x + (40.5 / 64) * bb.width, bb.y + (32.5 / 64) * bb.height];
+  await page.mouse.move(g0[0], g0[1]);
+  await page.mouse.down();
+  for (let i = 1; i <= 5; i++) await page.mouse.move(g0[0] - i * 4, g0[1] + i * 2);
+  await page.mouse.up();
+  await page.waitForFunction((s) => document.getElementById('morph-out').src !== s, gsrc, { timeout: 10000 });
+  await save();
+  const mesh = JSON.parse(fs.readFileSync(path.join(dir, 'mesh.json'), 'utf8'));
+  check(mesh.dst_mesh[1][1][0] < 36 && mesh.src_mesh[1][1][0] === 24 && mesh.note === 'grid', `grid point moved on B: ${JSON.stringify(mesh.dst_mesh[1][1])}`);
 
   check(consoleErrors.length === 0, `zero console errors${consoleErrors.length ? ': ' + consoleErrors.join(' | ') : ''}`);
 
