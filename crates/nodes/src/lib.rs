@@ -128,6 +128,30 @@ mod tests {
     }
 
     #[test]
+    fn blend_after_a_deformer_blends_the_deformed_shapes() {
+        // Base and target both twisted by an animated angle, then blended: at weight 1 the
+        // result is the twisted target; the rig rebinds as its inputs change every frame.
+        let text = "node s = icosphere(radius: 1, detail: 2)\n\
+                    node up = pull(s, seed: (0, 1, 0), radius: 0.8, move: (0.3, 0.4, 0))\n\
+                    node ts = simple_deform(s, \"twist\", angle: 20 * frame)\n\
+                    node tu = simple_deform(up, \"twist\", angle: 20 * frame)\n\
+                    node b = blend(ts, \"up\", up_shape: tu, up: 1)\n\
+                    output b as \"blended\"\noutput tu as \"target\"\n";
+        let loaded = load(text).unwrap_or_else(|f| panic!("{}", f.render()));
+        let mut ev = Evaluator::new(loaded.scene);
+        for f in [2.0, 5.0] {
+            let frame = ev.evaluate(f).unwrap();
+            let mesh = |name: &str| {
+                frame.outputs.iter().find(|o| o.0 == name).and_then(|o| o.1.as_mesh().cloned())
+            };
+            let (b, t) = (mesh("blended").unwrap(), mesh("target").unwrap());
+            for (p, q) in b.positions.iter().zip(&t.positions) {
+                assert!((*p - *q).length() < 1e-12, "frame {f}: {p} vs {q}");
+            }
+        }
+    }
+
+    #[test]
     fn bad_node_arguments_are_load_errors_on_the_node_line() {
         let text =
             "node s = icosphere()\nnode t = simple_deform(s, \"twirl\")\nobject o { geometry t }\n";
