@@ -31,7 +31,8 @@ pub(crate) struct DeformArgs {
     /// The deformation spec (JSON).
     #[arg(long, value_name = "SPEC.json")]
     spec: PathBuf,
-    /// The output mesh: .obj, .ply or .stl (vertex order equals the input's).
+    /// The output mesh: .obj, .ply, .stl, .glb or .gltf (vertex order equals the input's; glTF
+    /// stores positions as 32-bit floats and polygons fan-triangulated).
     #[arg(short, long, value_name = "OUT")]
     output: PathBuf,
     /// Frames to write: `N`, `A-B` or a list such as `1-24,30,40-60x5` (needs `animate` keys).
@@ -75,8 +76,7 @@ pub(crate) fn run(args: DeformArgs, ctx: &Ctx) -> Result<(), Failure> {
         let (idx, off) = mesh.raw_faces();
         let out = geom::Mesh::from_raw(pos, idx.to_vec(), off.to_vec())
             .map_err(|e| Failure::internal(format!("deformed mesh is invalid: {e}")))?;
-        inbetween_io::write_mesh(path, &out, !args.ascii)?;
-        Ok(())
+        write_mesh(path, &out, !args.ascii)
     };
     match &args.frames {
         None => {
@@ -114,6 +114,75 @@ pub(crate) fn run(args: DeformArgs, ctx: &Ctx) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Writes a mesh by extension: glTF through the export crate (`.glb` binary, `.gltf` JSON with
+/// the buffer embedded as a base64 data URI), the rest through `inbetween_io`.
+fn write_mesh(path: &Path, mesh: &geom::Mesh, binary: bool) -> Result<(), Failure> {
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+    if ext != "glb" && ext != "gltf" {
+        return Ok(inbetween_io::write_mesh(path, mesh, binary)?);
+    }
+    let fail = |e: String| Failure::input(format!("{}: {e}", path.display()));
+    let mut doc = export::GltfDocument::new(24.0, 1.0);
+    doc.meshes.push(export::GltfMesh {
+        name: "deformed".into(),
+        mesh: mesh.clone(),
+        normals: true,
+        targets: Vec::new(),
+        weights: Vec::new(),
+    });
+    let mut node = export::GltfNode::new("deformed");
+    node.mesh = Some(0);
+    doc.nodes.push(node);
+    doc.roots.push(0);
+    let glb = doc.to_glb().map_err(|e| fail(e.to_string()))?;
+    let bytes = if ext == "glb" { glb } else { glb_to_gltf(&glb).map_err(fail)? };
+    export::write_bytes_atomic(path, &bytes).map_err(|e| fail(e.to_string()))
+}
+
+/// The JSON form of a GLB: its JSON chunk with `buffers[0].uri` set to the BIN chunk as a
+/// base64 data URI.
+fn glb_to_gltf(glb: &[u8]) -> Result<Vec<u8>, String> {
+    let u32_at = |o: usize| -> Result<usize, String> {
+        let b = glb.get(o..o + 4).ok_or("truncated GLB")?;
+        Ok(u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+    };
+    let json_len = u32_at(12)?;
+    let json = glb.get(20..20 + json_len).ok_or("truncated GLB JSON chunk")?;
+    let mut root: serde_json::Value =
+        serde_json::from_slice(json).map_err(|e| format!("GLB JSON: {e}"))?;
+    let bin_at = 20 + json_len;
+    if glb.len() > bin_at + 8 {
+        let bin_len = u32_at(bin_at)?;
+        let bin = glb.get(bin_at + 8..bin_at + 8 + bin_len).ok_or("truncated GLB BIN chunk")?;
+        if let Some(buf) = root.get_mut("buffers").and_then(|b| b.get_mut(0)) {
+            buf["uri"] = serde_json::Value::String(format!(
+                "data:application/octet-stream;base64,{}",
+                base64(bin)
+            ));
+        }
+    }
+    serde_json::to_vec_pretty(&root).map_err(|e| e.to_string())
+}
+
+/// Standard base64 with padding (RFC 4648 §4).
+fn base64(data: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::with_capacity(data.len().div_ceil(3) * 4);
+    for c in data.chunks(3) {
+        let n = (c[0] as u32) << 16
+            | (*c.get(1).unwrap_or(&0) as u32) << 8
+            | *c.get(2).unwrap_or(&0) as u32;
+        for k in 0..4 {
+            if k <= c.len() {
+                s.push(A[(n >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,5 +191,14 @@ mod tests {
     fn frame_paths() {
         assert_eq!(frame_path(Path::new("out/f_####.obj"), 7), PathBuf::from("out/f_0007.obj"));
         assert_eq!(frame_path(Path::new("out/f.ply"), 12), PathBuf::from("out/f_0012.ply"));
+    }
+
+    #[test]
+    fn base64_matches_rfc4648_vectors() {
+        for (i, o) in
+            [("", ""), ("f", "Zg=="), ("fo", "Zm8="), ("foo", "Zm9v"), ("foobar", "Zm9vYmFy")]
+        {
+            assert_eq!(base64(i.as_bytes()), o);
+        }
     }
 }

@@ -23,7 +23,8 @@ B may be printf patterns such as in/A_%04d.png, read per frame). Flags override 
 Examples:
   inbetween morph face.png cat.png --lines lines.json --frames 30 -o out/
   inbetween morph face.png cat.png --mesh mesh.json --t 0.5 -o half.png
-  inbetween morph a.png b.png --lines l.json --frames 60 --dissolve sigmoid:8 --supersample 2 -o out/")]
+  inbetween morph a.png b.png --lines l.json --frames 60 --dissolve sigmoid:8 --supersample 2 -o out/
+  inbetween morph a.png b.png --mesh m.json --frames 48 --format png,gif,apng,mp4 --fps 24 -o out/")]
 pub(crate) struct MorphArgs {
     /// Image A (the first frame): PNG or JPEG, or a printf pattern for a sequence.
     a: String,
@@ -44,9 +45,14 @@ pub(crate) struct MorphArgs {
     /// Output folder (with --frames; `frame_0001.png` …) or image file (with --t).
     #[arg(short, long, value_name = "OUT")]
     output: PathBuf,
-    /// Image format of the frames.
-    #[arg(long, value_enum, default_value = "png")]
-    format: FrameFormat,
+    /// Outputs of a sequence, comma-separated: `png` or `jpg` (one file per frame,
+    /// `frame_0001.png` …), `gif` (`morph.gif`), `apng` (`morph.apng.png`), `mp4`
+    /// (`morph.mp4`, needs ffmpeg on PATH).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "png", value_name = "LIST")]
+    format: Vec<FrameFormat>,
+    /// Frame rate of the gif, apng and mp4 outputs.
+    #[arg(long, default_value_t = 24.0, value_name = "FPS")]
+    fps: f64,
     /// Weight constant a (pixels).
     #[arg(long)]
     a_weight: Option<f64>,
@@ -91,10 +97,20 @@ pub(crate) struct MorphArgs {
     fit: FitArg,
 }
 
-#[derive(Clone, Copy, Debug, ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, ValueEnum)]
 enum FrameFormat {
     Png,
     Jpg,
+    Gif,
+    Apng,
+    Mp4,
+}
+
+impl FrameFormat {
+    /// One file per frame (else one file for the whole sequence).
+    fn per_frame(self) -> bool {
+        matches!(self, FrameFormat::Png | FrameFormat::Jpg)
+    }
 }
 
 #[derive(Clone, Copy, Debug, ValueEnum)]
@@ -238,10 +254,25 @@ pub(crate) fn run(args: MorphArgs, ctx: &Ctx) -> Result<(), Failure> {
         (None, None) => (vec![project.t], true),
         (Some(_), Some(_)) => return Err(Failure::input("give --frames or --t, not both")),
     };
-    let ext = match args.format {
-        FrameFormat::Png => "png",
-        FrameFormat::Jpg => "jpg",
-    };
+    let mut formats = args.format.clone();
+    formats.sort_unstable();
+    formats.dedup();
+    if single && formats.iter().any(|f| !f.per_frame()) {
+        return Err(Failure::input(
+            "--format gif/apng/mp4: animations need --frames N (with --t, -o is one image file)",
+        ));
+    }
+    if !(args.fps > 0.0 && args.fps.is_finite()) {
+        return Err(Failure::input(format!("--fps {}: must be positive", args.fps)));
+    }
+    if formats.contains(&FrameFormat::Mp4) && export::find_ffmpeg().is_none() {
+        return Err(Failure::input(format!(
+            "--format mp4: ffmpeg was not found on PATH: {}",
+            export::FFMPEG_HINT
+        )));
+    }
+    let keep_images = formats.iter().any(|f| !f.per_frame());
+    let mut images = Vec::new();
     if !single {
         std::fs::create_dir_all(&args.output).map_err(|e| {
             Failure::input(format!("{}: cannot create the folder: {e}", args.output.display()))
@@ -300,18 +331,42 @@ pub(crate) fn run(args: MorphArgs, ctx: &Ctx) -> Result<(), Failure> {
             f.image
         };
         warned = true;
-        let path = if single {
-            args.output.clone()
+        if single {
+            inbetween_io::image::write(&args.output, &image)?;
         } else {
-            args.output.join(format!("frame_{:04}.{ext}", k + 1))
+            for f in formats.iter().filter(|f| f.per_frame()) {
+                let ext = if *f == FrameFormat::Png { "png" } else { "jpg" };
+                let path = args.output.join(format!("frame_{:04}.{ext}", k + 1));
+                inbetween_io::image::write(&path, &image)?;
+                ctx.debug(format!("frame {}/{n} t={t:.4}: wrote {}", k + 1, path.display()));
+            }
+        }
+        if keep_images {
+            images.push(image);
+        }
+    }
+    let export_err =
+        |p: &Path, e: export::ExportError| Failure::input(format!("{}: {e}", p.display()));
+    for f in &formats {
+        let p = match f {
+            FrameFormat::Png | FrameFormat::Jpg => continue,
+            FrameFormat::Gif => args.output.join("morph.gif"),
+            FrameFormat::Apng => args.output.join("morph.apng.png"),
+            FrameFormat::Mp4 => args.output.join("morph.mp4"),
         };
-        inbetween_io::image::write(&path, &image)?;
-        ctx.debug(format!("frame {}/{n} t={t:.4}: wrote {}", k + 1, path.display()));
+        match f {
+            FrameFormat::Gif => export::save_gif(&p, &images, args.fps),
+            FrameFormat::Apng => export::save_apng(&p, &images, args.fps),
+            _ => export::encode_video(&p, &images, args.fps, export::VideoFormat::Mp4),
+        }
+        .map_err(|e| export_err(&p, e))?;
+        ctx.debug(format!("wrote {}", p.display()));
     }
     ctx.info(if single {
         format!("wrote {}", args.output.display())
     } else {
-        format!("wrote {n} frames to {}", args.output.display())
+        let names: Vec<String> = formats.iter().map(|f| format!("{f:?}").to_lowercase()).collect();
+        format!("wrote {n} frames ({}) to {}", names.join(", "), args.output.display())
     });
     Ok(())
 }
