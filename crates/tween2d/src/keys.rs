@@ -188,6 +188,13 @@ pub enum PathInterp {
         /// Cardinal tension in `[0, 1]`.
         tension: f64,
     },
+    /// Linear in a moving rigid frame: between two keys each curve's motion is split into the
+    /// best-fitting rotation about its centroid (2D Procrustes: `θ = atan2(Σ aᵢ × bᵢ, Σ aᵢ · bᵢ)`
+    /// for the centred points `aᵢ`, `bᵢ`), interpolated by angle, the centroid moving in a
+    /// straight line, and the remaining deformation interpolated linearly. A rigid motion of
+    /// the keys gives rigid in-betweens (plain linear interpolation shrinks a rotating curve by
+    /// `|1 − u + u·e^{iθ}|`).
+    Rigid,
     /// Catmull-Rom per point with knot intervals `|ΔP|^α` (centripetal α = ½, chordal α = 1):
     /// no cusps for centripetal; ignores the key spacing in time.
     CatmullRom {
@@ -748,6 +755,7 @@ fn path_interp(s: &str, tension: f64, p: &str) -> Result<PathInterp, KeysError> 
     use curves::CatmullRomKind as K;
     Ok(match s {
         "linear" => PathInterp::Linear,
+        "rigid" => PathInterp::Rigid,
         "hermite" => PathInterp::Hermite { tension },
         "catmull_rom" => PathInterp::Hermite { tension: 0.0 },
         "centripetal" => PathInterp::CatmullRom { kind: K::Centripetal },
@@ -755,7 +763,9 @@ fn path_interp(s: &str, tension: f64, p: &str) -> Result<PathInterp, KeysError> 
         _ => {
             return Err(ferr(
                 p,
-                format!("{s:?}: expected linear, hermite, catmull_rom, centripetal or chordal"),
+                format!(
+                    "{s:?}: expected linear, rigid, hermite, catmull_rom, centripetal or chordal"
+                ),
             ));
         }
     })

@@ -20,8 +20,10 @@
 //! - Point count and closedness are the same in every frame.
 //! - A constrained point is on its path, at the distance its speed channel gives, at every
 //!   frame of its span.
-//! - Identical keys give a still curve; for linear interpolation a rigid motion (or any
-//!   affine map) between two keys gives in-betweens that are the interpolated map of the key.
+//! - Identical keys give a still curve. A rigid motion of the keys gives rigid in-betweens
+//!   with [`PathInterp::Rigid`]; plain linear interpolation keeps translations rigid and turns
+//!   a rotation by θ into a similarity scaled by `|1 − u + u·e^{iθ}|` (Figure 4.2's straight
+//!   point paths).
 //! - Results do not depend on the number of threads.
 //!
 //! # The keys file (JSON)
@@ -32,7 +34,7 @@
 //! {
 //!   "canvas": {"width": 320, "height": 240, "background": "#ffffff"},      optional
 //!   "fps": 24,                                                             optional
-//!   "interpolation": "linear" | "hermite" | "catmull_rom" | "centripetal" | "chordal"
+//!   "interpolation": "linear" | "rigid" | "hermite" | "catmull_rom" | "centripetal" | "chordal"
 //!       or {"type": …, "tension": 0..1, "ease": EASE, "timing": CHANNEL},  optional
 //!   "keys": [{"frame": 1, "curves": [{"points": [[x, y], …], "closed": false},
 //!                                    {"bezier": [[x, y], …], "closed": true}]},

@@ -160,6 +160,9 @@ pub struct Tween {
     tracks: Vec<Track>,
     styles: Vec<Style>,
     moving: Vec<Moving>,
+    /// Per track and key interval: the centroids at both keys and the Procrustes angle
+    /// (for [`PathInterp::Rigid`]).
+    frames: Vec<Vec<(DVec2, DVec2, f64)>>,
     /// Indices into `moving`, per track.
     by_track: Vec<Vec<usize>>,
 }
@@ -372,8 +375,30 @@ impl Tween {
             by_track[con.curve].push(moving.len());
             moving.push(m);
         }
+        let frames = tracks
+            .iter()
+            .map(|tr| {
+                tr.keys
+                    .windows(2)
+                    .map(|w| {
+                        let n = w[0].len().max(1) as f64;
+                        let ca = w[0].iter().copied().sum::<DVec2>() / n;
+                        let cb = w[1].iter().copied().sum::<DVec2>() / n;
+                        let (mut cross, mut dot) = (0.0, 0.0);
+                        for (&p, &q) in w[0].iter().zip(&w[1]) {
+                            let (a, b) = (p - ca, q - cb);
+                            cross += a.perp_dot(b);
+                            dot += a.dot(b);
+                        }
+                        let theta = if cross == 0.0 && dot == 0.0 { 0.0 } else { cross.atan2(dot) };
+                        (ca, cb, theta)
+                    })
+                    .collect()
+            })
+            .collect();
         Ok(Tween {
             canvas: keys.canvas.clone(),
+            frames,
             fps: keys.fps,
             times,
             path: keys.interpolation.path,
@@ -500,7 +525,7 @@ impl Tween {
                 fc.points.extend_from_slice(&track.keys[k]);
                 continue;
             }
-            self.base(track, t, &weights, &mut fc.points);
+            self.base(ti, track, t, &weights, &mut fc.points);
             self.constrain(ti, track, t, &mut fc.points);
         }
     }
@@ -525,7 +550,9 @@ impl Tween {
         }
         let (k, u) = self.locate(t);
         match self.path {
-            PathInterp::Linear | PathInterp::CatmullRom { .. } => vec![(k, 1.0 - u), (k + 1, u)],
+            PathInterp::Linear | PathInterp::Rigid | PathInterp::CatmullRom { .. } => {
+                vec![(k, 1.0 - u), (k + 1, u)]
+            }
             PathInterp::Hermite { tension } => {
                 let tm = &self.times;
                 let dt = tm[k + 1] - tm[k];
@@ -559,8 +586,28 @@ impl Tween {
     }
 
     /// The interpolation across keys `B_τ` of every point of `track`.
-    fn base(&self, track: &Track, t: f64, weights: &[(usize, f64)], out: &mut Vec<DVec2>) {
+    fn base(
+        &self,
+        ti: usize,
+        track: &Track,
+        t: f64,
+        weights: &[(usize, f64)],
+        out: &mut Vec<DVec2>,
+    ) {
         let n = track.len();
+        if self.path == PathInterp::Rigid && self.times.len() > 1 {
+            let (k, u) = self.locate(t);
+            let (ca, cb, theta) = self.frames[ti][k];
+            let back = DVec2::from_angle(-theta);
+            let turn = DVec2::from_angle(u * theta);
+            let c = ca.lerp(cb, u);
+            out.extend(track.keys[k].iter().zip(&track.keys[k + 1]).map(|(&p, &q)| {
+                let a = p - ca;
+                let b = back.rotate(q - cb);
+                c + turn.rotate(a.lerp(b, u))
+            }));
+            return;
+        }
         if let PathInterp::CatmullRom { kind } = self.path
             && self.times.len() > 1
         {

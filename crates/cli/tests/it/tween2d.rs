@@ -78,6 +78,16 @@ fn tween2d_bad_input_exits_2_without_output() {
     .unwrap();
     let out = run_in(&d, &["tween2d", "pin.json", "-o", "out"]);
     assert_bad_input(&out, "pin.json", "pin 0: index 9 at key 1 is out of range");
+    std::fs::write(
+        d.join("path.json"),
+        r#"{"keys": [{"frame": 1, "curves": [{"points": [[0, 0], [1, 0], [2, 0]]}]},
+                     {"frame": 9, "curves": [{"points": [[0, 1], [1, 1], [2, 1]]}]}],
+            "correspondence": [{"curve": 0, "pins": [[1, 1]]}],
+            "constraints": [{"curve": 0, "pin": 0, "keys": [0, 1], "path": [[5, 5], [1, 1]]}]}"#,
+    )
+    .unwrap();
+    let out = run_in(&d, &["tween2d", "path.json", "-o", "out"]);
+    assert_bad_input(&out, "path.json", "constraint 0: the path does not start on the curve");
     std::fs::write(d.join("syntax.json"), "{\"keys\": [}").unwrap();
     let out = run_in(&d, &["tween2d", "syntax.json", "-o", "out"]);
     assert_bad_input(&out, "syntax.json", "line 1");

@@ -133,6 +133,29 @@ fn translation_gives_rigid_inbetweens_and_rotation_a_similarity() {
 }
 
 #[test]
+fn rigid_interpolation_keeps_rigid_motion_rigid() {
+    let a = pts(&[[0.0, 0.0], [4.0, 0.5], [5.0, 3.0], [1.0, 4.0], [-1.0, 2.0]]);
+    let c = a.iter().copied().sum::<DVec2>() / a.len() as f64;
+    let (angle, shift) = (2.0, DVec2::new(20.0, -5.0));
+    let b = rigid(&a, angle, shift);
+    let t = tween(&format!(
+        r#"{{"interpolation": "rigid",
+            "keys": [{{"frame": 0, "curves": [{{"points": {}}}]}},
+                     {{"frame": 10, "curves": [{{"points": {}}}]}}]}}"#,
+        json_points(&a),
+        json_points(&b)
+    ));
+    for s in [0.2, 0.5, 0.75] {
+        let p = &t.eval(10.0 * s).curves[0].points;
+        // Closed form: the centroid moves straight, the curve turns by s·θ about it.
+        let cb = DVec2::from_angle(angle).rotate(c) + shift;
+        let want: Vec<DVec2> =
+            a.iter().map(|&q| c.lerp(cb, s) + DVec2::from_angle(s * angle).rotate(q - c)).collect();
+        assert_close!(flat(p), flat(&want), 1e-9);
+    }
+}
+
+#[test]
 fn hermite_is_catmull_rom_through_the_keys() {
     // One point through three evenly spaced keys: the Catmull-Rom closed form, tangent at the
     // middle key (P2 − P0)/2 per key interval, one-sided chords at the ends.

@@ -19,7 +19,7 @@ fn curve(closed: bool) -> impl Strategy<Value = Vec<DVec2>> {
 }
 
 fn keys_strategy() -> impl Strategy<Value = Keys> {
-    (any::<bool>(), 2..4usize, 0..3u8).prop_flat_map(|(closed, nk, interp)| {
+    (any::<bool>(), 2..4usize, 0..4u8).prop_flat_map(|(closed, nk, interp)| {
         (proptest::collection::vec(curve(closed), nk), Just(closed), Just(interp)).prop_map(
             |(curves, closed, interp)| {
                 let keys = curves
@@ -34,6 +34,7 @@ fn keys_strategy() -> impl Strategy<Value = Keys> {
                 k.interpolation.path = match interp {
                     0 => PathInterp::Linear,
                     1 => PathInterp::Hermite { tension: 0.0 },
+                    2 => PathInterp::Rigid,
                     _ => PathInterp::CatmullRom { kind: curves::CatmullRomKind::Centripetal },
                 };
                 k.matches = vec![CurveMatch { samples: Some(5), ..CurveMatch::default() }];
@@ -80,6 +81,26 @@ proptest! {
         let fr = t.eval(f);
         for (q, r) in fr.curves[0].points.iter().zip(&t.tracks()[0].keys[0]) {
             prop_assert!((*q - *r).length() <= 1e-12 * (1.0 + r.length()), "{} vs {}", q, r);
+        }
+    }
+
+    #[test]
+    fn rigid_motion_stays_rigid(p in curve(false), angle in -3.1..3.1f64, dx in -50.0..50.0f64,
+                                s in 0.01..0.99f64) {
+        let shift = DVec2::new(dx, 7.0);
+        let r = DVec2::from_angle(angle);
+        let q: Vec<DVec2> = p.iter().map(|&x| r.rotate(x) + shift).collect();
+        let key = |frame, pts: Vec<DVec2>| KeyFrame { frame, curves: vec![KeyCurve { shape: Shape::Points(pts), closed: false }] };
+        let mut keys = Keys::new(vec![key(0.0, p.clone()), key(1.0, q)]);
+        keys.interpolation.path = PathInterp::Rigid;
+        let t = Tween::new(&keys).unwrap();
+        let f = t.eval(s);
+        let m = &f.curves[0].points;
+        for i in 0..p.len() {
+            for j in 0..i {
+                let (d0, d1) = ((p[i] - p[j]).length(), (m[i] - m[j]).length());
+                prop_assert!((d0 - d1).abs() <= 1e-9 * (1.0 + d0), "{} vs {}", d0, d1);
+            }
         }
     }
 }
