@@ -7,7 +7,19 @@ use std::process::Command;
 
 use crate::scratch;
 
-/// Runs the demo into `dir` with an empty PATH (so the no-ffmpeg path is taken).
+/// Runs the demo into `dir/out` with `extra` arguments and an empty PATH (so the no-ffmpeg
+/// path is taken), in quick mode.
+fn demo_in(dir: &Path, extra: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_inbetween"))
+        .args(["-q", "demo", "-o", "out", "--quick"])
+        .args(extra)
+        .env("PATH", "")
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+/// The reduced demo (two shots) at a thread count.
 fn demo(dir: &Path, threads: &str) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_inbetween"))
         .args(["--threads", threads, "demo", "-o", "out", "--quick", "--shots", "ball,morph"])
@@ -100,4 +112,34 @@ fn unknown_shot_is_a_clear_error_and_list_names_them() {
     for shot in ["ball", "maya", "anima", "deform", "shape", "morph", "face", "egg"] {
         assert!(s.contains(shot), "{s}");
     }
+}
+
+/// The repository's `examples/demo` folder.
+fn examples() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/demo")
+}
+
+#[test]
+fn demo_scenes_check_eval_and_render_from_files_like_the_demo() {
+    // check and eval load the full node registry (the scenes use pull, blend, lattice, …).
+    let d = scratch("demo-files");
+    for shot in ["ball", "maya", "anima", "deform", "shape", "morph", "face"] {
+        let scene = examples().join(format!("{shot}.inb"));
+        let out = crate::run_in(&d, &["check", scene.to_str().unwrap()]);
+        assert_eq!(out.status.code(), Some(0), "{shot}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    let face = examples().join("face.inb");
+    let out = crate::run_in(&d, &["eval", face.to_str().unwrap(), "--frames", "30"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("face.smile"));
+    // `inbetween render` on the file gives the demo's frame bit for bit (one code path).
+    let morph = examples().join("morph.inb");
+    let out = crate::run_in(&d, &["render", morph.to_str().unwrap(), "--frames", "5", "-o", "r"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = demo_in(&d, &["--shots", "morph"]);
+    assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+    let a = std::fs::read(d.join("r/frame_0005.png")).unwrap();
+    let b = std::fs::read(d.join("out/morph/frame_0005.png")).unwrap();
+    assert!(a == b, "render and demo differ");
+    let _ = std::fs::remove_dir_all(&d);
 }
