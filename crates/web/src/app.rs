@@ -151,7 +151,10 @@ fn file_kind(path: &Path) -> Option<&'static str> {
         "json" => {
             let text = std::fs::read_to_string(path).ok()?;
             let v: Value = serde_json::from_str(&text).ok()?;
-            if v.get("pairs").is_some() || v.get("src_mesh").is_some() {
+            let morph_keys = v.get("keys").and_then(Value::as_array).is_some_and(|a| {
+                a.iter().any(|k| k.get("pairs").is_some() || k.get("src_mesh").is_some())
+            });
+            if v.get("pairs").is_some() || v.get("src_mesh").is_some() || morph_keys {
                 Some("morph")
             } else if v.get("keys").is_some_and(|k| {
                 k.as_array().is_some_and(|a| a.iter().all(|k| k.get("pairs").is_none()))

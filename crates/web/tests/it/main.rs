@@ -140,6 +140,15 @@ fn paths_outside_the_project_are_refused() {
         assert_eq!(w.status, 403, "autosave {p}");
     }
     assert_eq!(std::fs::read_to_string(&outside).unwrap(), "secret");
+    // Scene assets load through the same confinement.
+    std::fs::write(&outside, "1\n2\n").unwrap();
+    let scene = format!("object ball\navar ball.d from \"../{name}\" column 1\n");
+    let r = a.handle(&post("/api/scene", &json!({"path": "ball.inb", "text": scene}))).body_json();
+    assert_eq!(r["ok"], false, "{r}");
+    assert!(
+        r["diagnostics"][0]["message"].as_str().unwrap().contains("outside the project folder"),
+        "{r}"
+    );
     // A double-encoded `..` is a literal file name inside the project, not a way out.
     let r = a.handle(&get(&format!("/api/doc?path=%252e%252e%252f{name}")));
     assert_ne!(r.status, 200);
@@ -296,4 +305,56 @@ fn curve_handle_drag_and_gltf() {
     let r = a.handle(&post("/api/gltf", &json!({"path": "ball.inb", "text": SCENE})));
     assert_eq!(r.status, 200);
     assert_eq!(&r.body[..4], b"glTF");
+}
+
+#[test]
+fn every_edit_op_through_the_api_and_bad_requests() {
+    let d = project("ops");
+    let a = app(&d);
+    let edit = |text: &str, e: Value| {
+        a.handle(&post("/api/scene/edit", &json!({"path": "ball.inb", "text": text, "edit": e})))
+    };
+    let r = edit(SCENE, json!({"op": "add", "channel": "ball.ty", "frame": 30, "value": 2}))
+        .body_json();
+    let text = r["text"].as_str().unwrap().to_string();
+    assert_eq!(text, SCENE.replace("0 at 21 interp smooth", "0 at 21, 2 at 30 interp smooth"));
+    let r = edit(&text, json!({"op": "delete", "stmt": 0, "key": 3})).body_json();
+    assert_eq!(r["text"], SCENE);
+    let r = edit(SCENE, json!({"op": "interp", "stmt": 1, "name": "step"})).body_json();
+    assert_eq!(r["text"], SCENE.replace("5 at 21\n", "5 at 21 interp step\n"));
+    assert_eq!(r["ok"], true);
+    // Curve fields and extrapolation.
+    let ct = std::fs::read_to_string(d.join("curve.json")).unwrap();
+    let ce = |text: &str, e: Value| {
+        a.handle(&post("/api/curve/edit", &json!({"text": text, "edit": e})))
+    };
+    let r =
+        ce(&ct, json!({"op": "set_key", "index": 0, "field": "handle_type", "value": "VECTOR"}))
+            .body_json();
+    assert_eq!(r["keys"][0]["handle_right_type"], "VECTOR");
+    let r = ce(r["text"].as_str().unwrap(), json!({"op": "extrapolation", "before": "LINEAR"}))
+        .body_json();
+    assert_eq!(r["extrapolation"]["before"], "LINEAR");
+    let r =
+        ce(r["text"].as_str().unwrap(), json!({"op": "delete_keys", "indices": [2]})).body_json();
+    assert_eq!(r["keys"].as_array().unwrap().len(), 2);
+    // Bad requests name the problem.
+    assert_eq!(edit(SCENE, json!({"op": "fly"})).status, 400);
+    assert_eq!(edit(SCENE, json!({"op": "move", "key": 0})).status, 400);
+    assert_eq!(edit(SCENE, json!({"op": "move", "stmt": 9, "key": 0, "frame": 2})).status, 422);
+    assert_eq!(
+        ce(&ct, json!({"op": "set_key", "index": 0, "field": "colour", "value": "red"})).status,
+        422
+    );
+    let mut raw = post("/api/scene", &json!({}));
+    raw.body = b"{not json".to_vec();
+    assert_eq!(a.handle(&raw).status, 400);
+    assert_eq!(a.handle(&get("/api/nothing")).status, 404);
+    assert_eq!(a.handle(&get("/api/save")).status, 405);
+    assert_eq!(a.handle(&post("/", &json!({}))).status, 405);
+    // A project file list with kinds.
+    let p = a.handle(&get("/api/project")).body_json();
+    assert_eq!(p["open"], "ball.inb");
+    assert_eq!(p["files"][0], json!({"path": "ball.inb", "kind": "scene"}));
+    assert_eq!(p["files"][1], json!({"path": "curve.json", "kind": "curve"}));
 }
