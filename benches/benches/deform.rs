@@ -89,10 +89,7 @@ fn bench(c: &mut Criterion) {
     ] {
         let d = SimpleDeform::new(mode, amount).with_axis(Axis::Z);
         g.bench_function(format!("simple_deform_{name}"), |b| {
-            b.iter(|| {
-                out.copy_from_slice(&verts);
-                pool.install(|| d.apply(black_box(&mut out)).expect("apply"))
-            })
+            b.iter(|| pool.install(|| d.apply_to(black_box(&verts), &mut out).expect("apply")))
         });
     }
     let adj = mesh.vertex_adjacency();
