@@ -172,6 +172,27 @@ try {
   await idle();
   check(await page.evaluate(() => window.__lastEval.statements[0].keys[1].frame) === 9, 'redo moves it again');
 
+  // ---------------------------------------------------------------- add, box-select, delete, zoom
+  const valueAt16 = await page.evaluate(() => window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples[15]);
+  const add = await at('scene', 16, valueAt16);
+  await page.mouse.dblclick(add[0], add[1]);
+  await page.waitForFunction(() => window.__lastEval.statements[0].keys.length === 4, null, { timeout: 5000 });
+  await idle();
+  check(await page.evaluate(() => /0 at 21, [-\d.]+ at 16 interp smooth/.test(window.__editor.doc.text)), 'double-click adds a key at frame 16 (appended to the statement)');
+  const b0 = await at('scene', 15, valueAt16 + 2), b1 = await at('scene', 17, valueAt16 - 2);
+  await page.mouse.move(b0[0], b0[1]); await page.mouse.down(); await page.mouse.move(b1[0], b1[1], { steps: 4 }); await page.mouse.up();
+  check(await page.evaluate(() => window.__editor.sceneCurves().selectedKeys().map((k) => k.t).join()) === '16', 'box-select picks exactly the new key');
+  await page.keyboard.press('Delete');
+  await page.waitForFunction(() => window.__lastEval.statements[0].keys.length === 3, null, { timeout: 5000 });
+  await idle();
+  check(await page.evaluate(() => !/at 16/.test(window.__editor.doc.text)), 'Delete removes it from the text');
+  const span0 = await page.evaluate(() => { const v = window.__editor.sceneCurves().view; return v.t1 - v.t0; });
+  await page.mouse.move(add[0], add[1]);
+  await page.mouse.wheel(0, -300);
+  const span1 = await page.evaluate(() => { const v = window.__editor.sceneCurves().view; return v.t1 - v.t0; });
+  check(span1 < span0 * 0.8, `wheel zooms in (${span0.toFixed(1)} → ${span1.toFixed(1)} frames visible)`);
+  await page.keyboard.press('f');
+
   // ---------------------------------------------------------------- live script error
   await page.click('#script');
   await page.keyboard.press('Control+End');
