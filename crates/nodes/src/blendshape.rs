@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use blend::{BlendShapes, Combination, Inbetween, SparseDelta, Target};
-use geom::Mesh;
+use geom::{DVec3, Mesh};
 use scene::node::StaticArg;
 use scene::{AssetLoader, Node, Port, Value};
 
@@ -51,7 +51,10 @@ struct Corrective {
 /// - `"FIX = A * B"` / `"FIX = min(A, B)"` (each optionally `from FILE`): a corrective shape
 ///   (input `FIX_shape`) that activates on the product or the minimum of other targets'
 ///   weights; it has no weight input;
-/// - `"catmull_rom"`: Catmull-Rom instead of linear interpolation through in-betweens.
+/// - `"catmull_rom"`: Catmull-Rom instead of linear interpolation through in-betweens;
+/// - `"mask NAME x0 y0 z0 x1 y1 z1 [BLEND]"`: a per-vertex mask on target `NAME`: 1 for base
+///   vertices inside the box, falling smoothly to 0 at distance `BLEND` outside it (0: a hard
+///   edge) — e.g. a smile on the left half of the face only.
 ///
 /// The result is `base + Σ Dᵢ(wᵢ)` over the targets (see the `blend` crate); every shape must
 /// have the base's connectivity (a clear error names the first face that differs). The
@@ -65,6 +68,8 @@ pub struct BlendNode {
     targets: Vec<String>,
     correctives: Vec<Corrective>,
     interpolation: Inbetween,
+    /// Masks: target, box corners, blend distance.
+    masks: Vec<(String, DVec3, DVec3, f64)>,
     /// Input ports (built once).
     ports: Vec<Port>,
     rig: BindCache<BlendShapes>,
@@ -80,6 +85,7 @@ impl BlendNode {
         let mut targets: Vec<String> = Vec::new();
         let mut correctives: Vec<Corrective> = Vec::new();
         let mut interpolation = Inbetween::Linear;
+        let mut masks = Vec::new();
         let mut ports = vec![mesh_port("base")];
         let name_ok = |n: &str, what: &str| -> Result<(), String> {
             if is_ident(n) {
@@ -91,6 +97,25 @@ impl BlendNode {
         for s in strings(args) {
             if s.trim() == "catmull_rom" {
                 interpolation = Inbetween::CatmullRom;
+                continue;
+            }
+            if let Some(rest) = s.trim().strip_prefix("mask ") {
+                let mut words = rest.split_whitespace();
+                let name = words.next().unwrap_or_default().to_string();
+                let nums: Option<Vec<f64>> = words.map(|w| w.parse().ok()).collect();
+                let nums = nums
+                    .filter(|v| (v.len() == 6 || v.len() == 7) && v.iter().all(|x| x.is_finite()))
+                    .ok_or_else(|| {
+                        format!("blend: \"{s}\": write \"mask NAME x0 y0 z0 x1 y1 z1 [blend]\"")
+                    })?;
+                if !targets.contains(&name) && !correctives.iter().any(|c| c.name == name) {
+                    return Err(format!(
+                        "blend: mask of \"{name}\", which is not a target declared before it"
+                    ));
+                }
+                let (a, b) =
+                    (DVec3::new(nums[0], nums[1], nums[2]), DVec3::new(nums[3], nums[4], nums[5]));
+                masks.push((name, a.min(b), a.max(b), nums.get(6).copied().unwrap_or(0.0)));
                 continue;
             }
             let (decl, file) = match s.split_once(" from ") {
@@ -171,6 +196,7 @@ impl BlendNode {
             targets,
             correctives,
             interpolation,
+            masks,
             ports,
             rig: BindCache::default(),
         })
@@ -205,6 +231,9 @@ impl BlendNode {
             }
             if let Some(c) = corrective {
                 t = t.with_combination(c.kind, c.of.clone());
+            }
+            if let Some((_, min, max, blend)) = self.masks.iter().find(|m| m.0 == name) {
+                t = t.with_mask(deform::region_weights(&base.positions, *min, *max, *blend));
             }
             rig.add_target(t).map_err(|e| format!("blend: {e}"))
         };
@@ -354,6 +383,25 @@ mod tests {
         }
         // The rig was bound once for these meshes.
         assert!(node.rig.is_bound());
+    }
+
+    #[test]
+    fn a_mask_limits_a_target_to_its_box() {
+        let base = Arc::new(Mesh::icosphere(1.0, 2));
+        let up = moved(&base, |p| p + DVec3::Y);
+        let node = BlendNode::from_args(&s(&["up", "mask up 0 -2 -2 2 2 2"]), &NoAssets).unwrap();
+        let out =
+            run(&node, &base, &[("up_shape", Value::Mesh(up.clone())), ("up", Value::Scalar(1.0))])
+                .unwrap();
+        for ((p, q), b) in out.positions.iter().zip(&up.positions).zip(&base.positions) {
+            // Hard mask: x ≥ 0 moves fully, x < 0 not at all.
+            assert_eq!(*p, if b.x >= 0.0 { *q } else { *b });
+        }
+        for bad in
+            [&["up", "mask up 0 0 0"][..], &["mask up 0 0 0 1 1 1"], &["up", "mask up 0 0 0 1 1 x"]]
+        {
+            assert!(BlendNode::from_args(&s(bad), &NoAssets).is_err(), "{bad:?}");
+        }
     }
 
     #[test]
