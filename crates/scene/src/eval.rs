@@ -312,8 +312,7 @@ impl Evaluator {
     pub fn values(&mut self, frame: f64) -> Result<Vec<f64>, EvalError> {
         if !self.scene.stateful {
             let mut values = self.scene.rest.clone();
-            let mut slots: Vec<Vec<f64>> =
-                self.scene.programs.iter().map(|p| p.slots.clone()).collect();
+            let mut slots = self.fresh_slots();
             self.step(frame, &self.scene.rest, &mut slots, &[], false, &mut values, 0)?;
             return Ok(values);
         }
@@ -344,16 +343,31 @@ impl Evaluator {
             return frames.iter().map(|&f| self.values(f)).collect();
         }
         let this = &*self;
+        // Slots are scratch in a stateless scene: each worker keeps one set and resets only the
+        // programs that have slots before each frame (most bindings have none), so a frame
+        // costs no allocation but its output row.
+        let with_slots: Vec<usize> = (0..this.scene.programs.len())
+            .filter(|&i| !this.scene.programs[i].slots.is_empty())
+            .collect();
         frames
             .par_iter()
-            .map(|&f| {
-                let mut values = this.scene.rest.clone();
-                let mut slots: Vec<Vec<f64>> =
-                    this.scene.programs.iter().map(|p| p.slots.clone()).collect();
-                this.step(f, &this.scene.rest, &mut slots, &[], false, &mut values, 0)?;
-                Ok(values)
-            })
+            .map_init(
+                || this.fresh_slots(),
+                |slots, &f| {
+                    for &i in &with_slots {
+                        slots[i].copy_from_slice(&this.scene.programs[i].slots);
+                    }
+                    let mut values = this.scene.rest.clone();
+                    this.step(f, &this.scene.rest, slots, &[], false, &mut values, 0)?;
+                    Ok(values)
+                },
+            )
             .collect()
+    }
+
+    /// Every program's slots at their initial values.
+    fn fresh_slots(&self) -> Vec<Vec<f64>> {
+        self.scene.programs.iter().map(|p| p.slots.clone()).collect()
     }
 
     fn check_frame(&self, frame: f64) -> Result<i64, EvalError> {

@@ -4,6 +4,36 @@
 
 use std::cmp::Reverse;
 use std::collections::{BTreeSet, BinaryHeap, HashMap};
+
+/// Name → id maps of the scene builder: short keys, hundreds of thousands of them in a big
+/// scene, never attacker-chosen in a way that matters (a slow hash would only slow the one
+/// load), so a multiply–rotate hash (`FxHash`) instead of `SipHash`: loading a 100,000-channel
+/// scene spent a third of its time hashing names.
+type NameMap<V> = HashMap<String, V, std::hash::BuildHasherDefault<FxHasher>>;
+
+/// The Fx hash of rustc (Firefox's): one multiply and rotate per word.
+#[derive(Default, Clone, Copy)]
+struct FxHasher(u64);
+
+impl std::hash::Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        const K: u64 = 0x51_7c_c1_b7_27_22_0a_95;
+        let mut chunks = bytes.chunks_exact(8);
+        for c in &mut chunks {
+            let w = u64::from_le_bytes([c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]]);
+            self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(K);
+        }
+        for &b in chunks.remainder() {
+            self.0 = (self.0.rotate_left(5) ^ u64::from(b)).wrapping_mul(K);
+        }
+    }
+    fn write_u8(&mut self, b: u8) {
+        self.write(&[b]);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
 use std::fmt;
 use std::sync::Arc;
 
@@ -456,8 +486,8 @@ pub struct Scene {
     pub(crate) tracked: Vec<u32>,
     pub(crate) rest: Vec<f64>,
     pub(crate) init_outputs: Vec<u32>,
-    lookup: HashMap<String, ChannelId>,
-    objects_by_name: HashMap<String, ObjectId>,
+    lookup: NameMap<ChannelId>,
+    objects_by_name: NameMap<ObjectId>,
 }
 
 impl Scene {
@@ -502,8 +532,8 @@ pub struct SceneBuilder {
     /// The dataflow graph.
     pub nodes: NodeGraph,
     outputs: Vec<(String, usize, usize)>,
-    lookup: HashMap<String, ChannelId>,
-    objects_by_name: HashMap<String, ObjectId>,
+    lookup: NameMap<ChannelId>,
+    objects_by_name: NameMap<ObjectId>,
     errors: Vec<BuildError>,
 }
 
@@ -546,7 +576,10 @@ impl SceneBuilder {
         span: Span,
     ) -> ChannelId {
         let id = ChannelId(self.channels.len() as u32);
-        let name = format!("{obj_name}.{attr}");
+        let mut name = String::with_capacity(obj_name.len() + 1 + attr.len());
+        name.push_str(obj_name);
+        name.push('.');
+        name.push_str(attr);
         self.lookup.insert(name.clone(), id);
         self.channels.push(Channel { name, object, rest, track: None, writer: None, span });
         id

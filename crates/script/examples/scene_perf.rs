@@ -1,0 +1,68 @@
+//! Scene-level timings of issue 4 without the peer engines: 10,000 expression channels × 100
+//! frames on one thread, and loading a 100,000-channel scene. The criterion-free twin of
+//! `benches/benches/lang.rs` for profiling (`valgrind --tool=callgrind`).
+//!
+//! `cargo run --release -p inbetween-script --example scene_perf [eval|load]`
+
+use std::time::Instant;
+
+fn main() {
+    let what = std::env::args().nth(1).unwrap_or_default();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
+    pool.install(|| {
+        if what != "load" {
+            eval();
+        }
+        if what != "eval" {
+            load();
+        }
+    });
+}
+
+fn eval() {
+    let objects = 5_000;
+    let mut src = String::new();
+    for i in 0..objects {
+        src.push_str(&format!("object o{i}\n"));
+    }
+    for i in 0..objects {
+        src.push_str(&format!("o{i}.tx = 25*sin(frame/100 + {i})\n"));
+        src.push_str(&format!("o{i}.rz = 10*o{}.tx + 90\n", (i + 1) % objects));
+    }
+    let loaded = inbetween_script::load("bench.inb", &src, &scene::NoAssets).expect("scene");
+    let frames: Vec<f64> = (1..=100).map(f64::from).collect();
+    let mut ev = scene::Evaluator::new(loaded.scene);
+    let mut best = f64::MAX;
+    let mut check = 0.0;
+    for _ in 0..5 {
+        let t = Instant::now();
+        let v = ev.values_many(&frames).expect("eval");
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        check = v.iter().map(|r| r[5]).sum::<f64>();
+    }
+    println!(
+        "10,000 expression channels × 100 frames: {best:.2} ms (target ≤ 30; checksum {check})"
+    );
+}
+
+fn load() {
+    let objects = 10_000;
+    let mut src = String::new();
+    for i in 0..objects {
+        src.push_str(&format!("object o{i} {{ avar open = 0 }}\n"));
+    }
+    for i in 0..objects {
+        src.push_str(&format!("set position o{i} {i} 0 0 at frame 1\n"));
+        src.push_str(&format!("change rotation o{i} Y by 90 from frame 1 to frame 20\n"));
+        src.push_str(&format!("o{i}.ty = o{i}.open * 2 + sin(frame / 10)\n"));
+    }
+    let mut best = f64::MAX;
+    let mut channels = 0;
+    for _ in 0..3 {
+        let t = Instant::now();
+        let loaded = inbetween_script::load("big.inb", &src, &scene::NoAssets).expect("big scene");
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        channels = loaded.scene.channels.len();
+    }
+    println!("load + check + build, {channels} channels: {best:.2} ms (target ≤ 200)");
+}
