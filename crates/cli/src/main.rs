@@ -18,6 +18,7 @@ pub(crate) use output::Ctx;
 
 const EXAMPLES: &str = "\
 Examples:
+  inbetween demo -o out/                             the showcase: every technique, index.html
   inbetween mesh info bunny.obj                      counts, bounds, closed/manifold/genus, volume
   inbetween mesh convert bunny.obj bunny.ply         OBJ / PLY / STL (and glTF/GLB in)
   inbetween curve eval curve.json --sample 1:48:1    key-frame curves (Blender-compatible JSON)
@@ -64,6 +65,8 @@ enum Command {
     Mesh(cmd::mesh::MeshCommand),
     /// Morph two images: Beier–Neely feature lines or a two-pass mesh warp, with dissolves.
     Morph(cmd::morph::MorphArgs),
+    /// Render the showcase (every technique) from built-in scenes into a folder with index.html.
+    Demo(cmd::demo::DemoArgs),
     /// Render a .inb scene to frames (PNG, OBJ), animations (GIF, APNG, MP4, `WebM`), glTF, USDA.
     Render(cmd::render::RenderArgs),
     /// Evaluate a .inb scene: channel values per frame as JSON or CSV.
@@ -74,6 +77,8 @@ enum Command {
     Tween2d(cmd::tween2d::Tween2dArgs),
     /// Validate a .inb scene (errors with file, line, column and a caret; exit 2).
     Check(cmd::eval::CheckArgs),
+    /// The interactive editor in the browser: curves, live script, 3D preview, morph lines.
+    Serve(cmd::serve::ServeArgs),
 }
 
 fn run(cli: Cli) -> Result<(), Failure> {
@@ -93,11 +98,13 @@ fn run(cli: Cli) -> Result<(), Failure> {
         Command::Blend(a) => cmd::blend::run(a, &ctx),
         Command::Mesh(c) => cmd::mesh::run(c, &ctx),
         Command::Morph(a) => cmd::morph::run(a, &ctx),
+        Command::Demo(a) => cmd::demo::run(a, &ctx),
         Command::Render(a) => cmd::render::run(a, &ctx),
         Command::Eval(a) => cmd::eval::eval(a, &ctx),
         Command::Shape(c) => cmd::shape::run(c, &ctx),
         Command::Tween2d(a) => cmd::tween2d::run(a, &ctx),
         Command::Check(a) => cmd::eval::check(a, &ctx),
+        Command::Serve(a) => cmd::serve::run(a, &ctx),
     }
 }
 

@@ -56,7 +56,7 @@ fn load(path: &Path, json_diags: bool) -> Result<script::Loaded, Failure> {
         .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let name = path.display().to_string();
-    script::load(&name, &text, &FsLoader { base }).map_err(|f| {
+    script::load_with(&name, &text, &FsLoader { base }, &nodes::registry()).map_err(|f| {
         if json_diags {
             for d in &f.diagnostics {
                 println!("{}", d.to_json(&f.sources));

@@ -3,9 +3,11 @@
 pub(crate) mod blend;
 pub(crate) mod curve;
 pub(crate) mod deform;
+pub(crate) mod demo;
 pub(crate) mod eval;
 pub(crate) mod mesh;
 pub(crate) mod morph;
 pub(crate) mod render;
+pub(crate) mod serve;
 pub(crate) mod shape;
 pub(crate) mod tween2d;

@@ -8,6 +8,9 @@
 //! after the current frame, removes its `.part` file and says how far it got (exit 130).
 //! Progress: a bar on a terminal, plain `frame N/M` lines otherwise (for farm managers).
 //!
+//! A 2D scene (image morphs, pictures) is drawn as its image output named `image`
+//! (`output NODE as "image"`) instead of a 3D preview.
+//!
 //! Bad input — an unknown format, an unwritable output folder, frames outside the scene, a
 //! whole-sequence format with `--shard` — is reported before any frame is rendered.
 
@@ -52,6 +55,32 @@ pub(crate) struct RenderArgs {
     /// Draw mesh edges over the shading.
     #[arg(long)]
     pub(crate) wireframe: bool,
+    /// Image size instead of the scene's (set by `inbetween demo --quick`; not a flag).
+    #[arg(skip)]
+    pub(crate) size: Option<(u32, u32)>,
+}
+
+/// What a render made, for callers that go on with it (`inbetween demo`).
+pub(crate) struct Rendered {
+    /// The rendered frame numbers, in order.
+    pub(crate) frames: Vec<i64>,
+    /// The frame images, when an animation format was asked for (else empty).
+    pub(crate) images: Vec<geom::Raster>,
+}
+
+/// The picture of a frame: the scene's image output named `image` when it has one (2D scenes:
+/// image morphs, pictures; `output NODE as "image"`), else the 3D preview of its objects.
+fn frame_image(
+    renderer: &mut render::Renderer,
+    frame: &scene::Frame,
+    style: &render::FrameStyle,
+) -> Result<geom::Raster, render::RenderError> {
+    for (name, value) in &frame.outputs {
+        if let (true, scene::Value::Image(img)) = (name == "image", value) {
+            return Ok((**img).clone());
+        }
+    }
+    render::render_frame(renderer, frame, style)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -189,6 +218,22 @@ fn world_mesh(frame: &scene::Frame) -> Option<geom::Mesh> {
 }
 
 pub(crate) fn run(args: RenderArgs, ctx: &Ctx) -> Result<(), Failure> {
+    let text = std::fs::read_to_string(&args.scene)
+        .map_err(|e| Failure::input(format!("{}: {e}", args.scene.display())))?;
+    let base = args.scene.parent().map(Path::to_path_buf).unwrap_or_default();
+    let name = args.scene.display().to_string();
+    render_source(&args, &name, &text, &FsLoader { base }, ctx).map(|_| ())
+}
+
+/// Renders the scene `text` (called `name` in messages, assets through `loader`) as `args`
+/// asks (`args.scene` is not read).
+pub(crate) fn render_source(
+    args: &RenderArgs,
+    name: &str,
+    text: &str,
+    loader: &dyn scene::AssetLoader,
+    ctx: &Ctx,
+) -> Result<Rendered, Failure> {
     // --- everything that can be wrong with the request, before any work --------------------
     let mut formats: Vec<Format> =
         args.format.iter().map(|s| Format::parse(s)).collect::<Result<_, _>>()?;
@@ -217,11 +262,7 @@ pub(crate) fn run(args: RenderArgs, ctx: &Ctx) -> Result<(), Failure> {
             export::FFMPEG_HINT
         )));
     }
-    let text = std::fs::read_to_string(&args.scene)
-        .map_err(|e| Failure::input(format!("{}: {e}", args.scene.display())))?;
-    let base = args.scene.parent().map(Path::to_path_buf).unwrap_or_default();
-    let name = args.scene.display().to_string();
-    let loaded = script::load(&name, &text, &FsLoader { base }).map_err(|f| {
+    let loaded = script::load_with(name, text, loader, &nodes::registry()).map_err(|f| {
         eprint!("{}", f.render());
         let n = f.diagnostics.len();
         Failure::input(format!("{name}: {n} error{}", if n == 1 { "" } else { "s" }))
@@ -256,6 +297,7 @@ pub(crate) fn run(args: RenderArgs, ctx: &Ctx) -> Result<(), Failure> {
     let style = render::FrameStyle {
         supersample: args.supersample,
         wireframe: args.wireframe.then_some(render::Wireframe::DEFAULT),
+        size: args.size,
         ..render::FrameStyle::DEFAULT
     };
     let mut renderer = render::Renderer::new();
@@ -304,7 +346,7 @@ pub(crate) fn run(args: RenderArgs, ctx: &Ctx) -> Result<(), Failure> {
             && (keep_images || todo.iter().any(|t| t.0 == Format::Png))
         {
             Some(
-                render::render_frame(&mut renderer, &frame, &style)
+                frame_image(&mut renderer, &frame, &style)
                     .map_err(|e| Failure::input(format!("frame {f}: {e}")))?,
             )
         } else {
@@ -398,7 +440,7 @@ pub(crate) fn run(args: RenderArgs, ctx: &Ctx) -> Result<(), Failure> {
         ctx.info(format!("wrote {}", path.display()));
     }
     ctx.info(format!("{written} frame file(s) written to {}", args.output.display()));
-    Ok(())
+    Ok(Rendered { frames, images })
 }
 
 #[cfg(test)]

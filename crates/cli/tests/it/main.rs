@@ -2,9 +2,12 @@
 
 mod blend;
 mod corpus;
+mod deform;
+mod demo;
 mod eval;
 mod interrupt;
 mod mesh;
+mod morph;
 mod tween2d;
 
 use std::path::{Path, PathBuf};
