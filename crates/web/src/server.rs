@@ -123,7 +123,13 @@ fn serve_one(app: &App, mut req: tiny_http::Request) {
         headers,
         body,
     };
-    let r = app.handle(&request);
+    // A bug in a handler answers 500 and keeps the worker alive.
+    let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| app.handle(&request)))
+        .unwrap_or_else(|_| Response {
+            status: 500,
+            content_type: "application/json",
+            body: br#"{"error": "internal error (a bug): see the server's output"}"#.to_vec(),
+        });
     respond(req, r);
 }
 
