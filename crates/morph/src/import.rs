@@ -147,8 +147,9 @@ pub fn read_pixmorph_lines(
     for k in 0..n {
         let mut v = [0.0; 8];
         for (i, c) in v.iter_mut().enumerate() {
-            let (line, t) =
-                tok.next().ok_or(ImportError::Truncated { expected: 8 * n, got: 8 * k + i })?;
+            let (line, t) = tok
+                .next()
+                .ok_or(ImportError::Truncated { expected: n.saturating_mul(8), got: 8 * k + i })?;
             *c = number(line, t)?;
         }
         pairs.push(LinePair::new(
@@ -162,6 +163,17 @@ pub fn read_pixmorph_lines(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The `morph_import` fuzz target's finding: a huge line count overflowed `8 * n` while the
+    /// truncation error was being built.
+    #[test]
+    fn fuzz_regression_huge_line_count_is_truncation_not_overflow() {
+        let e = read_pixmorph_lines("\n7\n6\n\n7\n8888888888888888888\n", 64, 48, true);
+        assert!(e.is_err());
+        let e = read_pixmorph_lines("1 2 0.5 18446744073709551615\n0 0 1 1\n", 64, 48, true)
+            .unwrap_err();
+        assert!(matches!(e, ImportError::Truncated { expected: usize::MAX, got: 4 }), "{e:?}");
+    }
 
     #[test]
     fn xmorph_mesh_is_read_column_by_column() {
