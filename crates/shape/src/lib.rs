@@ -11,6 +11,7 @@
 //! | 4.4.3 | axial slices (Chen 1989), single or segmented axis | [`axial_sample`] |
 //! | 4.4.4 | map to sphere (certified) and merged topology (Kent et al. 1992) | [`SphereMap`], [`merge`] |
 //! | 4.4.5 | recursive subdivision (Parent 1992): split both objects along corresponding paths | [`recursive_subdivision`] |
+//! | 4.4.4 | correspondence control: affine alignment, rotated sphere maps, landmark pairs | [`affine_alignment`], [`align_sphere_map`] |
 //! | — | compatible remeshing through the sphere maps (A's mesh carried onto B) | [`resample`] |
 //!
 //! Terms used throughout: the *kernel* of a polyhedron is the set of points from which the whole
@@ -23,6 +24,7 @@
 //! `t ∈ [0, 1]` between two keys or a key time in frames for multi-key shapes. Every method
 //! reproduces its input keys bitwise at the key times.
 
+mod align;
 mod arap;
 mod axial;
 mod input;
@@ -36,6 +38,9 @@ mod sparse;
 mod sphere;
 mod star;
 
+pub use align::{
+    Affine, LandmarkError, MAX_LANDMARKS, affine_alignment, align_sphere_map, check_landmarks,
+};
 pub use arap::{ArapError, ArapInterpolator};
 pub use axial::{AxialError, Axis, axial_sample, axial_triangles};
 pub use input::{InputError, check_closed_genus0};

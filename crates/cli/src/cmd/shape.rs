@@ -1,5 +1,6 @@
-//! `inbetween shape A B --method matching|star|axial|sphere|remesh --frames N -o DIR`: 3D shape
-//! interpolation (§4.4) written as an OBJ sequence with one topology.
+//! `inbetween shape A B --method matching|star|axial|sphere|recursive|remesh --frames N -o DIR
+//! [--landmarks pairs.json] [--format obj,glb]`: 3D shape interpolation (§4.4) written as an OBJ
+//! sequence with one topology and/or a glTF file with a morph target.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -8,7 +9,7 @@ use clap::{Args, ValueEnum};
 use geom::{DVec3, Mesh};
 use shape::{
     ArapInterpolator, Axis, Interpolation, KeyShapes, SphereMap, SphereMapOptions, StarOptions,
-    StarSampling, axial_sample, axial_triangles, merge, resample,
+    StarSampling, axial_sample, axial_triangles, merge, recursive_subdivision, resample,
 };
 
 use crate::{Ctx, Failure};
@@ -24,6 +25,9 @@ pub(crate) enum Method {
     Axial,
     /// Certified sphere maps and the exact merged topology (§4.4.4); exact ends.
     Sphere,
+    /// Recursive subdivision (§4.4.5, Parent 1992): both objects split along corresponding
+    /// paths until every piece is a triangle; exact ends, no sphere map.
+    Recursive,
     /// Compatible remeshing through the sphere maps: A's mesh carried onto B (compact; the
     /// last frame approximates B).
     Remesh,
@@ -66,9 +70,20 @@ pub(crate) struct ShapeCommand {
     /// Axial method: rays per slice.
     #[arg(long, default_value_t = 64)]
     rays: usize,
-    /// Outputs, comma-separated: `obj` (the frame sequence) and/or `glb` (`morph.glb`: the
-    /// first frame with one morph target to the last and a weight animation over the frames
-    /// at 24 fps; positions as 32-bit floats, as glTF requires).
+    /// Landmarks (`--method sphere|remesh|recursive`): a JSON list of up to 32
+    /// `[vertex of A, vertex of B]` pairs (0-based; recursive needs at least 3); with
+    /// `sphere` and `recursive` each pair becomes one shared vertex in every frame. Implies
+    /// `--align`.
+    #[arg(long, value_name = "FILE")]
+    landmarks: Option<PathBuf>,
+    /// Sphere and remesh methods: align B with A first (affine: least squares on 4 or more
+    /// landmarks, otherwise bounding boxes), then rotate B's sphere map towards A's.
+    #[arg(long)]
+    align: bool,
+    /// Outputs, comma-separated: `obj` (the frame sequence) and/or `glb` (`morph.glb`: with
+    /// linear in-betweens the first frame plus one morph target `B` and a weight track over the
+    /// frames at 24 fps; with ARAP one baked target per frame; 32-bit float positions, as glTF
+    /// requires).
     #[arg(long, default_value = "obj", value_delimiter = ',')]
     format: Vec<OutFormat>,
 }
@@ -86,6 +101,35 @@ fn read(path: &Path) -> Result<Mesh, Failure> {
     Ok(inbetween_io::read_mesh(path)?.triangulated())
 }
 
+/// Most landmark pairs accepted.
+const MAX_LANDMARKS: usize = 32;
+
+/// Reads `[[a, b], ...]` vertex pairs.
+fn read_landmarks(path: &Path) -> Result<Vec<(u32, u32)>, Failure> {
+    let bad = |what: String| Failure::input(format!("{}: {what}", path.display()));
+    let text = std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read: {e}")))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not JSON: {e}")))?;
+    let list = value.as_array().ok_or_else(|| bad("expected a list of [a, b] pairs".into()))?;
+    if list.len() > MAX_LANDMARKS {
+        return Err(bad(format!("{} landmark pairs; at most {MAX_LANDMARKS}", list.len())));
+    }
+    list.iter()
+        .enumerate()
+        .map(|(k, p)| {
+            let pair = p.as_array().filter(|x| x.len() == 2);
+            let idx =
+                |i: usize| pair.and_then(|x| x[i].as_u64()).and_then(|v| u32::try_from(v).ok());
+            match (idx(0), idx(1)) {
+                (Some(a), Some(b)) => Ok((a, b)),
+                _ => Err(bad(format!(
+                    "landmark pair {k}: expected [vertex of A, vertex of B] (non-negative integers)"
+                ))),
+            }
+        })
+        .collect()
+}
+
 pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
     if cmd.frames < 2 {
         return Err(Failure::input(format!("--frames: must be at least 2, got {}", cmd.frames)));
@@ -97,6 +141,39 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
     let a = read(&cmd.a)?;
     let b = read(&cmd.b)?;
     let name = |p: &Path| p.display().to_string();
+    let landmarks = match &cmd.landmarks {
+        None => Vec::new(),
+        Some(p) if matches!(cmd.method, Method::Recursive | Method::Sphere | Method::Remesh) => {
+            let l = read_landmarks(p)?;
+            shape::check_landmarks(&l, a.vertex_count(), b.vertex_count())
+                .map_err(|e| Failure::input(format!("{}: {e}", p.display())))?;
+            l
+        }
+        Some(p) => {
+            return Err(Failure::input(format!(
+                "{}: landmarks are supported by --method sphere, remesh and recursive",
+                p.display()
+            )));
+        }
+    };
+    let landmark_name = cmd.landmarks.as_ref().map_or_else(|| name(&cmd.b), |p| name(p));
+    // Sphere maps of A and of B (aligned and rotated towards A's when asked).
+    let maps = || -> Result<(SphereMap, SphereMap), Failure> {
+        let map = |m: &Mesh, p: &Path| {
+            SphereMap::new(m, SphereMapOptions::DEFAULT)
+                .map_err(|e| Failure::input(format!("{}: {e}", name(p))))
+        };
+        let sa = map(&a, &cmd.a)?;
+        if !cmd.align && landmarks.is_empty() {
+            return Ok((sa, map(&b, &cmd.b)?));
+        }
+        let fit = shape::affine_alignment(&a, &b, &landmarks);
+        let b_aligned = fit.mesh(&b);
+        let sb = map(&b_aligned, &cmd.b)?;
+        let sb = shape::align_sphere_map(&sa, &a, &sb, &b_aligned.positions, &landmarks)
+            .map_err(|e| Failure::input(format!("{landmark_name}: {e}")))?;
+        Ok((sa, sb))
+    };
     let (triangles, pa, pb): (Vec<[u32; 3]>, Vec<DVec3>, Vec<DVec3>) = match cmd.method {
         Method::Matching => {
             if a.vertex_count() != b.vertex_count() || a.triangles() != b.triangles() {
@@ -139,23 +216,31 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
             ctx.info(format!("axial: {} slices × {} rays", cmd.slices, cmd.rays));
             (axial_triangles(cmd.slices, cmd.rays), sa, sb)
         }
+        Method::Recursive => {
+            for (m, p) in [(&a, &cmd.a), (&b, &cmd.b)] {
+                shape::check_closed_genus0(m)
+                    .map_err(|e| Failure::input(format!("{}: {e}", name(p))))?;
+            }
+            let m = recursive_subdivision(&a, &b, &landmarks).map_err(|e| match e {
+                shape::RecursiveError::Internal { .. } => Failure::internal(e.to_string()),
+                _ => Failure::input(format!("{} / {}: {e}", name(&cmd.a), name(&cmd.b))),
+            })?;
+            ctx.info(format!(
+                "recursive subdivision: {} vertices, {} triangles (A {} and B {} vertices)",
+                m.positions_a.len(),
+                m.triangles.len(),
+                a.vertex_count(),
+                b.vertex_count()
+            ));
+            (m.triangles, m.positions_a, m.positions_b)
+        }
         Method::Remesh => {
-            let map = |m: &Mesh, p: &Path| {
-                SphereMap::new(m, SphereMapOptions::DEFAULT)
-                    .map_err(|e| Failure::input(format!("{}: {e}", name(p))))
-            };
-            let sa = map(&a, &cmd.a)?;
-            let sb = map(&b, &cmd.b)?;
+            let (sa, sb) = maps()?;
             let pb = resample(&a, &sa, &b, &sb).map_err(|e| Failure::internal(e.to_string()))?;
             (a.triangles(), a.positions.clone(), pb)
         }
         Method::Sphere => {
-            let map = |m: &Mesh, p: &Path| {
-                SphereMap::new(m, SphereMapOptions::DEFAULT)
-                    .map_err(|e| Failure::input(format!("{}: {e}", name(p))))
-            };
-            let sa = map(&a, &cmd.a)?;
-            let sb = map(&b, &cmd.b)?;
+            let (sa, sb) = maps()?;
             ctx.debug(format!(
                 "sphere maps certified ({:?}, {:?}) after {:.2} s",
                 sa.method,
@@ -185,28 +270,26 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
     std::fs::create_dir_all(&cmd.output).map_err(|e| {
         Failure::input(format!("{}: cannot create the directory: {e}", cmd.output.display()))
     })?;
-    if cmd.format.contains(&OutFormat::Glb) {
-        let path = cmd.output.join("morph.glb");
-        let bytes = morph_glb(&triangles, &keys.key(0), &keys.key(1), cmd.frames)?;
-        inbetween_io::write_atomic_bytes(&path, &bytes)?;
-        ctx.info(format!("wrote {}", path.display()));
-        if !cmd.format.contains(&OutFormat::Obj) {
-            return Ok(());
-        }
-    }
     let times: Vec<f64> = (0..cmd.frames)
         .map(|i| if i + 1 == cmd.frames { 1.0 } else { i as f64 / (cmd.frames - 1) as f64 })
         .collect();
-    let solved = arap.as_ref().map(|x| x.eval_many(&times, Interpolation::Linear));
-    for (i, &t) in times.iter().enumerate() {
-        let p = match &solved {
-            None => keys.eval(t, Interpolation::Linear),
-            Some(frames) => frames[i].clone(),
-        };
-        let mesh =
-            Mesh::from_triangles(p, &triangles).map_err(|e| Failure::internal(e.to_string()))?;
-        let path = cmd.output.join(format!("frame_{:04}.obj", i + 1));
-        inbetween_io::obj::write(&path, &mesh)?;
+    let frames: Vec<Vec<DVec3>> = match &arap {
+        None => times.iter().map(|&t| keys.eval(t, Interpolation::Linear)).collect(),
+        Some(x) => x.eval_many(&times, Interpolation::Linear),
+    };
+    if cmd.format.contains(&OutFormat::Obj) {
+        for (i, p) in frames.iter().enumerate() {
+            let mesh = Mesh::from_triangles(p.clone(), &triangles)
+                .map_err(|e| Failure::internal(e.to_string()))?;
+            let path = cmd.output.join(format!("frame_{:04}.obj", i + 1));
+            inbetween_io::obj::write(&path, &mesh)?;
+        }
+    }
+    if cmd.format.contains(&OutFormat::Glb) {
+        let path = cmd.output.join("morph.glb");
+        let doc = morph_document(&triangles, &frames, arap.is_none())?;
+        doc.save_glb(&path).map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
+        ctx.info(format!("wrote {}", path.display()));
     }
     ctx.info(format!(
         "wrote {} frames ({} vertices, {} triangles) to {} in {:.2} s",
@@ -219,101 +302,44 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
     Ok(())
 }
 
-/// A binary glTF 2.0 file: one mesh (`base` positions, `triangles`), one morph target with
-/// the displacements `target − base`, and an animation of its weight from 0 to 1 over
-/// `frames` frames at 24 fps (linear).
-fn morph_glb(
+/// The glTF document of the morph (the export crate's writer): with linear in-betweens, the
+/// first frame's mesh with one morph target `B` (the last frame) and a LINEAR weight track from
+/// 0 to 1 over the frames, which replays every in-between exactly; with other in-betweens, the
+/// frames baked as one target each ([`export::baked_morph_document`]). Frame 1 is time 0, 24 fps.
+fn morph_document(
     triangles: &[[u32; 3]],
-    base: &[DVec3],
-    target: &[DVec3],
-    frames: usize,
-) -> Result<Vec<u8>, Failure> {
-    let mut bin: Vec<u8> = Vec::new();
-    let push_vec3 = |bin: &mut Vec<u8>, v: &[[f32; 3]]| {
-        let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
-        for p in v {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-                bin.extend_from_slice(&p[k].to_le_bytes());
-            }
-        }
-        (lo, hi)
-    };
-    let pos: Vec<[f32; 3]> = base.iter().map(|p| p.as_vec3().to_array()).collect();
-    let delta: Vec<[f32; 3]> =
-        base.iter().zip(target).map(|(a, b)| (*b - *a).as_vec3().to_array()).collect();
-    let (pmin, pmax) = push_vec3(&mut bin, &pos);
-    let off_delta = bin.len();
-    let (dmin, dmax) = push_vec3(&mut bin, &delta);
-    let off_idx = bin.len();
-    for t in triangles {
-        for &i in t {
-            bin.extend_from_slice(&i.to_le_bytes());
-        }
+    frames: &[Vec<DVec3>],
+    linear: bool,
+) -> Result<export::GltfDocument, Failure> {
+    let internal = |e: export::ExportError| Failure::internal(e.to_string());
+    let first = frames.first().ok_or_else(|| Failure::internal("no frames"))?;
+    let mesh = Mesh::from_triangles(first.clone(), triangles)
+        .map_err(|e| Failure::internal(e.to_string()))?;
+    let numbers: Vec<f64> = (1..=frames.len()).map(|f| f as f64).collect();
+    if !linear {
+        return export::baked_morph_document("shape", &mesh, &numbers, frames, FPS)
+            .map_err(internal);
     }
-    let off_time = bin.len();
-    let end = (frames.max(2) - 1) as f32 / 24.0;
-    for x in [0.0f32, end] {
-        bin.extend_from_slice(&x.to_le_bytes());
-    }
-    let off_w = bin.len();
-    for x in [0.0f32, 1.0] {
-        bin.extend_from_slice(&x.to_le_bytes());
-    }
-    let total = bin.len();
-    let n = base.len();
-    let json = serde_json::json!({
-        "asset": { "version": "2.0", "generator": concat!("inbetween ", env!("CARGO_PKG_VERSION")) },
-        "scene": 0,
-        "scenes": [{ "nodes": [0] }],
-        "nodes": [{ "mesh": 0, "name": "shape" }],
-        "meshes": [{
-            "primitives": [{ "attributes": { "POSITION": 0 }, "indices": 2, "targets": [{ "POSITION": 1 }], "mode": 4 }],
-            "weights": [0.0],
-            "extras": { "targetNames": ["B"] }
-        }],
-        "buffers": [{ "byteLength": total }],
-        "bufferViews": [
-            { "buffer": 0, "byteOffset": 0, "byteLength": off_delta, "target": 34962 },
-            { "buffer": 0, "byteOffset": off_delta, "byteLength": off_idx - off_delta, "target": 34962 },
-            { "buffer": 0, "byteOffset": off_idx, "byteLength": off_time - off_idx, "target": 34963 },
-            { "buffer": 0, "byteOffset": off_time, "byteLength": 8 },
-            { "buffer": 0, "byteOffset": off_w, "byteLength": 8 }
-        ],
-        "accessors": [
-            { "bufferView": 0, "componentType": 5126, "count": n, "type": "VEC3", "min": pmin, "max": pmax },
-            { "bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3", "min": dmin, "max": dmax },
-            { "bufferView": 2, "componentType": 5125, "count": triangles.len() * 3, "type": "SCALAR" },
-            { "bufferView": 3, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0.0], "max": [end] },
-            { "bufferView": 4, "componentType": 5126, "count": 2, "type": "SCALAR" }
-        ],
-        "animations": [{
-            "name": "morph",
-            "samplers": [{ "input": 3, "output": 4, "interpolation": "LINEAR" }],
-            "channels": [{ "sampler": 0, "target": { "node": 0, "path": "weights" } }]
-        }]
+    let last = frames.last().ok_or_else(|| Failure::internal("no frames"))?;
+    let mut doc = export::GltfDocument::new(FPS, 1.0);
+    doc.meshes.push(export::GltfMesh {
+        name: "shape".into(),
+        mesh,
+        normals: false,
+        targets: vec![export::MorphTarget { name: "B".into(), positions: last.clone() }],
+        weights: vec![0.0],
     });
-    let mut js = serde_json::to_vec(&json).map_err(|e| Failure::internal(e.to_string()))?;
-    while js.len() % 4 != 0 {
-        js.push(b' ');
-    }
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let len = 12 + 8 + js.len() + 8 + bin.len();
-    let len32 = u32::try_from(len).map_err(|_| {
-        Failure::input(format!("morph.glb would be {len} bytes; glTF files are limited to 4 GiB"))
-    })?;
-    let mut out = Vec::with_capacity(len);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&len32.to_le_bytes());
-    out.extend_from_slice(&(js.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&js);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    Ok(out)
+    let mut node = export::GltfNode::new("shape");
+    node.mesh = Some(0);
+    doc.nodes.push(node);
+    doc.roots.push(0);
+    doc.tracks.push(export::Track {
+        node: 0,
+        target: export::TrackTarget::Weights,
+        sampler: export::Sampler::linear(vec![1.0, frames.len() as f64], vec![0.0, 1.0]),
+    });
+    Ok(doc)
 }
+
+/// Frame rate of `morph.glb`.
+const FPS: f64 = 24.0;

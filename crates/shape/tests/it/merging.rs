@@ -159,3 +159,65 @@ fn merge_is_bitwise_identical_for_any_thread_count() {
     assert_eq!(m1.positions_a, m2.positions_a);
     assert_eq!(m1.positions_b, m2.positions_b);
 }
+
+/// Landmark pairs fixed on the sphere become single shared vertices of the merge (keeping
+/// both original positions), for central and Tutte maps (A's Tutte map against B's central
+/// one), and the merge stays exact. The pairs
+/// are what a user would pick: for some A vertices, the nearest B vertex after the affine
+/// alignment of the bounding boxes.
+#[test]
+fn landmarks_become_shared_vertices_of_the_merge() {
+    use shape::{affine_alignment, align_sphere_map};
+    for (x, y, central) in
+        [("icosphere_l3", "icosphere_l1", true), ("icosphere_l3", "icosphere_l1", false)]
+    {
+        let (a, b) = (load(x), load(y));
+        let boxes = affine_alignment(&a, &b, &[]).mesh(&b);
+        let extreme = |f: &dyn Fn(DVec3) -> f64| {
+            (0..a.vertex_count() as u32)
+                .max_by(|&u, &v| f(a.positions[u as usize]).total_cmp(&f(a.positions[v as usize])))
+                .unwrap()
+        };
+        let corners =
+            [extreme(&|p| p.x), extreme(&|p| -p.x), extreme(&|p| p.y), extreme(&|p| -p.y)];
+        let pairs: Vec<(u32, u32)> = corners
+            .iter()
+            .map(|&i| {
+                let p = a.positions[i as usize];
+                let j = (0..b.vertex_count())
+                    .min_by(|&u, &v| {
+                        boxes.positions[u].distance(p).total_cmp(&boxes.positions[v].distance(p))
+                    })
+                    .unwrap();
+                (i, j as u32)
+            })
+            .collect();
+        let fit = affine_alignment(&a, &b, &pairs);
+        let b_aligned = fit.mesh(&b);
+        let sa = SphereMap::new(&a, SphereMapOptions::DEFAULT.with_central(central)).unwrap();
+        let sb = SphereMap::new(&b_aligned, SphereMapOptions::DEFAULT).unwrap();
+        let sb = align_sphere_map(&sa, &a, &sb, &b_aligned.positions, &pairs)
+            .unwrap_or_else(|e| panic!("{x} × {y}: {e}"));
+        let m = merge(&a, &sa, &b, &sb).unwrap();
+        check_ends(&m, &a, &b);
+        for &(i, j) in &pairs {
+            let n = m.provenance.iter().filter(|p| **p == Provenance::Both(i, j)).count();
+            assert_eq!(n, 1, "{x} × {y}: landmark ({i}, {j}) is one shared vertex");
+        }
+    }
+}
+
+#[test]
+fn bad_landmarks_are_refused_with_the_pair() {
+    use shape::{LandmarkError, check_landmarks};
+    assert_eq!(
+        check_landmarks(&[(0, 0), (1, 9)], 4, 8),
+        Err(LandmarkError::OutOfRange { pair: 1, object: "B", vertex: 9, vertices: 8 })
+    );
+    assert_eq!(
+        check_landmarks(&[(0, 0), (0, 1)], 4, 8),
+        Err(LandmarkError::Repeated { pair: 1, object: "A" })
+    );
+    let many: Vec<(u32, u32)> = (0..33).map(|k| (k, k)).collect();
+    assert!(check_landmarks(&many, 40, 40).unwrap_err().to_string().contains("at most 32"));
+}
