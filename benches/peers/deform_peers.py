@@ -147,8 +147,14 @@ def main():
     print(f"{'case':28} {'peer':26} {'median ms':>10} {'min ms':>10}")
     for r in rows:
         print(f"{r['case']:28} {r['peer']:26} {r['ms']:10.2f} {r.get('ms_min', float('nan')):10.2f}")
+    ours = {r["case"]: r["ms"] for r in rows if r["peer"].startswith("inbetween")}
+    ratios = [{"case": r["case"], "peer": r["peer"], "peer_over_ours": r["ms"] / ours[r["case"]]}
+              for r in rows if not r["peer"].startswith("inbetween") and r["case"] in ours]
+    print(f"\n{'case':28} {'peer':26} {'peer / ours (medians)':>22}")
+    for q in ratios:
+        print(f"{q['case']:28} {q['peer']:26} {q['peer_over_ours']:22.1f}")
     with open(os.path.join(ROOT, "benches", "peers", "deform_peers.json"), "w") as fh:
-        json.dump({"load_average": os.getloadavg(), "rows": rows}, fh, indent=1)
+        json.dump({"load_average": os.getloadavg(), "rows": rows, "ratios": ratios}, fh, indent=1)
 
 
 if __name__ == "__main__":
