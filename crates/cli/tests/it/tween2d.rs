@@ -95,3 +95,19 @@ fn tween2d_bad_input_exits_2_without_output() {
     assert_bad_input(&out, "nope", "no such example");
     assert!(!d.join("out").exists());
 }
+
+#[test]
+fn tween2d_shipped_layered_svg_example() {
+    let d = scratch("tween2d-hop");
+    let ex = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/tween2d");
+    for input in ["hop.json", "hop_layers.svg"] {
+        let p = ex.join(input);
+        let out =
+            run_in(&d, &["tween2d", p.to_str().unwrap(), "--format", "svg,sheet", "-o", input]);
+        assert_eq!(out.status.code(), Some(0), "{}", String::from_utf8_lossy(&out.stderr));
+        // Layers "frame 1", "frame 12", "frame 24": frames 1 to 24.
+        assert!(d.join(input).join("frame_0024.svg").exists());
+        assert!(!d.join(input).join("frame_0025.svg").exists());
+        assert!(d.join(input).join("onion_skin.png").exists());
+    }
+}
