@@ -179,14 +179,20 @@ impl Sampler {
             return Err(ExportError::TimesNotIncreasing { index: i + 1 });
         }
         let v = |i: usize| &values[i * width..(i + 1) * width];
+        let close = |est: &[f64], s: &[f64]| {
+            est.iter().zip(s).all(|(e, s)| (e - s).abs() <= tolerance)
+                // A quaternion and its negation are the same rotation.
+                || (rotation && est.iter().zip(s).all(|(e, s)| (e + s).abs() <= tolerance))
+        };
+        // Rotations must fit both ways viewers interpolate LINEAR quaternions: slerp (the
+        // glTF spec, three.js) and normalised component-wise lerp (Blender's importer keys
+        // quaternion F-curves and interpolates them per component), so the motion is the same
+        // in every tool, not only in the spec's.
         let fits = |a: usize, b: usize| {
             (a + 1..b).all(|m| {
                 let t = (frames[m] - frames[a]) / (frames[b] - frames[a]);
-                let est = interp(v(a), v(b), t, rotation);
-                est.iter().zip(v(m)).all(|(e, s)| {
-                    // A quaternion and its negation are the same rotation.
-                    (e - s).abs() <= tolerance
-                }) || (rotation && est.iter().zip(v(m)).all(|(e, s)| (e + s).abs() <= tolerance))
+                close(&interp(v(a), v(b), t, rotation), v(m))
+                    && (!rotation || v(a).len() != 4 || close(&nlerp(v(a), v(b), t), v(m)))
             })
         };
         let mut keep = vec![0usize];
@@ -265,6 +271,16 @@ fn interp(a: &[f64], b: &[f64], t: f64, rotation: bool) -> Vec<f64> {
     }
     let q = qa.slerp(qb, t);
     vec![q.x, q.y, q.z, q.w]
+}
+
+/// Normalised component-wise lerp of two quaternions (the second flipped into the first's
+/// hemisphere), as Blender's importer evaluates LINEAR rotation keys.
+fn nlerp(a: &[f64], b: &[f64], t: f64) -> Vec<f64> {
+    let dot: f64 = a.iter().zip(b).map(|(x, y)| x * y).sum();
+    let sign = if dot < 0.0 { -1.0 } else { 1.0 };
+    let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + (sign * y - x) * t).collect();
+    let n = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+    if n > 0.0 { q.iter().map(|x| x / n).collect() } else { q }
 }
 
 /// What a [`Track`] animates.

@@ -183,15 +183,44 @@ fn resampling_stays_within_the_stated_error() {
     // A linear channel reduces to its two ends.
     let lin: Vec<f64> = frames.iter().map(|f| 2.0 * f - 1.0).collect();
     assert_eq!(Sampler::resample_linear(&frames, &lin, 1, 1e-9, false).unwrap().frames.len(), 2);
-    // Rotations are compared with slerp: a constant-speed turn needs only its ends.
-    let rot: Vec<f64> = frames
-        .iter()
-        .flat_map(|f| {
-            let q = DQuat::from_rotation_y(f * 0.01);
-            [q.x, q.y, q.z, q.w]
-        })
-        .collect();
-    let s = Sampler::resample_linear(&frames, &rot, 4, 1e-9, true).unwrap();
+    // Rotations must fit both slerp (the spec, three.js) and normalised lerp (Blender's
+    // importer): a one-radian turn keeps enough keys for both at every sample...
+    let turn = |total: f64| -> Vec<f64> {
+        frames
+            .iter()
+            .flat_map(|f| {
+                let q = DQuat::from_rotation_y(f / 100.0 * total);
+                [q.x, q.y, q.z, q.w]
+            })
+            .collect()
+    };
+    let nlerp_at = |s: &Sampler, f: f64| -> DQuat {
+        let i = s.frames.partition_point(|x| *x <= f).clamp(1, s.frames.len() - 1);
+        let (a, b) = (s.frames[i - 1], s.frames[i]);
+        let t = ((f - a) / (b - a)).clamp(0.0, 1.0);
+        let q = |k: usize| DQuat::from_slice(&s.values[4 * k..4 * k + 4]);
+        let (qa, mut qb) = (q(i - 1), q(i));
+        if qa.dot(qb) < 0.0 {
+            qb = -qb;
+        }
+        (qa + (qb - qa) * t).normalize()
+    };
+    for tol in [1e-4, 1e-6] {
+        let rot = turn(1.0);
+        let s = Sampler::resample_linear(&frames, &rot, 4, tol, true).unwrap();
+        assert!(s.frames.len() < frames.len(), "tol {tol}: {} keys", s.frames.len());
+        for (k, f) in frames.iter().enumerate() {
+            let want = DQuat::from_slice(&rot[4 * k..4 * k + 4]);
+            let slerp = DQuat::from_slice(&s.eval(*f, 4, true));
+            let nl = nlerp_at(&s, *f);
+            for got in [slerp, nl] {
+                let d = (got - want).length().min((got + want).length());
+                assert!(d <= 2.0 * tol, "tol {tol} at {f}: {d}");
+            }
+        }
+    }
+    // ...and a tiny turn, where the two agree to 1e-9, needs only its ends.
+    let s = Sampler::resample_linear(&frames, &turn(1e-3), 4, 1e-9, true).unwrap();
     assert_eq!(s.frames.len(), 2);
 }
 
