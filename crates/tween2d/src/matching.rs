@@ -668,7 +668,7 @@ mod tests {
     fn pins_split_into_segments() {
         let a = poly(&[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [3.0, 0.0]], false);
         let b = poly(&[[0.0, 0.0], [3.0, 0.0]], false);
-        // Pin a's point 1 to b's end... no: to b's point 0 is not in order; pin to end.
+        // Point 2 of the first key is pinned to the end of the second.
         let m = CurveMatch { pins: vec![vec![2, 1]], ..CurveMatch::default() };
         let t = match_curve(0, &[&a, &b], &m).unwrap();
         let p = t.pins[0];
