@@ -268,6 +268,24 @@ fn bezier_keys_interpolate_control_points() {
     assert_close!(flat(&f.curves[0].points), flat(&mid), TOL);
     let svg = tween2d::frame_svg(&t, &f);
     assert!(svg.contains(" C"), "{svg}");
+    // The SVG reads back (svgtypes) to the same control points.
+    let back = tween2d::svg::parse_single(&svg).unwrap();
+    let Shape::Bezier(c) = &back.curves[1].shape else { panic!("a Bezier path") };
+    assert_close!(flat(c), flat(&f.curves[0].points), TOL);
+}
+
+#[test]
+fn svg_arcs_and_closed_beziers_import_as_bezier_paths() {
+    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
+      <path d="M 10 50 A 40 40 0 0 1 90 50 Q 50 90 10 50 Z"/></svg>"#;
+    let d = tween2d::svg::parse_single(svg).unwrap();
+    let Shape::Bezier(c) = &d.curves[0].shape else { panic!("a Bezier path") };
+    assert!(d.curves[0].closed);
+    assert_eq!(c.len() % 3, 0);
+    // The arc's top (SVG y = 10) is y = 90 on the y-up canvas; the first anchor is (10, 50).
+    assert_eq!(c[0], DVec2::new(10.0, 50.0));
+    let top = c.iter().step_by(3).map(|p| p.y).fold(f64::MIN, f64::max);
+    assert_close!(top, 90.0, 1e-9);
 }
 
 #[test]
