@@ -275,10 +275,36 @@ fn json_part(bytes: &[u8]) -> Option<&[u8]> {
     }
 }
 
+/// Refuses a GLB whose header or chunk lengths do not fit the file: `gltf` 1.4 subtracts the
+/// header size from the declared length unchecked (an overflow the `gltf` fuzz target found).
+fn check_glb_header(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    if !bytes.starts_with(b"glTF") {
+        return Ok(());
+    }
+    let word = |at: usize| {
+        bytes.get(at..at + 4).map(|w| u32::from_le_bytes([w[0], w[1], w[2], w[3]]) as u64)
+    };
+    let bad = |why: String| Err(Error::new(path, format!("not a valid GLB file: {why}")));
+    let (Some(length), Some(chunk)) = (word(8), word(12)) else {
+        return bad(format!("{} bytes is shorter than the 20-byte GLB header", bytes.len()));
+    };
+    if length < 20 || length > bytes.len() as u64 {
+        return bad(format!(
+            "the header says {length} bytes, the file has {} (at least 20 are needed)",
+            bytes.len()
+        ));
+    }
+    if chunk > length - 20 {
+        return bad(format!("the JSON chunk says {chunk} bytes, only {} follow", length - 20));
+    }
+    Ok(())
+}
+
 /// Refuses a primitive attribute, index or morph-target accessor number beyond the accessor
 /// list. `gltf-json` 1.4 validates the `POSITION` accessor by indexing the list unchecked and
 /// panics on such a file (found by the `gltf` fuzz target), so the check runs before it.
 fn precheck_accessor_refs(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    check_glb_header(path, bytes)?;
     let Some(json) = json_part(bytes) else { return Ok(()) };
     // Not JSON at all: the glTF parser gives the better message.
     let Ok(v) = serde_json::from_slice::<serde_json::Value>(json) else { return Ok(()) };
@@ -577,6 +603,24 @@ mod tests {
         let dir = std::env::temp_dir();
         let e = parse(&dir.join("t.glb"), &glb, &Limits::DEFAULT).unwrap_err();
         assert!(e.to_string().contains("refers to accessor 0"), "{e}");
+    }
+
+    /// The `gltf` fuzz target's second finding: a GLB header whose length is below the header
+    /// size (`gltf` subtracted unchecked).
+    #[test]
+    fn fuzz_regression_glb_length_below_header() {
+        let mut glb = b"glTF".to_vec();
+        glb.extend(2u32.to_le_bytes());
+        glb.extend(64u32.to_le_bytes());
+        glb.extend([0u8; 7]);
+        let e = parse(Path::new("x.glb"), &glb, &Limits::DEFAULT).unwrap_err();
+        assert!(e.to_string().contains("not a valid GLB file"), "{e}");
+        let mut short = b"glTF".to_vec();
+        short.extend(2u32.to_le_bytes());
+        short.extend(4u32.to_le_bytes());
+        short.extend([0u8; 12]);
+        let e = parse(Path::new("x.glb"), &short, &Limits::DEFAULT).unwrap_err();
+        assert!(e.to_string().contains("at least 20"), "{e}");
     }
 
     #[test]
