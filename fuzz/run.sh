@@ -10,7 +10,7 @@ set -uo pipefail
 cd "$(dirname "$0")"
 secs="${1:-60}"; shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(script obj ply stl gltf image curve_json deform_spec morph_project morph_import shape_input)
+[ ${#targets[@]} -eq 0 ] && targets=(script obj ply stl gltf image curve_json deform_spec morph_project morph_import shape_input tween2d_keys svg_keys)
 export RUSTC_BOOTSTRAP=1
 cargo fuzz build -s none -a >/dev/null 2>&1 || { echo "build failed: run 'cargo fuzz build -s none -a'"; exit 1; }
 for t in "${targets[@]}"; do
