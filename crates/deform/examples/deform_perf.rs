@@ -9,22 +9,32 @@ use deform::{
 };
 use geom::DVec3;
 
+#[cfg(target_os = "linux")]
 #[repr(C)]
 struct Timespec {
     sec: i64,
     nsec: i64,
 }
 
+#[cfg(target_os = "linux")]
 unsafe extern "C" {
     fn clock_gettime(clock: i32, ts: *mut Timespec) -> i32;
 }
 
-/// CPU seconds of the calling thread (`CLOCK_THREAD_CPUTIME_ID`).
+/// CPU seconds of the calling thread (`CLOCK_THREAD_CPUTIME_ID`; wall time off Linux).
+#[cfg(target_os = "linux")]
 fn thread_cpu() -> f64 {
     let mut ts = Timespec { sec: 0, nsec: 0 };
     // SAFETY: `ts` is a valid, writable timespec; clock 3 is CLOCK_THREAD_CPUTIME_ID on Linux.
     unsafe { clock_gettime(3, &mut ts) };
     ts.sec as f64 + ts.nsec as f64 * 1e-9
+}
+
+/// Wall seconds since the first call (no thread CPU clock here).
+#[cfg(not(target_os = "linux"))]
+fn thread_cpu() -> f64 {
+    static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
+    START.get_or_init(std::time::Instant::now).elapsed().as_secs_f64()
 }
 
 fn sphere_points(target: usize) -> Vec<DVec3> {
