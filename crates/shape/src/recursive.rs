@@ -819,6 +819,40 @@ fn overlay_polygons(
             d.dedup();
             Ok(d)
         };
+    // A flat piece (all faces in one plane: pieces inside one original face, coplanar CAD
+    // faces) may take the other object's triangulation unchanged, when that stays positively
+    // oriented in its plane: no crossing is needed, and the surface is the same.
+    let index_a: HashMap<u32, usize> = ca.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+    let index_b: HashMap<u32, usize> = cb.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+    let triples =
+        |piece: &Piece, w: &Work, index: &HashMap<u32, usize>| -> Option<Vec<[usize; 3]>> {
+            piece
+                .faces
+                .iter()
+                .map(|&f| {
+                    let t = w.tris[f as usize];
+                    Some([index.get(&t[0])?, index.get(&t[1])?, index.get(&t[2])?].map(|x| *x))
+                })
+                .collect()
+        };
+    if let (Some(ta), Some(tb)) = (triples(pa, wa, &index_a), triples(pb, wb, &index_b)) {
+        let qa: Vec<DVec3> = ca.iter().map(|&v| wa.pos[v as usize]).collect();
+        let qb: Vec<DVec3> = cb.iter().map(|&v| wb.pos[v as usize]).collect();
+        for (own, other, q_other) in [(&tb, &ta, &qb), (&ta, &tb, &qa)] {
+            if let Some(normal) = flat_normal(own, q_other)
+                && other.iter().all(|t| {
+                    let n = (q_other[t[1]] - q_other[t[0]]).cross(q_other[t[2]] - q_other[t[0]]);
+                    n.dot(normal) > 1e-6 * n.length_squared().max(0.0).sqrt() * normal.length()
+                        && n.length() > 0.0
+                })
+            {
+                for t in other {
+                    out.push(t.map(|k| assoc.of_a[ca[k] as usize]));
+                }
+                return Ok(());
+            }
+        }
+    }
     let da = diagonals(ca, pa, wa)?;
     let db = diagonals(cb, pb, wb)?;
     let strictly_inside = |p: usize, q: usize, r: usize| p < r && r < q;
@@ -1009,4 +1043,15 @@ fn overlay_polygons(
         }
     }
     Ok(())
+}
+
+/// The common normal of triangles (index triples into `q`) that all lie in one plane (to
+/// `1e-13` of their size), or `None`.
+fn flat_normal(tris: &[[usize; 3]], q: &[DVec3]) -> Option<DVec3> {
+    let normal =
+        tris.iter().fold(DVec3::ZERO, |acc, t| acc + (q[t[1]] - q[t[0]]).cross(q[t[2]] - q[t[0]]));
+    let unit = normal.try_normalize()?;
+    let origin = q[tris.first()?[0]];
+    let size = tris.iter().flatten().map(|&k| q[k].distance(origin)).fold(0.0f64, f64::max);
+    tris.iter().flatten().all(|&k| unit.dot(q[k] - origin).abs() <= 1e-13 * size).then_some(unit)
 }
