@@ -8,6 +8,7 @@ mod eval;
 mod interrupt;
 mod mesh;
 mod morph;
+mod shape;
 mod tween2d;
 
 use std::path::{Path, PathBuf};
