@@ -306,8 +306,12 @@ fn check_glb_header(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 fn precheck_accessor_refs(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     check_glb_header(path, bytes)?;
     let Some(json) = json_part(bytes) else { return Ok(()) };
-    // Not JSON at all: the glTF parser gives the better message.
-    let Ok(v) = serde_json::from_slice::<serde_json::Value>(json) else { return Ok(()) };
+    // serde_json skips invalid UTF-8 inside ignored fields when it fills gltf's structs, but
+    // not when it builds a `Value`: read the text lossily so such a file is checked too (the
+    // third gltf fuzz finding). Not JSON at all: the glTF parser gives the better message.
+    let parsed = serde_json::from_slice::<serde_json::Value>(json)
+        .or_else(|_| serde_json::from_str(&String::from_utf8_lossy(json)));
+    let Ok(v) = parsed else { return Ok(()) };
     let n = v.get("accessors").and_then(|a| a.as_array()).map_or(0, Vec::len) as u64;
     let meshes = v.get("meshes").and_then(|m| m.as_array()).map_or(&[][..], Vec::as_slice);
     for (mi, m) in meshes.iter().enumerate() {
@@ -621,6 +625,20 @@ mod tests {
         short.extend([0u8; 12]);
         let e = parse(Path::new("x.glb"), &short, &Limits::DEFAULT).unwrap_err();
         assert!(e.to_string().contains("at least 20"), "{e}");
+    }
+
+    /// The third `gltf` finding: the same out-of-range POSITION with invalid UTF-8 in an
+    /// unknown field, which a strict `Value` parse refused (so the check was skipped).
+    #[test]
+    fn fuzz_regression_invalid_utf8_in_ignored_field() {
+        let data = format!("data:application/octet-stream;base64,{TRI}");
+        let mut bytes =
+            doc(&data, r#"[{"mesh": 0}]"#).replace("\"accessors\"", "\"accesso)s\"").into_bytes();
+        let at = bytes.windows(4).position(|w| w == b"\"bufferView\"".get(..4).unwrap()).unwrap();
+        bytes.splice(at + 1..at + 1, [0xff, 0xfe]);
+        let dir = std::env::temp_dir();
+        let e = parse(&dir.join("t.gltf"), &bytes, &Limits::DEFAULT).unwrap_err();
+        assert!(e.to_string().contains("refers to accessor 0"), "{e}");
     }
 
     #[test]
