@@ -71,7 +71,7 @@ enum Command {
     Render(cmd::render::RenderArgs),
     /// Evaluate a .inb scene: channel values per frame as JSON or CSV.
     Eval(cmd::eval::EvalArgs),
-    /// Interpolate between two 3D shapes (§4.4): matching, star, axial, sphere, remesh.
+    /// Interpolate between two 3D shapes (§4.4): matching, star, axial, sphere, recursive, remesh.
     Shape(cmd::shape::ShapeCommand),
     /// In-between 2D key drawings (§4.1): correspondence, moving point constraints, SVG/PNG/GIF.
     Tween2d(cmd::tween2d::Tween2dArgs),
