@@ -86,7 +86,7 @@ fn mesh_bad_inputs_exit_2_naming_the_file() {
         ("garbage.ply", b"\x00\x01garbage".to_vec(), "not a PLY file"),
         ("trunc.stl", stl[..stl.len() - 20].to_vec(), "truncated"),
         ("garbage.stl", b"hello".to_vec(), "not an STL file"),
-        ("garbage.glb", b"glTF\x02\0\0\0garbage".to_vec(), "glTF"),
+        ("garbage.glb", b"glTF\x02\0\0\0garbage".to_vec(), "GLB"),
         ("png.obj", png_magic, "not text"),
         ("nan.obj", b"v 0 0 nan\n".to_vec(), "NaN"),
     ];
