@@ -11,6 +11,27 @@ use std::collections::{BTreeSet, BinaryHeap, HashMap};
 /// scene spent a third of its time hashing names.
 type NameMap<V> = HashMap<String, V, std::hash::BuildHasherDefault<FxHasher>>;
 
+/// Looks up `obj.attr` in `map` without formatting: the key is joined in a stack buffer (a heap
+/// string only for names longer than 128 bytes).
+fn get_joined<V: Copy>(map: &NameMap<V>, obj: &str, attr: &str) -> Option<V> {
+    let n = obj.len() + 1 + attr.len();
+    let mut buf = [0u8; 128];
+    if n <= buf.len() {
+        buf[..obj.len()].copy_from_slice(obj.as_bytes());
+        buf[obj.len()] = b'.';
+        buf[obj.len() + 1..n].copy_from_slice(attr.as_bytes());
+        // Joining two strings and an ASCII `.` keeps UTF-8 valid.
+        let key = std::str::from_utf8(&buf[..n]).ok()?;
+        map.get(key).copied()
+    } else {
+        let mut key = String::with_capacity(n);
+        key.push_str(obj);
+        key.push('.');
+        key.push_str(attr);
+        map.get(key.as_str()).copied()
+    }
+}
+
 /// The Fx hash of rustc (Firefox's): one multiply and rotate per word.
 #[derive(Default, Clone, Copy)]
 struct FxHasher(u64);
@@ -501,7 +522,7 @@ impl Scene {
         if canon == attr {
             return None;
         }
-        self.lookup.get(&format!("{obj}.{canon}")).copied()
+        get_joined(&self.lookup, obj, canon)
     }
 
     /// The object called `name`.
@@ -595,7 +616,7 @@ impl SceneBuilder {
     ) -> Option<ChannelId> {
         let obj_name = self.objects.get(object.index())?.name.clone();
         let canon = canonical_attr(attr);
-        if self.lookup.contains_key(&format!("{obj_name}.{canon}")) {
+        if get_joined(&self.lookup, &obj_name, canon).is_some() {
             return None;
         }
         let id = self.push_channel(object, &obj_name, attr, rest, span);
@@ -621,7 +642,7 @@ impl SceneBuilder {
     /// The channel `attr` of `object` (aliases included).
     pub fn channel(&self, object: ObjectId, attr: &str) -> Option<ChannelId> {
         let obj = self.objects.get(object.index())?;
-        self.lookup.get(&format!("{}.{}", obj.name, canonical_attr(attr))).copied()
+        get_joined(&self.lookup, &obj.name, canonical_attr(attr))
     }
 
     /// A channel.

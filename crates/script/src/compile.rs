@@ -936,7 +936,7 @@ impl<'a> Compiler<'a> {
     fn finish_tracks(&mut self) {
         // Key lists become one curve per channel.
         let mut keyed: Vec<(ChannelId, Vec<KeyEntry>)> = self.keys.drain().collect();
-        keyed.sort_by_key(|k| k.0);
+        keyed.sort_unstable_by_key(|k| k.0);
         for (c, mut ks) in keyed {
             ks.sort_by(|a, b| a.0.total_cmp(&b.0));
             if let Some(w) = ks.windows(2).find(|w| w[0].0 == w[1].0) {
@@ -962,12 +962,20 @@ impl<'a> Compiler<'a> {
                 Err(e) => self.diags.push(err("E0201", format!("bad key list: {e}"), span, "here")),
             }
         }
-        let mut tracks: Vec<(ChannelId, TrackBuilder)> = self.tracks.drain().collect();
-        tracks.sort_by_key(|t| t.0);
-        for (c, tb) in tracks {
+        // Sorting the channel ids rather than the (large) track builders: the ids are distinct
+        // (map keys), so the unstable sort is deterministic.
+        let mut ids: Vec<ChannelId> = self.tracks.keys().copied().collect();
+        ids.sort_unstable();
+        for c in ids {
+            let Some(tb) = self.tracks.remove(&c) else { continue };
             let Some(ch) = self.b.channel_ref(c) else { continue };
-            let (name, rest) = (ch.name.clone(), ch.rest);
-            match tb.build(rest) {
+            let rest = ch.rest;
+            let result = tb.build(rest);
+            let name = match &result {
+                Ok(_) => String::new(),
+                Err(_) => self.b.channel_ref(c).map_or(String::new(), |c| c.name.clone()),
+            };
+            match result {
                 Ok(t) => self.b.set_track(c, t),
                 Err(TrackError::Conflict { first, second, from, to }) => {
                     let over = if from == to {
@@ -1003,11 +1011,22 @@ impl<'a> Compiler<'a> {
                 return;
             }
         };
-        let stmt = Stmt::Assign(LValue::Chan(c.clone()), None, e.clone(), span);
         let name = self.b.channel_ref(ch).map_or(String::new(), |c| c.name.clone());
         let mut l = Lower::new(self, ProgramKind::Expression, None);
         l.add_outputs(vec![(ch, span)]);
-        let body = l.stmts(std::slice::from_ref(&stmt));
+        let body = if c.object.name == "self" {
+            // `self` outside an actor: the general statement path reports it.
+            let stmt = Stmt::Assign(LValue::Chan(c.clone()), None, e.clone(), span);
+            l.stmts(std::slice::from_ref(&stmt))
+        } else {
+            // What `Lower::stmt` does for `c = e` outside an actor, without building the
+            // statement (no clone of the expression): `ch` is already an output.
+            let saved_target = l.target.replace(ch);
+            let rhs = l.expr(e);
+            l.target = saved_target;
+            l.assigned.insert(ch);
+            vec![IrStmt::Chan(ch, rhs)]
+        };
         l.finish(&name, span, body, Vec::new());
     }
 
