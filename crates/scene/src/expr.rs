@@ -420,46 +420,67 @@ fn leaf(e: &Expr) -> Option<Leaf> {
 
 /// Folds constant subexpressions. `fps`, `start`, `end` and `seed` are given so that they fold
 /// too.
-pub fn fold(e: Expr, fps: f64, start: f64, end: f64, seed: u64) -> Expr {
-    let f = |x: Expr| fold(x, fps, start, end, seed);
-    match e {
-        Expr::Fps => Expr::Const(fps),
-        Expr::Start => Expr::Const(start),
-        Expr::End => Expr::Const(end),
-        Expr::Neg(a) => match f(*a) {
-            Expr::Const(v) => Expr::Const(-v),
-            a => Expr::Neg(Box::new(a)),
-        },
-        Expr::Not(a) => match f(*a) {
-            Expr::Const(v) => Expr::Const(b2f(!truthy(v))),
-            a => Expr::Not(Box::new(a)),
-        },
-        Expr::Bin(op, a, b) => match (f(*a), f(*b)) {
-            (Expr::Const(x), Expr::Const(y)) => Expr::Const(op.apply(x, y)),
-            (a, b) => Expr::Bin(op, Box::new(a), Box::new(b)),
-        },
+pub fn fold(mut e: Expr, fps: f64, start: f64, end: f64, seed: u64) -> Expr {
+    fold_in_place(&mut e, fps, start, end, seed);
+    e
+}
+
+/// [`fold`] on the tree in place: the boxes of the nodes that stay are reused, not reallocated.
+fn fold_in_place(e: &mut Expr, fps: f64, start: f64, end: f64, seed: u64) {
+    let mut f = |x: &mut Expr| fold_in_place(x, fps, start, end, seed);
+    let value = match e {
+        Expr::Fps => Some(fps),
+        Expr::Start => Some(start),
+        Expr::End => Some(end),
+        Expr::Neg(a) => {
+            f(a);
+            if let Expr::Const(v) = **a { Some(-v) } else { None }
+        }
+        Expr::Not(a) => {
+            f(a);
+            if let Expr::Const(v) = **a { Some(b2f(!truthy(v))) } else { None }
+        }
+        Expr::Bin(op, a, b) => {
+            f(a);
+            f(b);
+            if let (Expr::Const(x), Expr::Const(y)) = (&**a, &**b) {
+                Some(op.apply(*x, *y))
+            } else {
+                None
+            }
+        }
         Expr::Call(bi, args) => {
-            let args: Vec<Expr> = args.into_iter().map(f).collect();
+            args.iter_mut().for_each(&mut f);
             if args.iter().all(|a| matches!(a, Expr::Const(_))) {
                 let v: Vec<f64> =
                     args.iter().map(|a| if let Expr::Const(x) = a { *x } else { 0.0 }).collect();
-                Expr::Const(bi.apply(&v, seed))
+                Some(bi.apply(&v, seed))
             } else {
-                Expr::Call(bi, args)
+                None
             }
         }
-        Expr::Cond(c, a, b) => match f(*c) {
-            Expr::Const(v) => {
-                if truthy(v) {
-                    f(*a)
-                } else {
-                    f(*b)
-                }
+        Expr::Cond(c, a, b) => {
+            f(c);
+            if let Expr::Const(v) = **c {
+                // Only the branch taken is folded, and it replaces the whole node.
+                let taken = if truthy(v) { &mut **a } else { &mut **b };
+                let mut taken = std::mem::replace(taken, Expr::Const(0.0));
+                f(&mut taken);
+                *e = taken;
+                return;
             }
-            c => Expr::Cond(Box::new(c), Box::new(f(*a)), Box::new(f(*b))),
-        },
-        Expr::At(ch, t) => Expr::At(ch, Box::new(f(*t))),
-        other => other,
+            f(a);
+            f(b);
+            None
+        }
+        Expr::At(_, t) => {
+            f(t);
+            None
+        }
+        _ => None,
+    };
+    if let Some(v) = value {
+        *e = Expr::Const(v);
     }
 }
 
@@ -747,6 +768,64 @@ mod tests {
 
     fn b(op: BinOp, a: Expr, c: Expr) -> Expr {
         Expr::Bin(op, Box::new(a), Box::new(c))
+    }
+
+    #[test]
+    fn expr_fold_shapes() {
+        // fps/start/end become constants; -(fps) folds to -24.
+        assert!(
+            matches!(fold(Expr::Neg(Box::new(Expr::Fps)), 24.0, 1.0, 100.0, 0), Expr::Const(v) if v == -24.0)
+        );
+        // A node with one varying side keeps its shape, with the constant side folded.
+        let e = fold(
+            b(BinOp::Add, Expr::Frame, b(BinOp::Mul, Expr::End, Expr::Const(2.0))),
+            24.0,
+            1.0,
+            100.0,
+            0,
+        );
+        match e {
+            Expr::Bin(BinOp::Add, a, c) => {
+                assert!(matches!(*a, Expr::Frame));
+                assert!(matches!(*c, Expr::Const(v) if v == 200.0));
+            }
+            other => panic!("not folded as expected: {other:?}"),
+        }
+        // A constant condition is replaced by the folded branch taken; the other is dropped.
+        let cond = Expr::Cond(
+            Box::new(b(BinOp::Sub, Expr::Start, Expr::Const(1.0))),
+            Box::new(Expr::Frame),
+            Box::new(Expr::Call(Builtin::Sin, vec![Expr::Const(0.5)])),
+        );
+        assert!(matches!(fold(cond, 24.0, 1.0, 100.0, 0), Expr::Const(v) if v == 0.5f64.sin()));
+        // A varying condition keeps both branches, each folded.
+        let cond = Expr::Cond(
+            Box::new(Expr::Frame),
+            Box::new(Expr::Fps),
+            Box::new(Expr::Not(Box::new(Expr::End))),
+        );
+        match fold(cond, 24.0, 1.0, 100.0, 0) {
+            Expr::Cond(c, a, z) => {
+                assert!(matches!(*c, Expr::Frame));
+                assert!(matches!(*a, Expr::Const(v) if v == 24.0));
+                assert!(matches!(*z, Expr::Const(v) if v == 0.0));
+            }
+            other => panic!("not folded as expected: {other:?}"),
+        }
+        // The time argument of `at` folds; the node stays.
+        let at = fold(
+            Expr::At(
+                ChannelId::from_index(3),
+                Box::new(b(BinOp::Add, Expr::Start, Expr::Const(1.0))),
+            ),
+            24.0,
+            1.0,
+            100.0,
+            0,
+        );
+        assert!(
+            matches!(at, Expr::At(c, t) if c.index() == 3 && matches!(*t, Expr::Const(v) if v == 2.0))
+        );
     }
 
     #[test]
