@@ -564,6 +564,16 @@ impl SceneBuilder {
         Self::default()
     }
 
+    /// Makes room for `objects` more objects and their transform channels (a hint for large
+    /// scenes: the tables then do not grow and rehash while the objects are added).
+    pub fn reserve_objects(&mut self, objects: usize) {
+        let channels = objects.saturating_mul(TRANSFORM_CHANNELS.len());
+        self.objects.reserve(objects);
+        self.objects_by_name.reserve(objects);
+        self.channels.reserve(channels);
+        self.lookup.reserve(channels);
+    }
+
     /// Adds an object with its nine transform channels; `None` if the name is taken.
     pub fn add_object(&mut self, name: &str, span: Span) -> Option<ObjectId> {
         if self.objects_by_name.contains_key(name) {

@@ -82,6 +82,7 @@ impl<'a> Compiler<'a> {
     /// Compiles every item. Setup scripts must already have been expanded.
     pub(crate) fn compile(&mut self, items: &[Item]) {
         // Pass 1: settings, constants, objects and their avars, node names.
+        self.b.reserve_objects(items.iter().filter(|it| matches!(it, Item::Object { .. })).count());
         for it in items {
             match it {
                 Item::Setting(name, args, span) => self.setting(name, args, *span),
