@@ -32,6 +32,32 @@ type KeyEntry = (f64, f64, curves::Interpolation, Span);
 /// Built-in names usable in expressions (besides locals and constants).
 const TIME_NAMES: [&str; 6] = ["frame", "time", "fps", "start", "end", "value"];
 
+/// A map keyed by channel id. The ids are small distinct integers, so one multiply (Fx) hashes
+/// them well; the maps are only iterated after sorting their keys.
+type IdMap<V> = HashMap<ChannelId, V, std::hash::BuildHasherDefault<IdHasher>>;
+
+/// The Fx hash (one rotate, xor and multiply per word) for [`IdMap`].
+#[derive(Default, Clone, Copy)]
+struct IdHasher(u64);
+
+impl std::hash::Hasher for IdHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u32(&mut self, v: u32) {
+        self.write_u64(u64::from(v));
+    }
+    fn write_u64(&mut self, v: u64) {
+        const K: u64 = 0x51_7c_c1_b7_27_22_0a_95;
+        self.0 = (self.0.rotate_left(5) ^ v).wrapping_mul(K);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
 pub(crate) struct Compiler<'a> {
     pub(crate) sources: &'a Sources,
     pub(crate) loader: &'a dyn AssetLoader,
@@ -39,13 +65,12 @@ pub(crate) struct Compiler<'a> {
     pub(crate) b: SceneBuilder,
     pub(crate) diags: Vec<Diagnostic>,
     lets: HashMap<String, Const>,
-    tracks: HashMap<ChannelId, TrackBuilder>,
-    keys: HashMap<ChannelId, Vec<KeyEntry>>,
+    tracks: IdMap<TrackBuilder>,
+    keys: IdMap<Vec<KeyEntry>>,
     actors: HashMap<String, (ObjectId, u32)>,
     /// Message name → (receiver program, arity).
     handlers: HashMap<(u32, String), u32>,
     node_index: HashMap<String, usize>,
-    first_statement: HashMap<ChannelId, Span>,
 }
 
 fn err(
@@ -70,12 +95,11 @@ impl<'a> Compiler<'a> {
             b: SceneBuilder::new(),
             diags: Vec::new(),
             lets: HashMap::new(),
-            tracks: HashMap::new(),
-            keys: HashMap::new(),
+            tracks: IdMap::default(),
+            keys: IdMap::default(),
             actors: HashMap::new(),
             handlers: HashMap::new(),
             node_index: HashMap::new(),
-            first_statement: HashMap::new(),
         }
     }
 
@@ -759,7 +783,6 @@ impl<'a> Compiler<'a> {
                 let vals = self.values(values, chans.len(), *span)?;
                 let f = self.const_num(at)? + shift;
                 for (c, v) in chans.into_iter().zip(vals) {
-                    self.first_statement.entry(c).or_insert(*span);
                     let tb = self.tracks.entry(c).or_default();
                     if *relative {
                         tb.relative(
@@ -791,7 +814,6 @@ impl<'a> Compiler<'a> {
                     None => Ease::Linear,
                 };
                 for (c, v) in chans.into_iter().zip(vals) {
-                    self.first_statement.entry(c).or_insert(*span);
                     let tb = self.tracks.entry(c).or_default();
                     if *relative {
                         tb.relative(Relative { from: a, to: b, delta: v, ease }, *span);
@@ -810,7 +832,6 @@ impl<'a> Compiler<'a> {
                     let vs = self.values(vals, chans.len(), *span)?;
                     let f = self.const_num(f)? + shift;
                     for (c, v) in chans.iter().zip(vs) {
-                        self.first_statement.entry(*c).or_insert(*span);
                         self.keys.entry(*c).or_default().push((f, v, ip, *span));
                     }
                 }
