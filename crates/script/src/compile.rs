@@ -1049,7 +1049,7 @@ impl<'a> Compiler<'a> {
             l.assigned.insert(ch);
             vec![IrStmt::Chan(ch, rhs)]
         };
-        l.finish(&name, span, body, Vec::new());
+        l.finish(name, span, body, Vec::new());
     }
 
     fn block(&mut self, name: Option<&Ident>, body: &[Stmt], span: Span) {
@@ -1062,7 +1062,7 @@ impl<'a> Compiler<'a> {
         collect_outputs(l.c, body, None, &mut outs);
         l.add_outputs(outs);
         let stmts = l.stmts(body);
-        l.finish(&pname, span, stmts, Vec::new());
+        l.finish(pname, span, stmts, Vec::new());
     }
 
     fn declare_actor(&mut self, name: &Ident, body: &[ObjItem]) {
@@ -1165,7 +1165,7 @@ impl<'a> Compiler<'a> {
         l.init = init_stmts;
         l.active = active;
         l.sticky = true;
-        l.finish(&name.name, span, every, handlers);
+        l.finish(name.name.clone(), span, every, handlers);
     }
 
     fn rhai_block(
@@ -1649,7 +1649,13 @@ impl<'c, 'a> Lower<'c, 'a> {
         self.state_names.get(name).copied()
     }
 
-    fn finish(mut self, name: &str, span: Span, body: Vec<IrStmt>, handlers: Vec<scene::Handler>) {
+    fn finish(
+        mut self,
+        name: String,
+        span: Span,
+        body: Vec<IrStmt>,
+        handlers: Vec<scene::Handler>,
+    ) {
         // Outputs not assigned on every path keep their value from the previous frame.
         if self.outputs.iter().any(|o| !self.assigned.contains(&o.0)) {
             self.sticky = true;
@@ -1663,7 +1669,9 @@ impl<'c, 'a> Lower<'c, 'a> {
         let fold_all = |v: Vec<IrStmt>| {
             v.into_iter().map(|s| fold_stmt(s, fps, start, end, seed)).collect::<Vec<_>>()
         };
-        let mut p = Program::new(name, self.kind, span);
+        // The name is moved in, not copied (`Program::new` of an empty name allocates nothing).
+        let mut p = Program::new("", self.kind, span);
+        p.name = name;
         p.outputs = self.outputs;
         p.reads = self.reads;
         p.slots = self.slots;
