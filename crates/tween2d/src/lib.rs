@@ -96,4 +96,4 @@ pub use keys::{
     Align, Canvas, Color, Constraint, CurveMatch, Interpolation, KeyCurve, KeyFrame, Keys,
     KeysError, MatchMode, NoSvg, PathInterp, PathKind, Shape, Style, SvgSource, parse_color,
 };
-pub use tween::{Frame, FrameCurve, Tween};
+pub use tween::{Frame, FrameCurve, MAX_COORD, Tween};

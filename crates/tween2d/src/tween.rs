@@ -148,6 +148,9 @@ impl Moving {
     }
 }
 
+/// The largest coordinate a key point may have (drawing units).
+pub const MAX_COORD: f64 = 1e7;
+
 /// Prepared keys: correspondence done, constraints checked; evaluates any frame.
 #[derive(Clone, Debug)]
 pub struct Tween {
@@ -238,6 +241,28 @@ impl Tween {
                     c.width, c.height
                 ),
             });
+        }
+        // Coordinates far beyond any drawing make arc lengths and resampling counts explode
+        // (a point at 1e216 hung the in-betweening: found by the `tween2d_keys` fuzz target).
+        for (ki, k) in keys.keys.iter().enumerate() {
+            for (ci, c) in k.curves.iter().enumerate() {
+                if let Some(pi) = c
+                    .shape
+                    .points()
+                    .iter()
+                    .position(|p| !(p.x.abs() <= MAX_COORD && p.y.abs() <= MAX_COORD))
+                {
+                    return Err(TweenError::BadSetting {
+                        field: "keys",
+                        message: format!(
+                            "key {ki} curve {ci} point {pi} is ({:e}, {:e}) — coordinates must \
+                             lie within ±{MAX_COORD:e}",
+                            c.shape.points()[pi].x,
+                            c.shape.points()[pi].y
+                        ),
+                    });
+                }
+            }
         }
         let times: Vec<f64> = keys.keys.iter().map(|k| k.frame).collect();
         for i in 1..times.len() {

@@ -449,3 +449,17 @@ fn results_do_not_depend_on_thread_count() {
         .install(|| t.eval_many(&times));
     assert_eq!(one, two);
 }
+
+/// The `tween2d_keys` fuzz target's finding: a point at 1e216 hung the in-betweening (arc
+/// lengths and resampling counts exploded); such coordinates are refused up front.
+#[test]
+fn fuzz_regression_huge_coordinates_are_refused() {
+    let json = r#"{"keys": [
+        {"frame": 1, "curves": [{"points": [[0, 0], [10, 0], [10, 1.77e216]]}]},
+        {"frame": 9, "curves": [{"points": [[0, 5], [10, 5], [10, 10]]}]}]}"#;
+    let e = Tween::new(&keys(json)).unwrap_err().to_string();
+    assert!(e.contains("key 0 curve 0 point 2") && e.contains("must lie within"), "{e}");
+    // At the limit itself the keys are accepted.
+    let ok = json.replace("1.77e216", &format!("{}", tween2d::MAX_COORD));
+    assert!(Tween::new(&keys(&ok)).is_ok());
+}
