@@ -12,47 +12,8 @@ use deform::{
     Axis, Basis, Falloff, FfdBinding, FfdOptions, Lattice, Parallelepiped, PullBinding,
     SimpleDeform, SimpleDeformMode,
 };
-use geom::{DVec3, Mesh};
-
-/// `make_mesh.py --type uvsphere --verts 1000000`: 707 rings, 1414 segments, radius 1.
-fn uv_sphere(target: usize) -> Mesh {
-    let r = ((((target - 2).max(8)) as f64 / 2.0).sqrt().round() as usize).max(3);
-    let s = (((target - 2) as f64 / (r - 1) as f64).round() as usize).max(3);
-    let mut pos = vec![DVec3::Z];
-    for i in 1..r {
-        let th = std::f64::consts::PI * i as f64 / r as f64;
-        for j in 0..s {
-            let ph = std::f64::consts::TAU * j as f64 / s as f64;
-            pos.push(DVec3::new(th.sin() * ph.cos(), th.sin() * ph.sin(), th.cos()));
-        }
-    }
-    pos.push(-DVec3::Z);
-    let vid = |i: usize, j: usize| (1 + i * s + j % s) as u32;
-    let south = (1 + (r - 1) * s) as u32;
-    let mut faces: Vec<Vec<u32>> = Vec::new();
-    for j in 0..s {
-        faces.push(vec![0, vid(0, j), vid(0, j + 1)]);
-    }
-    for i in 0..r - 2 {
-        for j in 0..s {
-            faces.push(vec![vid(i, j), vid(i + 1, j), vid(i + 1, j + 1), vid(i, j + 1)]);
-        }
-    }
-    for j in 0..s {
-        faces.push(vec![vid(r - 2, j), south, vid(r - 2, j + 1)]);
-    }
-    Mesh::from_polygons(pos, &faces).expect("valid sphere")
-}
-
-fn posed(rest: &Lattice, amp: f64) -> Lattice {
-    let size = DVec3::splat(2.2);
-    let mut state = 42u64;
-    let mut next = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
-    rest.map_points(|p| p + DVec3::new(next(), next(), next()) * amp * size)
-}
+use geom::DVec3;
+use inbetween_benches::deform_inputs::{posed, uv_sphere};
 
 fn bench(c: &mut Criterion) {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("pool");

@@ -154,14 +154,7 @@ fn run(n: usize, frames: usize, reps: usize) {
 
     // Scene level: 10,000 expression channels × 100 frames, scheduling and cache writes included.
     let objects = 5_000;
-    let mut src = String::with_capacity(objects * 80);
-    for i in 0..objects {
-        src.push_str(&format!("object o{i}\n"));
-    }
-    for i in 0..objects {
-        src.push_str(&format!("o{i}.tx = 25*sin(frame/100 + {i})\n"));
-        src.push_str(&format!("o{i}.rz = 10*o{}.tx + 90\n", (i + 1) % objects));
-    }
+    let src = inbetween_benches::lang_inputs::expression_scene(objects);
     let loaded = script::load("bench.inb", &src, &scene::NoAssets).expect("scene");
     let frame_list: Vec<f64> = (1..=100).map(f64::from).collect();
     let mut ev = scene::Evaluator::new(loaded.scene);
@@ -180,15 +173,7 @@ fn run(n: usize, frames: usize, reps: usize) {
 
     // Load, check and build a 100,000-channel scene.
     let objects = 10_000;
-    let mut src = String::with_capacity(objects * 120);
-    for i in 0..objects {
-        src.push_str(&format!("object o{i} {{ avar open = 0 }}\n"));
-    }
-    for i in 0..objects {
-        src.push_str(&format!("set position o{i} {i} 0 0 at frame 1\n"));
-        src.push_str(&format!("change rotation o{i} Y by 90 from frame 1 to frame 20\n"));
-        src.push_str(&format!("o{i}.ty = o{i}.open * 2 + sin(frame / 10)\n"));
-    }
+    let src = inbetween_benches::lang_inputs::big_scene(objects);
     let mut best_ms = f64::MAX;
     let mut channels = 0;
     for _ in 0..reps {

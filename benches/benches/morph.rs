@@ -12,78 +12,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use geom::{DVec2, Raster};
-use morph::{FeatureLine, FeatureMorph, Grid, GridMorph, LinePair, LineWeights};
-
-fn image(w: u32, h: u32, phase: f32) -> Raster {
-    let px = (0..w * h)
-        .map(|i| {
-            let (x, y) = ((i % w) as f32 / w as f32, (i / w) as f32 / h as f32);
-            let v = |f: f32, p: f32| 0.5 + 0.5 * (f * x + 1.3 * f * y + p + phase).sin();
-            [v(17.0, 0.0), v(23.0, 1.0), v(11.0, 2.0), 1.0]
-        })
-        .collect();
-    Raster::from_pixels(w, h, px).expect("size")
-}
-
-fn displacement(p: DVec2, w: f64, h: f64) -> DVec2 {
-    let (u, v) = (p.x / w, p.y / h);
-    let amp = 0.04 * w.min(h);
-    DVec2::new(
-        amp * (std::f64::consts::TAU * v).sin() * (std::f64::consts::PI * u).sin(),
-        amp * (std::f64::consts::TAU * u).sin() * (std::f64::consts::PI * v).sin(),
-    )
-}
-
-fn grid_lines(n_side: usize, w: u32, h: u32) -> Vec<LinePair> {
-    let (wf, hf) = (w as f64, h as f64);
-    let mut state = 7u64;
-    let mut rnd = move || {
-        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    let mut out = Vec::new();
-    for i in 0..n_side {
-        for j in 0..n_side {
-            let c = DVec2::new(
-                (j as f64 + 0.5 + 0.3 * rnd()) * wf / n_side as f64,
-                (i as f64 + 0.5 + 0.3 * rnd()) * hf / n_side as f64,
-            );
-            let ang = std::f64::consts::PI * rnd();
-            let half = 0.25 * wf.min(hf) / n_side as f64 * DVec2::new(ang.cos(), ang.sin());
-            let a = FeatureLine::new(c - half, c + half);
-            let b =
-                FeatureLine::new(a.p + displacement(a.p, wf, hf), a.q + displacement(a.q, wf, hf));
-            out.push(LinePair::new(a, b));
-        }
-    }
-    out
-}
-
-fn feature(w: u32, h: u32, n_side: usize) -> FeatureMorph {
-    let mut m = FeatureMorph::new(grid_lines(n_side, w, h));
-    m.field.weights = LineWeights { a: w.min(h) as f64 / 512.0, b: 2.0, p: 0.5 };
-    m
-}
-
-fn mesh(w: u32, h: u32) -> GridMorph {
-    let a = Grid::regular(8, 8, w, h).expect("grid");
-    let rows: Vec<Vec<DVec2>> = (0..8)
-        .map(|i| {
-            (0..8)
-                .map(|j| {
-                    let p = a.at(i, j);
-                    if i == 0 || j == 0 || i == 7 || j == 7 {
-                        p
-                    } else {
-                        p + displacement(p, w as f64, h as f64)
-                    }
-                })
-                .collect()
-        })
-        .collect();
-    GridMorph::new(a, Grid::new(&rows).expect("grid"))
-}
+use inbetween_benches::morph_inputs::{feature, image, mesh};
 
 fn bench(c: &mut Criterion) {
     let pools: Vec<_> = [1usize, 2]

@@ -2,7 +2,7 @@
 //! frames on one thread, and loading a 100,000-channel scene. The criterion-free twin of
 //! `benches/benches/lang.rs` for profiling (`valgrind --tool=callgrind`).
 //!
-//! `cargo run --release -p inbetween-script --example scene_perf [eval|load]`
+//! `cargo run --release -p inbetween-benches --example scene_perf [eval|load]`
 
 use std::time::Instant;
 
@@ -21,15 +21,8 @@ fn main() {
 
 fn eval() {
     let objects = 5_000;
-    let mut src = String::new();
-    for i in 0..objects {
-        src.push_str(&format!("object o{i}\n"));
-    }
-    for i in 0..objects {
-        src.push_str(&format!("o{i}.tx = 25*sin(frame/100 + {i})\n"));
-        src.push_str(&format!("o{i}.rz = 10*o{}.tx + 90\n", (i + 1) % objects));
-    }
-    let loaded = inbetween_script::load("bench.inb", &src, &scene::NoAssets).expect("scene");
+    let src = inbetween_benches::lang_inputs::expression_scene(objects);
+    let loaded = script::load("bench.inb", &src, &scene::NoAssets).expect("scene");
     let frames: Vec<f64> = (1..=100).map(f64::from).collect();
     let mut ev = scene::Evaluator::new(loaded.scene);
     let mut best = f64::MAX;
@@ -47,20 +40,12 @@ fn eval() {
 
 fn load() {
     let objects = 10_000;
-    let mut src = String::new();
-    for i in 0..objects {
-        src.push_str(&format!("object o{i} {{ avar open = 0 }}\n"));
-    }
-    for i in 0..objects {
-        src.push_str(&format!("set position o{i} {i} 0 0 at frame 1\n"));
-        src.push_str(&format!("change rotation o{i} Y by 90 from frame 1 to frame 20\n"));
-        src.push_str(&format!("o{i}.ty = o{i}.open * 2 + sin(frame / 10)\n"));
-    }
+    let src = inbetween_benches::lang_inputs::big_scene(objects);
     let mut best = f64::MAX;
     let mut channels = 0;
     for _ in 0..3 {
         let t = Instant::now();
-        let loaded = inbetween_script::load("big.inb", &src, &scene::NoAssets).expect("big scene");
+        let loaded = script::load("big.inb", &src, &scene::NoAssets).expect("big scene");
         best = best.min(t.elapsed().as_secs_f64() * 1e3);
         channels = loaded.scene.channels.len();
     }
