@@ -145,6 +145,30 @@ pub struct EaseSpec {
     pub mode: Option<Ident>,
 }
 
+/// A handle offset `(dframes, dvalue)` of a key's `handles` clause, relative to the key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HandleOffset {
+    /// Frames from the key (negative for a left handle).
+    pub dt: Expr,
+    /// Value from the key's value.
+    pub dv: Expr,
+    /// Where (the parentheses included).
+    pub span: Span,
+}
+
+/// The `handles` clause of one key: `handles TYPE [TYPE] [(dt, dv) (dt, dv)]` or `handles (dt,
+/// dv) (dt, dv)` (free handles).
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyHandles {
+    /// The handle types as written: none (free when offsets are given), one for both sides, or
+    /// left then right.
+    pub types: Vec<Ident>,
+    /// The left and right offsets, when written.
+    pub offsets: Option<Box<[HandleOffset; 2]>>,
+    /// The whole clause, `handles` included.
+    pub span: Span,
+}
+
 /// An item inside `object`, `camera` or `actor` braces.
 #[derive(Clone, Debug, PartialEq)]
 #[expect(clippy::large_enum_variant, reason = "syntax trees are built once and walked once")]
@@ -240,12 +264,15 @@ pub enum Item {
         /// Where.
         span: Span,
     },
-    /// `key target v at f, v at f … [interp i]`
+    /// `key target v at f [handles …], v at f … [interp i]`
     Key {
         /// What.
         target: Target,
         /// `(values, frame)` pairs.
         keys: Vec<(Vec<Expr>, Expr)>,
+        /// The `handles` clause of each key (parallel to `keys`; `None` where none is
+        /// written).
+        handles: Vec<Option<KeyHandles>>,
         /// Interpolation name.
         interp: Option<Ident>,
         /// Where.

@@ -26,8 +26,62 @@ enum Const {
     Vec(Vec<f64>),
 }
 
-/// A key of a key list: frame, value, interpolation, statement.
-type KeyEntry = (f64, f64, curves::Interpolation, Span);
+/// A key of a key list: frame, value, interpolation, statement, handles.
+type KeyEntry = (f64, f64, curves::Interpolation, Span, KeyShape);
+
+/// The handles of a key as its `handles` clause gives them (left and right type, offsets from
+/// the key); without a clause, auto-clamped at the default offsets.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct KeyShape {
+    left: curves::HandleType,
+    right: curves::HandleType,
+    offsets: Option<[geom::DVec2; 2]>,
+}
+
+impl KeyShape {
+    const DEFAULT: KeyShape = KeyShape {
+        left: curves::HandleType::AutoClamped,
+        right: curves::HandleType::AutoClamped,
+        offsets: None,
+    };
+
+    fn key(&self, frame: f64, value: f64, ip: curves::Interpolation) -> curves::Key {
+        let k = curves::Key::new(frame, value)
+            .with_interpolation(ip)
+            .with_handle_types(self.left, self.right);
+        match self.offsets {
+            Some([l, r]) => {
+                let p = geom::DVec2::new(frame, value);
+                k.with_handles(p + l, p + r)
+            }
+            None => k,
+        }
+    }
+}
+
+/// The handle types of the language's `handles` clause, as written (Blender's five, then the
+/// Maya rules and Fritsch–Carlson).
+pub const HANDLE_TYPES: [&str; 11] = [
+    "free",
+    "aligned",
+    "vector",
+    "auto",
+    "auto_clamped",
+    "spline",
+    "clamped",
+    "plateau",
+    "flat",
+    "maya_auto",
+    "monotone",
+];
+
+/// The handle type of a name of [`HANDLE_TYPES`].
+pub fn handle_type(name: &str) -> Option<curves::HandleType> {
+    if !HANDLE_TYPES.contains(&name) {
+        return None;
+    }
+    curves::HandleType::from_name(&name.to_ascii_uppercase())
+}
 
 /// Built-in names usable in expressions (besides locals and constants).
 const TIME_NAMES: [&str; 6] = ["frame", "time", "fps", "start", "end", "value"];
@@ -822,17 +876,21 @@ impl<'a> Compiler<'a> {
                     }
                 }
             }
-            Item::Key { target, keys, interp, span } => {
+            Item::Key { target, keys, handles, interp, span } => {
                 let chans = self.target_channels(target)?;
                 let ip = match interp {
                     None => curves::Interpolation::Linear,
                     Some(i) => interpolation(i)?,
                 };
-                for (vals, f) in keys {
+                for (i, (vals, f)) in keys.iter().enumerate() {
                     let vs = self.values(vals, chans.len(), *span)?;
                     let f = self.const_num(f)? + shift;
+                    let shape = match handles.get(i) {
+                        Some(Some(h)) => self.key_shape(h)?,
+                        _ => KeyShape::DEFAULT,
+                    };
                     for (c, v) in chans.iter().zip(vs) {
-                        self.keys.entry(*c).or_default().push((f, v, ip, *span));
+                        self.keys.entry(*c).or_default().push((f, v, ip, *span, shape));
                     }
                 }
             }
@@ -886,6 +944,80 @@ impl<'a> Compiler<'a> {
             _ => {}
         }
         Ok(())
+    }
+
+    /// The handles of a `handles` clause, checked: known types, offsets where a type needs
+    /// them, finite offsets on the right side of the key.
+    fn key_shape(&self, h: &KeyHandles) -> Result<KeyShape, Diagnostic> {
+        let mut types = Vec::with_capacity(2);
+        for t in &h.types {
+            match handle_type(&t.name) {
+                Some(ht) => types.push(ht),
+                None => {
+                    let mut d = err(
+                        "E0106",
+                        format!("unknown handle type `{}`", t.name),
+                        t.span,
+                        "not a handle type",
+                    )
+                    .with_help(format!("handle types: {}", HANDLE_TYPES.join(", ")));
+                    if let Some(c) = closest(&t.name, &HANDLE_TYPES) {
+                        d = d.with_help(format!("did you mean `{c}`?"));
+                    }
+                    return Err(d);
+                }
+            }
+        }
+        let (left, right) = match types.as_slice() {
+            [] => (curves::HandleType::Free, curves::HandleType::Free),
+            [t] => (*t, *t),
+            [l, r, ..] => (*l, *r),
+        };
+        let offsets = match &h.offsets {
+            Some(o) => {
+                let mut out = [geom::DVec2::ZERO; 2];
+                for (side, (off, slot)) in o.iter().zip(&mut out).enumerate() {
+                    let p = geom::DVec2::new(self.const_num(&off.dt)?, self.const_num(&off.dv)?);
+                    if !p.is_finite() {
+                        return Err(err(
+                            "E0106",
+                            "a handle offset must be finite",
+                            off.span,
+                            "here",
+                        ));
+                    }
+                    if (side == 0 && p.x > 0.0) || (side == 1 && p.x < 0.0) {
+                        let (which, sign) =
+                            if side == 0 { ("left", "≤ 0") } else { ("right", "≥ 0") };
+                        return Err(err(
+                            "E0106",
+                            format!("the {which} handle must have a frame offset {sign}, not {}", p.x),
+                            off.dt.span,
+                            "this frame offset",
+                        )
+                        .with_help("offsets are `(dframes, dvalue)` from the key: the left handle points back in time, the right one forward"));
+                    }
+                    *slot = p;
+                }
+                Some(out)
+            }
+            None => {
+                for t in [left, right] {
+                    if matches!(t, curves::HandleType::Free | curves::HandleType::Aligned) {
+                        let name = t.name().to_ascii_lowercase();
+                        return Err(err(
+                            "E0106",
+                            format!("`{name}` handles need their offsets"),
+                            h.span,
+                            "no offsets given",
+                        )
+                        .with_help(format!("write `handles {name} (-2, 0) (2, 0)`: left, then right, as (dframes, dvalue) from the key")));
+                    }
+                }
+                None
+            }
+        };
+        Ok(KeyShape { left, right, offsets })
     }
 
     fn ease(&self, e: &EaseSpec) -> Result<Ease, Diagnostic> {
@@ -975,8 +1107,7 @@ impl<'a> Compiler<'a> {
                 continue;
             }
             let span = ks[0].3.to(ks[ks.len() - 1].3);
-            let keys: Vec<curves::Key> =
-                ks.iter().map(|k| curves::Key::new(k.0, k.1).with_interpolation(k.2)).collect();
+            let keys: Vec<curves::Key> = ks.iter().map(|k| k.4.key(k.0, k.1, k.2)).collect();
             match curves::Channel::from_keys(keys) {
                 Ok(ch) => {
                     self.tracks.entry(c).or_default().absolute(Absolute::Keys(Arc::new(ch)), span)

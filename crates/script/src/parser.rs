@@ -851,17 +851,93 @@ impl<'a> Parser<'a> {
         self.bump();
         let target = self.target()?;
         let mut keys = Vec::new();
+        let mut handles = Vec::new();
         loop {
             let v = self.values_for(&target)?;
             let f = self.at_frame()?;
             keys.push((v, f));
+            handles.push(if self.is_word("handles") { Some(self.key_handles()?) } else { None });
             if !self.eat(Tok::Comma) {
                 break;
             }
         }
         let interp =
             if self.eat_word("interp") { Some(self.ident("an interpolation name")?) } else { None };
-        Some(Item::Key { target, keys, interp, span: start.to(self.prev_span()) })
+        Some(Item::Key { target, keys, handles, interp, span: start.to(self.prev_span()) })
+    }
+
+    /// `handles TYPE [TYPE] [(dt, dv) (dt, dv)]` or `handles (dt, dv) (dt, dv)`.
+    fn key_handles(&mut self) -> R<KeyHandles> {
+        let start = self.span();
+        self.bump();
+        let mut types = Vec::new();
+        while types.len() < 2 && self.peek() == Tok::Ident && self.text() != "interp" {
+            types.push(self.ident("a handle type")?);
+        }
+        let offsets = if self.peek() == Tok::LParen {
+            let l = self.handle_offset()?;
+            if self.peek() != Tok::LParen {
+                let msg = format!(
+                    "expected the right handle `(dframes, dvalue)` after the left one, found {}",
+                    self.describe()
+                );
+                let sp = self.span();
+                self.err_help(
+                    &msg,
+                    sp,
+                    "expected `(`",
+                    "give both handles: `handles (-2, 0) (2, 0)` (left, then right)",
+                );
+                return None;
+            }
+            let r = self.handle_offset()?;
+            Some(Box::new([l, r]))
+        } else {
+            None
+        };
+        if types.is_empty() && offsets.is_none() {
+            let msg =
+                format!("expected a handle type or handle offsets, found {}", self.describe());
+            let sp = self.span();
+            self.err_help(
+                &msg,
+                sp,
+                "expected a handle type or `(`",
+                "write `handles auto`, `handles vector free (0, 0) (2, 1)` or `handles (-2, 0) (2, 0)`",
+            );
+            return None;
+        }
+        Some(KeyHandles { types, offsets, span: start.to(self.prev_span()) })
+    }
+
+    /// `(dt, dv)`: exactly two numbers in parentheses.
+    fn handle_offset(&mut self) -> R<HandleOffset> {
+        let t = self.term()?;
+        let span = t.span;
+        match t.kind {
+            ExprKind::Vector(items) if items.len() == 2 => {
+                let mut it = items.into_iter();
+                let (dt, dv) = (it.next()?, it.next()?);
+                Some(HandleOffset { dt, dv, span })
+            }
+            ExprKind::Vector(items) => {
+                let msg = format!(
+                    "a handle offset is `(dframes, dvalue)`: 2 numbers, but {} were given",
+                    items.len()
+                );
+                self.err_help(&msg, span, "wrong number of numbers", "write e.g. `(-2, 0.5)`");
+                None
+            }
+            _ => {
+                self.err_help(
+                    "a handle offset is `(dframes, dvalue)`: 2 numbers, but 1 was given",
+                    span,
+                    "wrong number of numbers",
+                    "write e.g. `(-2, 0.5)`",
+                );
+                None
+            }
+        }
     }
 
     fn repeat(&mut self) -> R<Item> {

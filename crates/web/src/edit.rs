@@ -235,7 +235,7 @@ fn collect(
 ) {
     for it in items {
         match it {
-            Item::Key { target, keys, interp, span } => {
+            Item::Key { target, keys, interp, span, .. } => {
                 let channels =
                     target_channels(scene, &target.object.name, &target.what).unwrap_or_default();
                 let n = channels.len();

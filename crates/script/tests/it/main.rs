@@ -5,6 +5,7 @@
 use inbetween_script as script;
 
 mod errors;
+mod handles;
 mod rhai;
 mod robustness;
 mod scenarios;
