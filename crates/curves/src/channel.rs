@@ -650,6 +650,8 @@ impl Channel {
         self.times = self.keys.iter().map(|k| k.time).collect();
         self.segs.clear();
         self.bez.clear();
+        self.segs.reserve(n.saturating_sub(1));
+        self.bez.reserve(n.saturating_sub(1));
         for i in 0..n.saturating_sub(1) {
             let (k0, k1) = (&self.keys[i], &self.keys[i + 1]);
             let y1 = k1.pre_value.unwrap_or(k1.value);
@@ -701,6 +703,7 @@ impl Channel {
         if nseg >= 16 && nseg < u32::MAX as usize {
             let (t0, t1) = (self.times[0], self.times[nseg]);
             let cells = nseg;
+            self.grid.reserve(cells + 1);
             self.grid_inv = cells as f64 / (t1 - t0);
             if self.grid_inv.is_finite() {
                 let mut k = 0usize;

@@ -355,54 +355,98 @@ fn nonzero(v: f64) -> f64 {
     if v == 0.0 { 1.0 } else { v }
 }
 
-/// Thomas algorithm; `a[0]` and `c[n−1]` are ignored.
-fn tridiagonal(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> Vec<f64> {
+/// Reusable buffers of the continuous-acceleration solve: one set serves every run of a
+/// channel, so a channel with thousands of short runs (auto-clamped extremes split it) does
+/// not allocate per run or per solver round.
+#[derive(Default)]
+struct Scratch {
+    /// The nine per-key arrays of [`smooth_run`].
+    run: Vec<f64>,
+    /// The working system of [`solve_with_limits`] (a, b, c, d with locked rows replaced).
+    sys: Vec<f64>,
+    /// Solution of the current round.
+    h: Vec<f64>,
+    /// Thomas sweep coefficients and the Sherman–Morrison correction vectors.
+    tri: Vec<f64>,
+    locked: Vec<bool>,
+    unlocks: Vec<u8>,
+}
+
+/// Thomas algorithm into `x`, with `cp` as scratch; `a[0]` and `c[n−1]` are ignored. `b[0]`
+/// and `b[n−1]` may be overridden by `b0` and `bn` (the Sherman–Morrison modification),
+/// which saves copying `b`.
+fn tridiagonal(
+    a: &[f64],
+    b: &[f64],
+    c: &[f64],
+    d: &[f64],
+    (b0, bn): (f64, f64),
+    cp: &mut [f64],
+    x: &mut [f64],
+) {
     let n = b.len();
-    // x doubles as the forward-sweep right-hand side; cp is the only scratch.
-    let mut cp = vec![0.0; n];
-    let mut x = vec![0.0; n];
-    cp[0] = c[0] / b[0];
-    x[0] = d[0] / b[0];
+    let bi = |i: usize| {
+        if i == 0 {
+            b0
+        } else if i == n - 1 {
+            bn
+        } else {
+            b[i]
+        }
+    };
+    let cn = |i: usize| if i < n - 1 { c[i] } else { 0.0 };
+    let m0 = bi(0);
+    cp[0] = cn(0) / m0;
+    x[0] = d[0] / m0;
     for i in 1..n {
-        let m = b[i] - a[i] * cp[i - 1];
-        cp[i] = if i < n - 1 { c[i] / m } else { 0.0 };
+        let m = bi(i) - a[i] * cp[i - 1];
+        cp[i] = cn(i) / m;
         x[i] = (d[i] - a[i] * x[i - 1]) / m;
     }
     for i in (0..n - 1).rev() {
         x[i] -= cp[i] * x[i + 1];
     }
-    x
 }
 
 /// Periodic tridiagonal system (`a[0]` couples to `x[n−1]`, `c[n−1]` to `x[0]`) by
-/// Sherman–Morrison.
-fn cyclic_tridiagonal(a: &[f64], b: &[f64], c: &[f64], d: &[f64]) -> Vec<f64> {
+/// Sherman–Morrison, into `x`. `tri` is scratch.
+fn cyclic_tridiagonal(
+    a: &[f64],
+    b: &[f64],
+    c: &[f64],
+    d: &[f64],
+    tri: &mut Vec<f64>,
+    x: &mut [f64],
+) {
     let n = b.len();
     if n == 1 {
-        return vec![d[0] / (a[0] + b[0] + c[0])];
+        x[0] = d[0] / (a[0] + b[0] + c[0]);
+        return;
     }
+    tri.clear();
+    tri.resize(3 * n, 0.0);
+    let (cp, rest) = tri.split_at_mut(n);
+    let (u, z) = rest.split_at_mut(n);
     if a[0] == 0.0 && c[n - 1] == 0.0 {
-        return tridiagonal(a, b, c, d);
+        tridiagonal(a, b, c, d, (b[0], b[n - 1]), cp, x);
+        return;
     }
     let gamma = if b[0] != 0.0 { -b[0] } else { 1.0 };
-    let mut bb = b.to_vec();
-    bb[0] = b[0] - gamma;
-    bb[n - 1] = b[n - 1] - a[0] * c[n - 1] / gamma;
-    let mut aa = a.to_vec();
-    aa[0] = 0.0;
-    let mut cc = c.to_vec();
-    cc[n - 1] = 0.0;
-    let x = tridiagonal(&aa, &bb, &cc, d);
-    let mut u = vec![0.0; n];
+    let ends = (b[0] - gamma, b[n - 1] - a[0] * c[n - 1] / gamma);
+    // `a[0]` and `c[n−1]` are ignored by the Thomas sweep: the reduced system is (a, b', c).
+    tridiagonal(a, b, c, d, ends, cp, x);
     u[0] = gamma;
     u[n - 1] = c[n - 1];
-    let z = tridiagonal(&aa, &bb, &cc, &u);
+    tridiagonal(a, b, c, u, ends, cp, z);
     let fact = (x[0] + a[0] * x[n - 1] / gamma) / (1.0 + z[0] + a[0] * z[n - 1] / gamma);
-    (0..n).map(|i| x[i] - fact * z[i]).collect()
+    for i in 0..n {
+        x[i] -= fact * z[i];
+    }
 }
 
 /// Solve, then pin handles that overshoot their clamp range and release pinned ones whose
-/// equation pulls them back inside (at most two releases per unknown), until stable.
+/// equation pulls them back inside (at most two releases per unknown), until stable. The
+/// solution is left in `s.h`.
 fn solve_with_limits(
     a: &[f64],
     b: &[f64],
@@ -410,15 +454,37 @@ fn solve_with_limits(
     d: &[f64],
     hmin: &[f64],
     hmax: &[f64],
-) -> Vec<f64> {
+    s: &mut Scratch,
+) {
     let n = b.len();
-    let (mut a1, mut b1, mut c1, mut d1) = (a.to_vec(), b.to_vec(), c.to_vec(), d.to_vec());
-    let mut locked = vec![false; n];
-    let mut unlocks = vec![0u8; n];
+    s.h.clear();
+    s.h.resize(n, 0.0);
+    let unbounded = (0..n).all(|i| hmin[i] == f64::NEG_INFINITY && hmax[i] == f64::INFINITY);
+    if unbounded {
+        // No limits (plain auto handles): one solve, and nothing can overshoot unless the
+        // solve gave NaN, which the general path handles as before.
+        cyclic_tridiagonal(a, b, c, d, &mut s.tri, &mut s.h);
+        if !s.h.iter().any(|v| v.is_nan()) {
+            return;
+        }
+    }
+    s.sys.clear();
+    s.sys.extend_from_slice(a);
+    s.sys.extend_from_slice(b);
+    s.sys.extend_from_slice(c);
+    s.sys.extend_from_slice(d);
+    let (a1, rest) = s.sys.split_at_mut(n);
+    let (b1, rest) = rest.split_at_mut(n);
+    let (c1, d1) = rest.split_at_mut(n);
+    s.locked.clear();
+    s.locked.resize(n, false);
+    s.unlocks.clear();
+    s.unlocks.resize(n, 0);
+    let (locked, unlocks, h) = (&mut s.locked, &mut s.unlocks, &mut s.h);
     // Each round either locks or unlocks; unlocks are bounded, so this terminates. The cap is
     // a guard against NaN input only.
     for _ in 0..(4 * n + 16) {
-        let h = cyclic_tridiagonal(&a1, &b1, &c1, &d1);
+        cyclic_tridiagonal(a1, b1, c1, d1, &mut s.tri, h);
         let mut overshoot = false;
         let mut unlocked = false;
         let mut all_dirs = false;
@@ -463,10 +529,10 @@ fn solve_with_limits(
             }
         }
         if !(overshoot || unlocked) {
-            return h;
+            return;
         }
     }
-    cyclic_tridiagonal(&a1, &b1, &c1, &d1)
+    cyclic_tridiagonal(a1, b1, c1, d1, &mut s.tri, h);
 }
 
 fn free_auto(k: &Key, locked: bool) -> bool {
@@ -516,7 +582,14 @@ fn output_handle(k: &mut Key, right: bool, dy: f64, endpoint: bool) {
 /// Continuous-acceleration solve over `count` keys from `start` (wrapping if cyclic). The
 /// unknown `h[i]` is the height of key i's right handle above the key (its time offset is a
 /// third of the next interval); the left handle's height is `−h[i]/l[i]`.
-fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cycle: bool) {
+fn smooth_run(
+    keys: &mut [Key],
+    locked: &[bool],
+    start: usize,
+    count: usize,
+    cycle: bool,
+    scratch: &mut Scratch,
+) {
     let total = keys.len();
     if count < 2 {
         return;
@@ -532,8 +605,10 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
     if count == 2 && !full && s_first == s_last {
         return;
     }
-    // One allocation for the nine per-key arrays.
-    let mut buf = vec![0.0; 9 * count];
+    // One buffer for the nine per-key arrays, reused across runs.
+    let mut buf = std::mem::take(&mut scratch.run);
+    buf.clear();
+    buf.resize(9 * count, 0.0);
     let (dx, rest) = buf.split_at_mut(count);
     let (dy, rest) = rest.split_at_mut(count);
     let (l, rest) = rest.split_at_mut(count);
@@ -635,21 +710,23 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
             b[count - 2] += last_adj;
         }
     }
-    let h = if full {
+    if full {
         a[0] = l[0] * l[0];
-        let mut h = solve_with_limits(
+        solve_with_limits(
             &a[..n_solve],
             &b[..n_solve],
             &c[..n_solve],
             &d[..n_solve],
             &hmin[..n_solve],
             &hmax[..n_solve],
+            scratch,
         );
-        h.push(h[0]);
-        h
+        let h0 = scratch.h[0];
+        scratch.h.push(h0);
     } else {
-        solve_with_limits(a, b, c, d, hmin, hmax)
-    };
+        solve_with_limits(a, b, c, d, hmin, hmax, scratch);
+    }
+    let h = &scratch.h;
     let mut j = start + 1;
     for i in 1..count - 1 {
         let end = j == total - 1;
@@ -671,10 +748,12 @@ fn smooth_run(keys: &mut [Key], locked: &[bool], start: usize, count: usize, cyc
             start + count == total,
         );
     }
+    scratch.run = buf;
 }
 
 fn smooth_all(keys: &mut [Key], locked: &[bool], cycle: bool) {
     let total = keys.len();
+    let mut scratch = Scratch::default();
     let cycle =
         cycle && free_auto(&keys[0], locked[0]) && free_auto(&keys[total - 1], locked[total - 1]);
     let mut base = 0;
@@ -686,7 +765,7 @@ fn smooth_all(keys: &mut [Key], locked: &[bool], cycle: bool) {
             }
         }
         if base == 0 {
-            smooth_run(keys, locked, 0, total, cycle);
+            smooth_run(keys, locked, 0, total, cycle, &mut scratch);
             return;
         }
     }
@@ -698,7 +777,7 @@ fn smooth_all(keys: &mut [Key], locked: &[bool], cycle: bool) {
             j = 0;
         }
         if !free_auto(&keys[j], locked[j]) {
-            smooth_run(keys, locked, start, count + 1, cycle);
+            smooth_run(keys, locked, start, count + 1, cycle, &mut scratch);
             start = j;
             count = 1;
         } else {
@@ -707,6 +786,6 @@ fn smooth_all(keys: &mut [Key], locked: &[bool], cycle: bool) {
         j += 1;
     }
     if count > 1 {
-        smooth_run(keys, locked, start, count, cycle);
+        smooth_run(keys, locked, start, count, cycle, &mut scratch);
     }
 }
