@@ -17,6 +17,7 @@ const INTERPS = ['linear', 'step', 'smooth', 'sine', 'quad', 'cubic', 'quart', '
 const CURVE_INTERPS = ['CONSTANT', 'LINEAR', 'BEZIER', 'SINE', 'QUAD', 'CUBIC', 'QUART', 'QUINT', 'EXPO', 'CIRC', 'BACK', 'BOUNCE', 'ELASTIC'];
 const EASINGS = ['AUTO', 'EASE_IN', 'EASE_OUT', 'EASE_IN_OUT'];
 const HANDLES = ['FREE', 'ALIGNED', 'VECTOR', 'AUTO', 'AUTO_CLAMPED'];
+const INB_HANDLES = ['free', 'aligned', 'vector', 'auto', 'auto_clamped'];
 const EXTRAPS = ['CONSTANT', 'LINEAR', 'CYCLE', 'CYCLE_OFFSET', 'OSCILLATE'];
 
 const doc = { path: '', kind: '', text: '', etag: '', saved: '' };
@@ -62,8 +63,11 @@ function sceneModel(r) {
         if (k.frame === null || k.values[comp] === null) return;
         const h = handles.find((h) => h.co[0] === k.frame);
         const smooth = h && h.interpolation === 'BEZIER';
+        // Handles of one-channel keys are draggable (a vector key's clause shapes all its channels).
         keys.push({ t: k.frame, v: k.values[comp], hl: smooth ? h.handle_left : null, hr: smooth ? h.handle_right : null,
-          editable: st.editable, handles: false, ref: `${st.index}:${ki}:${comp}`, stmt: st.index, key: ki, comp, interp: st.interp, nkeys: st.keys.length, channel: name });
+          editable: st.editable, handles: smooth && st.editable && st.channels.length === 1,
+          types: h ? [h.handle_left_type, h.handle_right_type] : null,
+          ref: `${st.index}:${ki}:${comp}`, stmt: st.index, key: ki, comp, interp: st.interp, nkeys: st.keys.length, channel: name });
       });
     }
     curves.push({ name, color: color(ci), samples, keys, addable: true });
@@ -206,10 +210,19 @@ function sceneProps(keys) {
   const all = document.createElement('button');
   all.textContent = 'for the whole statement';
   all.addEventListener('click', () => sceneEdit({ op: 'interp', stmt: k.stmt, name: sel.value }));
-  const note = document.createElement('span');
-  note.className = 'hint';
-  note.textContent = 'handles of .inb keys follow the interpolation (auto-clamped for smooth); open a curve .json for free handles';
-  p.append(lab, all, note);
+  p.append(lab, all);
+  if (k.handles && k.types) {
+    const cur = k.types[0] === k.types[1] ? k.types[0].toLowerCase() : '';
+    const opts = cur && !INB_HANDLES.includes(cur) ? [cur, ...INB_HANDLES] : INB_HANDLES;
+    const hs = selectBox('key-handles', ' handles ', cur ? opts : ['(mixed)', ...opts], cur || '(mixed)',
+      (v) => { if (v !== '(mixed)') sceneEdit({ op: 'handle_type', stmt: k.stmt, key: k.key, name: v }); });
+    p.append(hs);
+  } else {
+    const note = document.createElement('span');
+    note.className = 'hint';
+    note.textContent = k.interp === 'smooth' ? 'the handles of a key of several channels are not editable here' : 'handles shape smooth (Bézier) keys';
+    p.append(note);
+  }
 }
 
 function initScene() {
@@ -221,10 +234,11 @@ function initScene() {
   });
   sceneCurves = new CurveEditor($('curves'), {
     onDrag(kind, k, side, t, v) {
-      if (kind !== 'key') return;
       startDrag();
-      const frame = occupied(k, t) ? k.t : t;
-      dragPending = { url: '/api/scene/edit', edit: { op: 'move', stmt: k.stmt, key: k.key, comp: k.comp, frame, value: v }, t0: performance.now() };
+      let edit;
+      if (kind === 'handle') edit = { op: 'handle', stmt: k.stmt, key: k.key, side, t, v };
+      else edit = { op: 'move', stmt: k.stmt, key: k.key, comp: k.comp, frame: occupied(k, t) ? k.t : t, value: v };
+      dragPending = { url: '/api/scene/edit', edit, t0: performance.now() };
       sendDrag();
     },
     onDragEnd() { dragEnded = true; if (!dragBusy && !dragPending) finishDrag(); },

@@ -1,8 +1,8 @@
 #!/usr/bin/env node
 // End-to-end tests of `inbetween serve` in headless Debian chromium (playwright-core).
 //
-// On a temporary copy of the fixtures: open the editor, drag a key of a scene and check what
-// `inbetween eval` reports after saving; drag a handle of a curve file and check `inbetween
+// On a temporary copy of the fixtures: open the editor, drag a key and a key's handle of a
+// scene and check what `inbetween eval` reports after saving; drag a handle of a curve file and check `inbetween
 // curve eval`; type a script error and see it inline; draw a feature line in the morph
 // panel and see the preview; compare a screenshot with a committed reference (tolerance);
 // assert zero console errors; measure first paint and the drag round trips.
@@ -172,6 +172,35 @@ try {
   await idle();
   check(await page.evaluate(() => window.__lastEval.statements[0].keys[1].frame) === 9, 'redo moves it again');
 
+  // ---------------------------------------------------------------- drag a handle of an .inb key, then eval
+  // The key at frame 9 (auto-clamped): its right handle dragged up; both become aligned.
+  const evalAt = (f) => JSON.parse(execFileSync(BIN, ['eval', path.join(dir, 'ball.inb'), '--frames', String(f), '--channels', 'ball.ty'])).channels['ball.ty'][0];
+  const before12 = evalAt(12);
+  await page.evaluate(() => window.__editor.sceneCurves().frameAll()); // the dragged key is above the first view
+  const k9 = await at('scene', 9, moved.value);
+  await page.mouse.click(k9[0], k9[1]);
+  const hr9 = await page.evaluate(() => window.__lastEval.curves['ball.ty'].find((k) => k.co[0] === 9).handle_right);
+  await page.evaluate(() => { window.__roundTrips.length = 0; });
+  await drag(await at('scene', hr9[0], hr9[1]), await at('scene', hr9[0] + 1, hr9[1] + 3), 10);
+  const hd = await page.evaluate(() => ({ text: window.__editor.doc.text, k: window.__lastEval.curves['ball.ty'].find((k) => k.co[0] === 9),
+    shown: window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples[11], rts: window.__roundTrips.slice() }));
+  const clause = hd.text.match(/ at 9 handles aligned \(([-\d.]+), ([-\d.]+)\) \(([-\d.]+), ([-\d.]+)\), 0 at 21 interp smooth\n/);
+  check(!!clause && hd.text.startsWith('# A bouncing ball') && hd.text.split('\n').length === 5,
+    `handle drag writes only the key's clause: "${(hd.text.match(/ at 9 handles[^,]*/) || [''])[0]}"`);
+  check(hd.k.handle_right_type === 'ALIGNED' && hd.k.handle_right[1] > hr9[1] + 2 && clause && Math.abs(hd.k.handle_right[1] - moved.value - Number(clause[4])) < 1e-9,
+    `right handle at ${JSON.stringify(hd.k.handle_right)} (was ${JSON.stringify(hr9)}), types ${hd.k.handle_left_type}/${hd.k.handle_right_type}`);
+  await save();
+  const after12 = evalAt(12);
+  check(after12 === hd.shown && after12 > before12 + 0.1, `inbetween eval reports ball.ty(12) = ${after12} (was ${before12}), as the editor shows`);
+  hd.rts.sort((a, b) => a - b);
+  console.log(`info handle drag round trip (.inb key): median ${hd.rts[hd.rts.length >> 1].toFixed(1)} ms, max ${hd.rts[hd.rts.length - 1].toFixed(1)} ms over ${hd.rts.length} moves`);
+  // Undo brings back the key without a clause.
+  await page.click('#undo');
+  await idle();
+  check(await page.evaluate(() => !window.__editor.doc.text.includes('handles')), 'undo removes the handle edit');
+  await page.click('#redo');
+  await idle();
+
   // ---------------------------------------------------------------- add, box-select, delete, zoom
   const valueAt16 = await page.evaluate(() => window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples[15]);
   const add = await at('scene', 16, valueAt16);
@@ -278,6 +307,17 @@ try {
   perf(med, 30, 'drag round trip, 100-channel scene (median)');
   const ev100 = JSON.parse(execFileSync(BIN, ['eval', path.join(dir, 'big100.inb'), '--frames', '64', '--channels', 'o0.ty']));
   void ev100;
+  // A handle drag in the same scene (the issue's target): select the moved key, drag its right handle.
+  const k64 = await page.evaluate(() => { const k = window.__lastEval.curves['o0.ty'].find((k) => k.co[0] !== 1 && k.co[0] !== 120); return [k.co, k.handle_right]; });
+  const kp = await at('scene', k64[0][0], k64[0][1]);
+  await page.mouse.click(kp[0], kp[1]);
+  await page.evaluate(() => { window.__roundTrips.length = 0; window.__serverMs = []; });
+  await drag(await at('scene', k64[1][0], k64[1][1]), await at('scene', k64[1][0] + 3, k64[1][1] + 1), 30);
+  const hrts = (await page.evaluate(() => window.__roundTrips.slice())).sort((a, b) => a - b);
+  const hsrv = (await page.evaluate(() => window.__serverMs.slice())).sort((a, b) => a - b);
+  check(await page.evaluate(() => /handles aligned/.test(window.__editor.doc.text)), 'handle dragged in the 100-channel scene');
+  console.log(`info handle drag round trip, 100-channel scene: median ${hrts[hrts.length >> 1].toFixed(1)} ms, p90 ${hrts[Math.floor(hrts.length * 0.9)].toFixed(1)} ms over ${hrts.length} moves; server part median ${hsrv[hsrv.length >> 1].toFixed(1)} ms`);
+  perf(hrts[hrts.length >> 1], 30, 'handle drag round trip, 100-channel scene (median)');
 
   // ---------------------------------------------------------------- morph panel
   await page.selectOption('#file', 'morph.json');
@@ -341,6 +381,7 @@ try {
   check(fs.readFileSync(path.join(dir, 'ball.inb'), 'utf8').endsWith('# unsaved note\n') && !fs.existsSync(side), 'overwrite after confirmation saves and removes the autosave file');
 } catch (e) {
   console.log(`FAIL ${e.stack || e}`);
+  if (consoleErrors.length) console.log(`info console errors so far: ${consoleErrors.join(' | ')}`);
   failures++;
   if (page) await page.screenshot({ path: path.join(here, 'out', 'failure.png') }).catch(() => {});
 } finally {

@@ -200,16 +200,6 @@ impl scene::AssetLoader for JailLoader<'_> {
     }
 }
 
-fn interpolation(name: &str) -> curves::Interpolation {
-    use curves::Interpolation as I;
-    match name {
-        "linear" => I::Linear,
-        "step" | "constant" | "hold" => I::Constant,
-        "bezier" | "smooth" | "auto" => I::Bezier,
-        other => I::from_blender_name(&other.to_ascii_uppercase()).unwrap_or(I::Linear),
-    }
-}
-
 /// The diagnostics of a failed load as JSON, with end positions for inline marks.
 fn diagnostics_json(diags: &[script::Diagnostic], sources: &script::Sources) -> Value {
     Value::Array(
@@ -263,30 +253,17 @@ fn scene_result(loaded: script::Loaded, text: &str, only: Option<&[String]>) -> 
             }
         }
     }
-    // The key curves of the editable statements, as the compiler builds them (same keys,
-    // same interpolation), for their handles.
+    // The key curves of the statements' constant keys, as the compiler builds them (same
+    // keys, interpolations and handles), for their handles.
     let wanted = |c: &str| only.is_none_or(|o| o.iter().any(|x| x == c));
-    let mut per_channel: HashMap<&str, Vec<(f64, f64, curves::Interpolation)>> = HashMap::new();
-    for st in stmts.iter().filter(|s| s.channels.iter().any(|c| wanted(c))) {
-        for k in &st.keys {
-            for (c, v) in st.channels.iter().zip(&k.values) {
-                if let (Some(f), Some(v)) = (k.frame, v) {
-                    per_channel.entry(c.as_str()).or_default().push((
-                        f,
-                        *v,
-                        interpolation(&st.interp),
-                    ));
-                }
-            }
-        }
-    }
     let mut curves_json = serde_json::Map::new();
-    for (c, mut ks) in per_channel {
-        ks.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let keys: Vec<curves::Key> =
-            ks.iter().map(|k| curves::Key::new(k.0, k.1).with_interpolation(k.2)).collect();
-        if let Ok(ch) = curves::Channel::from_keys(keys) {
-            curves_json.insert(c.to_string(), curves::format::keys_json(&ch));
+    for st in stmts.iter().filter(|s| s.channels.iter().any(|c| wanted(c))) {
+        for c in st.channels.iter().filter(|c| wanted(c)) {
+            if !curves_json.contains_key(c)
+                && let Some(ch) = edit::channel_curve(&stmts, c)
+            {
+                curves_json.insert(c.clone(), curves::format::keys_json(&ch));
+            }
         }
     }
     let channels: Vec<Value> = names
@@ -328,6 +305,22 @@ fn key_edit(v: &Value) -> Result<KeyEdit, Response> {
         "interp" => KeyEdit::Interp {
             stmt: idx_field(v, "stmt")?,
             key: v.get("key").and_then(Value::as_u64).map(|k| k as usize),
+            name: str_field(v, "name")?.to_string(),
+        },
+        "handle" => KeyEdit::Handle {
+            stmt: idx_field(v, "stmt")?,
+            key: idx_field(v, "key")?,
+            side: match str_field(v, "side")? {
+                "left" => Side::Left,
+                "right" => Side::Right,
+                other => return Err(bad(format!("`side`: `left` or `right`, not `{other}`"))),
+            },
+            t: num_field(v, "t")?,
+            v: num_field(v, "v")?,
+        },
+        "handle_type" => KeyEdit::HandleType {
+            stmt: idx_field(v, "stmt")?,
+            key: idx_field(v, "key")?,
             name: str_field(v, "name")?.to_string(),
         },
         "add" => KeyEdit::Add {

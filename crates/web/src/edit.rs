@@ -22,13 +22,26 @@
 //!   several, that key is moved out into its own statement `key TARGET v at f interp NAME`
 //!   written after the original (keys of one channel from several statements form one curve,
 //!   so the curve is unchanged but for that key's segment).
+//! - **handle**: dragging a handle of a key writes the key's `handles` clause — the two
+//!   offsets `(dframes, dvalue)` and, when they change, the types — with Blender's rules:
+//!   auto and auto-clamped handles (and the Maya rules) become `aligned`, a vector handle
+//!   becomes `free`, and the other handle of an aligned pair turns to stay collinear,
+//!   keeping its length. A clause that is already written has only its offset and type
+//!   terms rewritten; otherwise ` handles …` is inserted after the key's frame. Handles of
+//!   a vector key (several channels) are not editable: the clause applies to every channel.
+//! - **handle type**: sets both types of a key; `free` and `aligned` take the current
+//!   (computed) handles as their offsets.
 
 use std::collections::HashMap;
 use std::fmt;
 
+use curves::HandleType;
+use geom::DVec2;
 use scene::Scene;
 use scene::expr::BinOp;
-use script::ast::{Expr, ExprKind, Item, What};
+use script::ast::{Expr, ExprKind, Item, KeyHandles, What};
+
+use crate::curvedoc::Side;
 
 /// Why an edit could not be made.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -57,6 +70,17 @@ pub enum EditError {
     NotFinite(&'static str),
     /// The interpolation name is not one of the language's.
     BadInterpolation(String),
+    /// The handle type name is not one of the language's.
+    BadHandleType(String),
+    /// Handles of a key of several channels (the clause would shape them all).
+    VectorHandles(usize),
+    /// The key's handles cannot be edited (not constant, or not a Bézier key).
+    NotEditable {
+        /// The statement.
+        stmt: usize,
+        /// The key.
+        key: usize,
+    },
 }
 
 impl fmt::Display for EditError {
@@ -71,6 +95,14 @@ impl fmt::Display for EditError {
             EditError::NoChannel(c) => write!(f, "no channel `{c}`"),
             EditError::NotFinite(w) => write!(f, "the {w} must be a finite number"),
             EditError::BadInterpolation(i) => write!(f, "unknown interpolation `{i}`"),
+            EditError::BadHandleType(h) => write!(f, "unknown handle type `{h}`"),
+            EditError::VectorHandles(s) => write!(
+                f,
+                "key statement #{s} keys several channels: its handles shape them all; key the channel on its own to give it handles"
+            ),
+            EditError::NotEditable { stmt, key } => {
+                write!(f, "the handles of key #{key} of statement #{stmt} are not editable")
+            }
         }
     }
 }
@@ -88,6 +120,125 @@ pub struct StmtKey {
     pub frame_span: (usize, usize),
     /// Byte ranges of the value terms (one, shared, or one per channel).
     pub value_spans: Vec<(usize, usize)>,
+    /// The key's `handles` clause, when written.
+    pub handles: Option<HandleClause>,
+}
+
+/// The `handles` clause of a key as written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HandleClause {
+    /// The type names (none, one for both sides, or left and right).
+    pub types: Vec<String>,
+    /// Byte ranges of the type names.
+    pub type_spans: Vec<(usize, usize)>,
+    /// The left and right offsets `(dframes, dvalue)`, when written (`None` inside when an
+    /// offset is not constant).
+    pub offsets: Option<[Option<DVec2>; 2]>,
+    /// Byte ranges of the two offsets, parentheses included.
+    pub offset_spans: Option<[(usize, usize); 2]>,
+    /// Byte range of the whole clause.
+    pub span: (usize, usize),
+}
+
+impl HandleClause {
+    fn read(h: &KeyHandles, lets: &HashMap<String, f64>) -> HandleClause {
+        HandleClause {
+            types: h.types.iter().map(|t| t.name.clone()).collect(),
+            type_spans: h
+                .types
+                .iter()
+                .map(|t| (t.span.start as usize, t.span.end as usize))
+                .collect(),
+            offsets: h.offsets.as_ref().map(|o| {
+                o.each_ref()
+                    .map(|o| Some(DVec2::new(const_eval(&o.dt, lets)?, const_eval(&o.dv, lets)?)))
+            }),
+            offset_spans: h
+                .offsets
+                .as_ref()
+                .map(|o| o.each_ref().map(|o| (o.span.start as usize, o.span.end as usize))),
+            span: (h.span.start as usize, h.span.end as usize),
+        }
+    }
+
+    /// Whether every type is known and every offset constant.
+    fn constant(&self) -> bool {
+        self.types.iter().all(|t| script::handle_type(t).is_some())
+            && self.offsets.is_none_or(|o| o.iter().all(Option::is_some))
+    }
+}
+
+/// The handles of a key: left and right types and offsets (the compiler's rules: free with
+/// offsets and no types, one type for both sides; auto-clamped when no clause is written).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct KeyShape {
+    /// Left handle type.
+    pub left: HandleType,
+    /// Right handle type.
+    pub right: HandleType,
+    /// Offsets of the left and right handle from the key.
+    pub offsets: Option<[DVec2; 2]>,
+}
+
+impl StmtKey {
+    /// The key's handles as the compiler reads them.
+    pub fn shape(&self) -> KeyShape {
+        let Some(h) = &self.handles else {
+            return KeyShape {
+                left: HandleType::AutoClamped,
+                right: HandleType::AutoClamped,
+                offsets: None,
+            };
+        };
+        let types: Vec<HandleType> =
+            h.types.iter().map(|t| script::handle_type(t).unwrap_or_default()).collect();
+        let (left, right) = match types.as_slice() {
+            [] => (HandleType::Free, HandleType::Free),
+            [t] => (*t, *t),
+            [l, r, ..] => (*l, *r),
+        };
+        let offsets = h.offsets.and_then(|o| Some([o[0]?, o[1]?]));
+        KeyShape { left, right, offsets }
+    }
+
+    /// The curve key of channel `comp`, as the compiler builds it.
+    fn curve_key(&self, comp: usize, ip: curves::Interpolation) -> Option<curves::Key> {
+        let (f, v) = (self.frame?, (*self.values.get(comp)?)?);
+        let sh = self.shape();
+        let k = curves::Key::new(f, v).with_interpolation(ip).with_handle_types(sh.left, sh.right);
+        Some(match sh.offsets {
+            Some([l, r]) => k.with_handles(DVec2::new(f, v) + l, DVec2::new(f, v) + r),
+            None => k,
+        })
+    }
+}
+
+/// The interpolation of an `interp` name, as the compiler reads it.
+pub fn interpolation(name: &str) -> curves::Interpolation {
+    use curves::Interpolation as I;
+    match name {
+        "linear" => I::Linear,
+        "step" | "constant" | "hold" => I::Constant,
+        "bezier" | "smooth" | "auto" => I::Bezier,
+        other => I::from_blender_name(&other.to_ascii_uppercase()).unwrap_or(I::Linear),
+    }
+}
+
+/// The key curve of a channel from the constant keys of the statements (the keys of one
+/// channel from several statements form one curve, as in the compiler), with its handles
+/// recalculated; `None` when it has no such keys.
+pub fn channel_curve(stmts: &[KeyStatement], channel: &str) -> Option<curves::Channel> {
+    let mut keys: Vec<curves::Key> = Vec::new();
+    for st in stmts {
+        let Some(comp) = st.channels.iter().position(|c| c == channel) else { continue };
+        let ip = interpolation(&st.interp);
+        keys.extend(st.keys.iter().filter_map(|k| k.curve_key(comp, ip)));
+    }
+    if keys.is_empty() {
+        return None;
+    }
+    keys.sort_by(|a, b| a.time.total_cmp(&b.time));
+    curves::Channel::from_keys(keys).ok()
 }
 
 /// A `key` statement of the file.
@@ -141,6 +292,28 @@ pub enum KeyEdit {
         /// The key.
         key: Option<usize>,
         /// `linear`, `step`, `smooth` or a Penner family name.
+        name: String,
+    },
+    /// Move a handle of a key to an absolute `(frame, value)` point.
+    Handle {
+        /// The statement.
+        stmt: usize,
+        /// The key.
+        key: usize,
+        /// Which handle.
+        side: Side,
+        /// The frame of the handle.
+        t: f64,
+        /// The value of the handle.
+        v: f64,
+    },
+    /// Set both handle types of a key.
+    HandleType {
+        /// The statement.
+        stmt: usize,
+        /// The key.
+        key: usize,
+        /// A name of [`script::HANDLE_TYPES`].
         name: String,
     },
     /// Add a key to a channel at a frame.
@@ -235,14 +408,21 @@ fn collect(
 ) {
     for it in items {
         match it {
-            Item::Key { target, keys, interp, span, .. } => {
+            Item::Key { target, keys, handles, interp, span } => {
                 let channels =
                     target_channels(scene, &target.object.name, &target.what).unwrap_or_default();
                 let n = channels.len();
                 let mut editable = top && n > 0;
                 let mut ks = Vec::new();
-                for (vals, f) in keys {
+                for (i, (vals, f)) in keys.iter().enumerate() {
                     let frame = const_eval(f, lets);
+                    let handles = handles
+                        .get(i)
+                        .and_then(Option::as_ref)
+                        .map(|h| HandleClause::read(h, lets));
+                    if handles.as_ref().is_some_and(|h| !h.constant()) {
+                        editable = false;
+                    }
                     let values: Vec<Option<f64>> = if vals.len() == n {
                         vals.iter().map(|v| const_eval(v, lets)).collect()
                     } else if vals.len() == 1 {
@@ -258,6 +438,7 @@ fn collect(
                         values,
                         frame_span: sp(f),
                         value_spans: vals.iter().map(sp).collect(),
+                        handles,
                     });
                 }
                 out.push(KeyStatement {
@@ -413,6 +594,62 @@ pub fn apply(
             let (a, b) = key_removal(st, k);
             Ok(splice(text, vec![(a, b, String::new()), (st.span.1, st.span.1, line)]))
         }
+        KeyEdit::Handle { stmt, key, side, t, v } => {
+            let st = get(*stmt)?;
+            let k = key_of(st, *key)?;
+            let (t, v) = (finite(*t, "handle frame")?, finite(*v, "handle value")?);
+            let ck = current_key(&stmts, st, *key)?;
+            let sh = k.shape();
+            let p = ck.point();
+            let mut off = [ck.handle_left - p, ck.handle_right - p];
+            let mut types = [sh.left, sh.right];
+            let (moved, other) = match side {
+                Side::Left => (0, 1),
+                Side::Right => (1, 0),
+            };
+            // Blender's rules for a handle moved by hand.
+            let auto_like = |h: HandleType| {
+                !matches!(h, HandleType::Free | HandleType::Aligned | HandleType::Vector)
+            };
+            if auto_like(types[moved]) {
+                types[moved] = HandleType::Aligned;
+                if auto_like(types[other]) {
+                    types[other] = HandleType::Aligned;
+                }
+            } else if types[moved] == HandleType::Vector {
+                types[moved] = HandleType::Free;
+            }
+            let mut d = DVec2::new(t, v) - p;
+            d.x = if moved == 0 { d.x.min(0.0) } else { d.x.max(0.0) };
+            off[moved] = d.map(round12);
+            if types == [HandleType::Aligned; 2] {
+                let (lm, lo) = (d.length(), off[other].length());
+                if lm > 0.0 {
+                    off[other] = (-d * (lo / lm)).map(round12);
+                }
+            }
+            Ok(splice(text, handle_edits(k, types, off)))
+        }
+        KeyEdit::HandleType { stmt, key, name } => {
+            let Some(h) = script::handle_type(name) else {
+                return Err(EditError::BadHandleType(name.clone()));
+            };
+            let st = get(*stmt)?;
+            let k = key_of(st, *key)?;
+            let ck = current_key(&stmts, st, *key)?;
+            let p = ck.point();
+            let off = [(ck.handle_left - p).map(round12), (ck.handle_right - p).map(round12)];
+            let edits = if matches!(h, HandleType::Free | HandleType::Aligned) {
+                handle_edits(k, [h, h], off)
+            } else {
+                let clause = format!("handles {name}");
+                match &k.handles {
+                    Some(c) => vec![(c.span.0, c.span.1, clause)],
+                    None => vec![(k.frame_span.1, k.frame_span.1, format!(" {clause}"))],
+                }
+            };
+            Ok(splice(text, edits))
+        }
         KeyEdit::Add { channel, frame, value } => {
             let f = finite(*frame, "frame")?;
             let v = finite(*value, "value")?;
@@ -441,6 +678,81 @@ pub fn apply(
             }
         }
     }
+}
+
+/// `x` to 12 significant digits (the offsets written for a drag stay short).
+fn round12(x: f64) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return 0.0;
+    }
+    format!("{x:.11e}").parse().unwrap_or(x)
+}
+
+/// The key `key` of `st` with its handles as the compiler computes them (for a one-channel,
+/// editable Bézier key).
+fn current_key(
+    stmts: &[KeyStatement],
+    st: &KeyStatement,
+    key: usize,
+) -> Result<curves::Key, EditError> {
+    let not = EditError::NotEditable { stmt: st.index, key };
+    if st.channels.len() != 1 {
+        return Err(EditError::VectorHandles(st.index));
+    }
+    if !st.editable {
+        return Err(not);
+    }
+    let frame = st.keys[key].frame.ok_or(not.clone())?;
+    let ch = channel_curve(stmts, &st.channels[0]).ok_or(not.clone())?;
+    ch.keys().iter().find(|k| k.time == frame).copied().ok_or(not)
+}
+
+/// The text edits that give key `k` the handle types and offsets: the offset and type terms
+/// of a written clause, the whole clause when it has no offsets, or a new clause after the
+/// frame.
+fn handle_edits(
+    k: &StmtKey,
+    types: [HandleType; 2],
+    off: [DVec2; 2],
+) -> Vec<(usize, usize, String)> {
+    let name = |h: HandleType| h.name().to_ascii_lowercase();
+    let names: Vec<String> = if types == [HandleType::Free; 2] {
+        Vec::new()
+    } else if types[0] == types[1] {
+        vec![name(types[0])]
+    } else {
+        vec![name(types[0]), name(types[1])]
+    };
+    let offset = |d: DVec2| format!("({}, {})", number(d.x), number(d.y));
+    let clause = || {
+        let mut c = "handles".to_string();
+        for n in &names {
+            c.push(' ');
+            c.push_str(n);
+        }
+        format!("{c} {} {}", offset(off[0]), offset(off[1]))
+    };
+    let Some(h) = &k.handles else {
+        return vec![(k.frame_span.1, k.frame_span.1, format!(" {}", clause()))];
+    };
+    let Some(os) = h.offset_spans else {
+        return vec![(h.span.0, h.span.1, clause())];
+    };
+    let mut edits = vec![(os[0].0, os[0].1, offset(off[0])), (os[1].0, os[1].1, offset(off[1]))];
+    // The types, only when they read differently.
+    let same = match (h.types.as_slice(), names.as_slice()) {
+        (a, b) if a == b => true,
+        ([a, b], [c]) => a == c && b == c,
+        _ => false,
+    };
+    if !same {
+        match (h.type_spans.first(), h.type_spans.last()) {
+            (Some(a), Some(b)) if !names.is_empty() => edits.push((a.0, b.1, names.join(" "))),
+            (Some(a), Some(_)) => edits.push((a.0, os[0].0, String::new())),
+            _ => edits.push((os[0].0, os[0].0, format!("{} ", names.join(" ")))),
+        }
+    }
+    edits
 }
 
 #[cfg(test)]
@@ -561,6 +873,115 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The computed handles of the key at `frame` of `ch` in the scene of `text`.
+    fn handles_at(text: &str, ch: &str, frame: f64) -> (DVec2, DVec2, HandleType, HandleType) {
+        let s = scene(text);
+        let st = key_statements(text, &s).unwrap();
+        let c = channel_curve(&st, ch).unwrap();
+        let k = c.keys().iter().find(|k| k.time == frame).unwrap();
+        (k.handle_left, k.handle_right, k.handle_left_type, k.handle_right_type)
+    }
+
+    /// Every handle of every one-channel key form (no clause, types only, offsets only, one
+    /// type with offsets, two types with offsets, `let` names in offsets) dragged: the
+    /// handle is where it was dropped once the scene is recompiled, an aligned partner stays
+    /// collinear, the evaluator's values are the curves crate's on those keys, and the text
+    /// differs from the original only between the key's first term and the end of its
+    /// clause (or frame).
+    #[test]
+    fn every_handle_drag_is_lossless_and_takes_effect() {
+        let src = "# handles\nobject a  # trailing\nlet w = 2\n\n\
+                   key a.tx 0 at 1,   4 at 10 handles auto , 1 at 20 handles (-w, 1) (3, 0.5)   # spaced\n\
+                   key a.ty 0 at 1 handles vector, 2 at 8 handles aligned (-1, -1) (2, 2), \
+                   1 at 15 handles vector free (0, 0) (1, 1), -1 at 22 handles flat interp smooth\n\
+                   key a.tx 3 at 30\n";
+        let s = scene(src);
+        let stmts = key_statements(src, &s).unwrap();
+        let mut n = 0;
+        for st in &stmts {
+            let ch = &st.channels[0];
+            for (ki, k) in st.keys.iter().enumerate() {
+                let (f, v) = (k.frame.unwrap(), k.values[0].unwrap());
+                for (side, dir) in [(Side::Left, -1.0), (Side::Right, 1.0)] {
+                    let to = DVec2::new(f + dir * 2.5, v + 1.25 * dir);
+                    let e = KeyEdit::Handle { stmt: st.index, key: ki, side, t: to.x, v: to.y };
+                    let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+                    let (hl, hr, tl, tr) = handles_at(&out, ch, f);
+                    let (got, other) = if dir < 0.0 { (hl, hr) } else { (hr, hl) };
+                    assert!((got - to).length() < 1e-9, "{got} vs {to}\n{out}");
+                    if tl == HandleType::Aligned && tr == HandleType::Aligned {
+                        let p = DVec2::new(f, v);
+                        assert!((got - p).perp_dot(other - p).abs() < 1e-9, "collinear\n{out}");
+                    }
+                    // The evaluator runs the same curve.
+                    let curve =
+                        channel_curve(&key_statements(&out, &scene(&out)).unwrap(), ch).unwrap();
+                    for i in 0..=40 {
+                        let t = i as f64 * 0.8;
+                        assert_eq!(eval(&out, ch, t), curve.eval(t), "{ch} at {t}\n{out}");
+                    }
+                    // Outside the key's terms and clause the bytes are the same.
+                    let first = k.value_spans[0].0;
+                    let last = k.handles.as_ref().map_or(k.frame_span.1, |h| h.span.1);
+                    assert_eq!(&out[..first], &src[..first]);
+                    let tail = src.len() - last;
+                    assert_eq!(&out[out.len() - tail..], &src[last..], "{out}");
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(n, 16);
+    }
+
+    #[test]
+    fn handle_drag_follows_blenders_type_rules() {
+        let src = "object a\nkey a.tx 0 at 1, 4 at 10 handles vector, 0 at 20 interp smooth\n";
+        let s = scene(src);
+        // An auto-clamped key (no clause): both handles become aligned, the left one turned
+        // to oppose the dragged one, keeping its length (3: the first key's flat handle
+        // reaches a third of the way to the next key).
+        let e = KeyEdit::Handle { stmt: 0, key: 0, side: Side::Right, t: 3.0, v: 2.0 };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        let l = 3.0 / 2f64.sqrt();
+        assert!(
+            out.contains(&format!(
+                "0 at 1 handles aligned ({}, {}) (2, 2), 4 at 10",
+                number(round12(-l)),
+                number(round12(-l))
+            )),
+            "{out}"
+        );
+        // A vector handle becomes free; the other stays vector.
+        let e = KeyEdit::Handle { stmt: 0, key: 1, side: Side::Left, t: 8.0, v: 5.0 };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        let (hl, hr, tl, tr) = handles_at(&out, "a.tx", 10.0);
+        assert_eq!((tl, tr), (HandleType::Free, HandleType::Vector), "{out}");
+        assert_eq!(hl, DVec2::new(8.0, 5.0));
+        // The vector handle is still computed (unchanged by the drag).
+        assert_eq!(hr, handles_at(src, "a.tx", 10.0).1);
+        assert!(out.contains("4 at 10 handles free vector (-2, 1) ("), "{out}");
+        // A left handle dragged past its key stays at the key's frame.
+        let e = KeyEdit::Handle { stmt: 0, key: 2, side: Side::Left, t: 25.0, v: 1.0 };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        assert!(out.contains("0 at 20 handles aligned (0, 1) (0, -"), "{out}");
+        // Type edits: free/aligned take the computed handles, the others drop the offsets.
+        let e = KeyEdit::HandleType { stmt: 0, key: 1, name: "free".into() };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        let (hl0, hr0, _, _) = handles_at(src, "a.tx", 10.0);
+        let (hl1, hr1, tl, tr) = handles_at(&out, "a.tx", 10.0);
+        assert_eq!((tl, tr), (HandleType::Free, HandleType::Free), "{out}");
+        assert!((hl1 - hl0).length() < 1e-9 && (hr1 - hr0).length() < 1e-9, "{out}");
+        let e = KeyEdit::HandleType { stmt: 0, key: 1, name: "auto".into() };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        assert_eq!(out, src.replace("handles vector", "handles auto"));
+        let bad = KeyEdit::HandleType { stmt: 0, key: 1, name: "wobbly".into() };
+        assert!(matches!(apply(src, &s, &bad, &|_, _| 0.0), Err(EditError::BadHandleType(_))));
+        // A vector key's handles are refused.
+        let v = "object a\nkey a.position 0 at 1, 1 at 9 interp smooth\n";
+        let e = KeyEdit::Handle { stmt: 0, key: 0, side: Side::Right, t: 3.0, v: 2.0 };
+        assert_eq!(apply(v, &scene(v), &e, &|_, _| 0.0), Err(EditError::VectorHandles(0)));
     }
 
     #[test]
