@@ -307,17 +307,54 @@ impl Mesh {
         (0..self.face_count()).map(|f| self.face_area_vector(f).normalize_or_zero()).collect()
     }
 
+    /// [`Mesh::face_area_vector`] of every face, into `out` (cleared first). With
+    /// [`Mesh::vertex_normals_from_areas`] it gives face and vertex normals from one pass over
+    /// the faces, bit for bit equal to [`Mesh::face_normals`] and [`Mesh::vertex_normals`].
+    pub fn face_area_vectors_into(&self, out: &mut Vec<DVec3>) {
+        out.clear();
+        out.reserve(self.face_count());
+        out.extend(self.faces().map(|face| {
+            if let &[i0, i1, i2] = face {
+                // The loop below for a triangle, unrolled (same operations, same order).
+                let [a, b, c] = [i0, i1, i2].map(|i| self.positions[i as usize]);
+                return (DVec3::ZERO + a.cross(b) + b.cross(c) + c.cross(a)) * 0.5;
+            }
+            let mut n = DVec3::ZERO;
+            for i in 0..face.len() {
+                let a = self.positions[face[i] as usize];
+                let b = self.positions[face[(i + 1) % face.len()] as usize];
+                n += a.cross(b);
+            }
+            n * 0.5
+        }));
+    }
+
+    /// Unit vertex normals (as [`Mesh::vertex_normals`]) from the face area vectors `areas`
+    /// of [`Mesh::face_area_vectors_into`], into `out` (cleared first).
+    ///
+    /// # Panics
+    /// If `areas` has fewer entries than the mesh has faces.
+    pub fn vertex_normals_from_areas(&self, areas: &[DVec3], out: &mut Vec<DVec3>) {
+        out.clear();
+        out.resize(self.vertex_count(), DVec3::ZERO);
+        for (face, &n) in self.faces().zip(&areas[..self.face_count()]) {
+            for &v in face {
+                out[v as usize] += n;
+            }
+        }
+        for n in out.iter_mut() {
+            *n = n.normalize_or_zero();
+        }
+    }
+
     /// Unit normal of each vertex: the area-weighted mean of its faces' normals (zero for
     /// isolated vertices).
     pub fn vertex_normals(&self) -> Vec<DVec3> {
-        let mut acc = vec![DVec3::ZERO; self.vertex_count()];
-        for f in 0..self.face_count() {
-            let n = self.face_area_vector(f);
-            for &v in self.face(f) {
-                acc[v as usize] += n;
-            }
-        }
-        acc.into_iter().map(DVec3::normalize_or_zero).collect()
+        let mut areas = Vec::new();
+        self.face_area_vectors_into(&mut areas);
+        let mut out = Vec::new();
+        self.vertex_normals_from_areas(&areas, &mut out);
+        out
     }
 
     /// Total surface area.

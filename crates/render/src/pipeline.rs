@@ -127,20 +127,21 @@ fn render_with(
         let normal_mat = t.matrix3.inverse().transpose();
         geo.pos.extend(item.mesh.positions.iter().map(|&p| to_view(t.transform_point3(p))));
         let smooth = item.material.shading == Shading::Smooth;
+        // One pass over the faces gives both the face normals and the vertex normals.
+        if smooth || item.material.surface {
+            item.mesh.face_area_vectors_into(&mut geo.area);
+        }
         if smooth {
-            geo.nrm.extend(
-                item.mesh
-                    .vertex_normals()
-                    .iter()
-                    .map(|&n| dir_to_view(normal_mat * n).normalize_or_zero()),
-            );
+            item.mesh.vertex_normals_from_areas(&geo.area, &mut geo.vn);
+            geo.nrm.extend(geo.vn.iter().map(|&n| dir_to_view(normal_mat * n).normalize_or_zero()));
         } else {
             geo.nrm.extend(std::iter::repeat_n(DVec3::ZERO, item.mesh.positions.len()));
         }
         if item.material.surface {
-            let face_n = item.mesh.face_normals();
+            geo.tris.reserve(item.mesh.face_count());
             for (fi, face) in item.mesh.faces().enumerate() {
-                let n = dir_to_view(normal_mat * face_n[fi]).normalize_or_zero();
+                let face_n = geo.area[fi].normalize_or_zero();
+                let n = dir_to_view(normal_mat * face_n).normalize_or_zero();
                 for k in 1..face.len().saturating_sub(1) {
                     geo.tris.push(Tri {
                         v: [base + face[0], base + face[k], base + face[k + 1]],
@@ -340,32 +341,40 @@ fn render_with(
     let ssu = ss as usize;
     let norm = 1.0 / (ssu * ssu) as f32;
     let lut = srgb_lut();
-    let mut pixels = vec![[0f32; 4]; w * h];
-    pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-        for (x, px) in row.iter_mut().enumerate() {
-            let mut acc = [0f32; 4];
-            let mut all_bg = true;
-            for sy in 0..ssu {
-                let base = (y * ssu + sy) * sw + x * ssu;
-                for s in &color[base..base + ssu] {
-                    all_bg &= *s == bg_premul;
-                    for c in 0..4 {
-                        acc[c] += s[c];
+    let mut pixels = Vec::with_capacity(w * h);
+    let encode = |acc: [f32; 4]| {
+        let a = acc[3] * norm;
+        if a > 0.0 {
+            let k = norm / a;
+            [lut.encode(acc[0] * k), lut.encode(acc[1] * k), lut.encode(acc[2] * k), a]
+        } else {
+            [bg[0], bg[1], bg[2], 0.0]
+        }
+    };
+    if ssu == 1 {
+        // One sample per pixel: the loop below without the accumulation (the same values:
+        // adding a sample to zero is exact).
+        pixels.par_extend(color.par_iter().map(|s| if *s == bg_premul { bg } else { encode(*s) }));
+    } else {
+        pixels.resize(w * h, [0f32; 4]);
+        pixels.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+            for (x, px) in row.iter_mut().enumerate() {
+                let mut acc = [0f32; 4];
+                let mut all_bg = true;
+                for sy in 0..ssu {
+                    let base = (y * ssu + sy) * sw + x * ssu;
+                    for s in &color[base..base + ssu] {
+                        all_bg &= *s == bg_premul;
+                        for c in 0..4 {
+                            acc[c] += s[c];
+                        }
                     }
                 }
-            }
-            let a = acc[3] * norm;
-            *px = if all_bg {
                 // Untouched pixels are exactly the background as given.
-                bg
-            } else if a > 0.0 {
-                let k = norm / a;
-                [lut.encode(acc[0] * k), lut.encode(acc[1] * k), lut.encode(acc[2] * k), a]
-            } else {
-                [bg[0], bg[1], bg[2], 0.0]
-            };
-        }
-    });
+                *px = if all_bg { bg } else { encode(acc) };
+            }
+        });
+    }
     let mut raster = Raster::from_pixels(w as u32, h as u32, pixels)
         .map_err(|_| RenderError::BadImageSize { width: w as u32, height: h as u32 })?;
     if !list.overlay.is_empty() {
@@ -390,6 +399,9 @@ fn lin3(c: [f32; 3]) -> [f32; 3] {
 struct Geometry {
     pos: Vec<DVec3>,
     nrm: Vec<DVec3>,
+    /// Face area vectors and object-space vertex normals of the current mesh (scratch).
+    area: Vec<DVec3>,
+    vn: Vec<DVec3>,
     tris: Vec<Tri>,
     view_lines: Vec<ViewLine>,
 }
@@ -623,16 +635,16 @@ fn raster_triangle(
     }
     let inv_area = t.inv_area;
     let (iw0, diw1, diw2) = (t.iw[0], t.iw[1] - t.iw[0], t.iw[2] - t.iw[0]);
-    for yy in ya..=yb {
+    let (x0, x1) = (t.x0 as usize, t.x1 as usize + 1);
+    for yy in ya..yb + 1 {
         let mut w = row;
         let base = (yy - y_start) * sw;
-        for xx in t.x0 as usize..=t.x1 as usize {
+        for s in &mut g[base + x0..base + x1] {
             if (w[0] | w[1] | w[2]) >= 0 {
                 // The bias of −1 on non-owned edges is far below the float resolution here.
                 let l1 = w[1] as f32 * inv_area;
                 let l2 = w[2] as f32 * inv_area;
                 let iw = iw0 + l1 * diw1 + l2 * diw2;
-                let s = &mut g[base + xx];
                 if iw > s.iw && iw >= inv_far {
                     *s = GSample { iw, id, l1, l2 };
                 }
@@ -741,16 +753,19 @@ fn raster_prim(
 /// Linear → sRGB by table lookup with linear interpolation (4097 knots; error below 2·10⁻⁵,
 /// i.e. under 0.005 of an 8-bit step).
 pub(crate) struct SrgbLut {
-    table: Vec<f32>,
+    table: Box<[f32; LUT_N + 1]>,
 }
 
 const LUT_N: usize = 4096;
 
 impl SrgbLut {
     pub(crate) fn encode(&self, v: f32) -> f32 {
-        let v = if v.is_nan() { 0.0 } else { v.clamp(0.0, 1.0) };
+        // NaN and negatives give 0, values above 1 give 1.
+        let v = if v > 0.0 { v.min(1.0) } else { 0.0 };
         let x = v * LUT_N as f32;
-        let i = (x as usize).min(LUT_N - 1);
+        // `x` is in [0, LUT_N]: the i32 conversion is exact and cheaper than the saturating
+        // f32 → usize one, and the fixed-size table needs no bounds checks.
+        let i = (x as i32).min(LUT_N as i32 - 1) as usize;
         let f = x - i as f32;
         self.table[i] + (self.table[i + 1] - self.table[i]) * f
     }
@@ -758,8 +773,12 @@ impl SrgbLut {
 
 pub(crate) fn srgb_lut() -> &'static SrgbLut {
     static LUT: std::sync::OnceLock<SrgbLut> = std::sync::OnceLock::new();
-    LUT.get_or_init(|| SrgbLut {
-        table: (0..=LUT_N).map(|i| linear_to_srgb(i as f32 / LUT_N as f32)).collect(),
+    LUT.get_or_init(|| {
+        let mut table = Box::new([0f32; LUT_N + 1]);
+        for (i, t) in table.iter_mut().enumerate() {
+            *t = linear_to_srgb(i as f32 / LUT_N as f32);
+        }
+        SrgbLut { table }
     })
 }
 
