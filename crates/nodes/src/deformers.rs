@@ -11,7 +11,7 @@ use deform::{
 };
 use geom::{DAffine3, DMat3, DVec3, Mesh};
 use scene::node::StaticArg;
-use scene::{Node, Port, Value};
+use scene::{Lines, Node, Port, PortType, Value};
 
 use crate::cache::{BindCache, Key};
 use crate::ports::{
@@ -124,8 +124,12 @@ impl Node for LatticeNode {
         v
     }
 
+    /// `mesh`, the deformed mesh, and `cage`, the posed control points joined along the
+    /// lattice axes (in the mesh's space), for editors to draw.
     fn outputs(&self) -> Vec<Port> {
-        mesh_out()
+        let mut v = mesh_out();
+        v.push(Port::new("cage", PortType::Lines));
+        v
     }
 
     fn eval(&self, inputs: &[Value]) -> Result<Vec<Value>, String> {
@@ -157,8 +161,34 @@ impl Node for LatticeNode {
         let posed = Lattice::with_points(*rest.frame(), self.resolution, points)
             .map_err(|e| e.to_string())?;
         let out = binding.deformed(&posed).map_err(|e| e.to_string())?;
-        with_positions(mesh, out)
+        let mut values = with_positions(mesh, out)?;
+        values.push(Value::Lines(Arc::new(cage(&posed))));
+        Ok(values)
     }
+}
+
+/// The cage of a lattice: its control points, each joined to its successor along every axis
+/// with more than one point (`(L−1)·M·N + L·(M−1)·N + L·M·(N−1)` segments).
+fn cage(lattice: &Lattice) -> Lines {
+    let [nu, nv, nw] = lattice.resolution();
+    let mut edges = Vec::with_capacity(3 * nu * nv * nw);
+    for k in 0..nw {
+        for j in 0..nv {
+            for i in 0..nu {
+                let a = lattice.index(i, j, k) as u32;
+                if i + 1 < nu {
+                    edges.push([a, lattice.index(i + 1, j, k) as u32]);
+                }
+                if j + 1 < nv {
+                    edges.push([a, lattice.index(i, j + 1, k) as u32]);
+                }
+                if k + 1 < nw {
+                    edges.push([a, lattice.index(i, j, k + 1) as u32]);
+                }
+            }
+        }
+    }
+    Lines { points: lattice.points().to_vec(), edges }
 }
 
 /// `simple_deform(mesh, "twist", angle: …)`: Blender's `SimpleDeform` modifier.
@@ -589,6 +619,47 @@ mod tests {
         let out = out_mesh(node.eval(&inputs(&node, &mesh, &set)).unwrap());
         let v = mesh.positions.iter().position(|p| (*p - DVec3::X).length() < 1e-12).unwrap();
         assert_close!((out.positions[v] - (DVec3::X + d / 4.0)).length(), 0.0, 1e-14);
+    }
+
+    /// The cage output: the rest grid of the box plus each control point's offset, joined
+    /// along the axes: 3·(2·3·3) = 54 segments for 3³ points, 2 for 3×1×1.
+    #[test]
+    fn lattice_cage_is_the_posed_grid() {
+        let mesh = Arc::new(Mesh::icosphere(1.0, 1));
+        let node = LatticeNode::from_args(&s(&["bspline", "3x3x3"])).unwrap();
+        assert_eq!(node.outputs()[1].ty, PortType::Lines);
+        let d = DVec3::new(0.0, 0.75, 0.0);
+        let set = [
+            ("min", Value::Vec3(DVec3::splat(-1.0))),
+            ("max", Value::Vec3(DVec3::splat(1.0))),
+            ("tool", Value::Vec3(DVec3::new(0.5, 0.0, 0.0))),
+            ("p_2_1_0", Value::Vec3(d)),
+        ];
+        let out = node.eval(&inputs(&node, &mesh, &set)).unwrap();
+        let Value::Lines(cage) = &out[1] else { panic!("no cage") };
+        assert_eq!(cage.points.len(), 27);
+        assert_eq!(cage.edges.len(), 54);
+        for (n, p) in cage.points.iter().enumerate() {
+            let (i, j, k) = (n % 3, (n / 3) % 3, n / 9);
+            // Rest: the box [−1, 1]³ moved by the tool, points at −1, 0, 1 on each axis.
+            let rest = DVec3::new(i as f64 - 1.0 + 0.5, j as f64 - 1.0, k as f64 - 1.0);
+            let want = if (i, j, k) == (2, 1, 0) { rest + d } else { rest };
+            assert_close!((*p - want).length(), 0.0, 1e-14);
+        }
+        // Every segment joins neighbours one grid step apart along one axis.
+        for [a, b] in &cage.edges {
+            let (a, b) = (*a as usize, *b as usize);
+            let da = [
+                (b % 3) as i64 - (a % 3) as i64,
+                (b / 3 % 3) as i64 - (a / 3 % 3) as i64,
+                (b / 9) as i64 - (a / 9) as i64,
+            ];
+            assert_eq!(da.iter().map(|x| x.abs()).sum::<i64>(), 1, "{a} {b}");
+        }
+        let line = LatticeNode::from_args(&s(&["bernstein", "3x1x1"])).unwrap();
+        let out = line.eval(&inputs(&line, &mesh, &[])).unwrap();
+        let Value::Lines(cage) = &out[1] else { panic!("no cage") };
+        assert_eq!(cage.edges, [[0, 1], [1, 2]]);
     }
 
     #[test]

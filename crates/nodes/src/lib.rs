@@ -5,7 +5,7 @@
 //!
 //! | type | what | crate |
 //! |---|---|---|
-//! | `lattice` | FFD lattice (Bernstein or local cubic bases), control points moved by inputs, an animated tool offset | `deform` |
+//! | `lattice` | FFD lattice (Bernstein or local cubic bases), control points moved by inputs, an animated tool offset; a second output `cage` (the posed control points and their edges, carried in the frame for editors) | `deform` |
 //! | `simple_deform` | Blender's twist, bend, taper, stretch with angle/factor inputs | `deform` |
 //! | `barr` | Barr's taper, twist, bend and Maya-style flare, squash, sine, wave | `deform` |
 //! | `pull` | pick a vertex and pull it with a falloff over a metric | `deform` |
@@ -148,6 +148,45 @@ mod tests {
             for (p, q) in b.positions.iter().zip(&t.positions) {
                 assert!((*p - *q).length() < 1e-12, "frame {f}: {p} vs {q}");
             }
+        }
+    }
+
+    /// An object whose geometry comes through a lattice carries the lattice's cage in its
+    /// frames (`OBJECT.NODE`), moving with the animated control point and the tool, also when
+    /// another deformer follows the lattice.
+    #[test]
+    fn the_cage_of_a_lattice_is_carried_in_the_frame() {
+        let text = "node s = icosphere(radius: 1, detail: 1)\n\
+                    node lat = lattice(s, \"bernstein\", \"2x2x2\", min: (-1, -1, -1), max: (1, 1, 1), \
+                    tool: (frame - 1, 0, 0), p_1_1_1: (0, frame / 10, 0))\n\
+                    node tw = simple_deform(lat, \"twist\", angle: 10)\n\
+                    object o { geometry tw }\nobject plain { geometry s }\n";
+        let loaded = load(text).unwrap_or_else(|f| panic!("{}", f.render()));
+        let mut ev = Evaluator::new(loaded.scene);
+        for f in [1.0, 5.0] {
+            let frame = ev.evaluate(f).unwrap();
+            let cages: Vec<_> = frame
+                .outputs
+                .iter()
+                .filter_map(
+                    |(n, v)| if let Value::Lines(l) = v { Some((n.as_str(), l)) } else { None },
+                )
+                .collect();
+            assert_eq!(
+                cages.len(),
+                1,
+                "only the lattice's object: {:?}",
+                cages.iter().map(|c| c.0).collect::<Vec<_>>()
+            );
+            let (name, cage) = cages[0];
+            assert_eq!(name, "o.lat");
+            assert_eq!((cage.points.len(), cage.edges.len()), (8, 12));
+            // Point (1, 1, 1): the box corner moved by the tool, plus the animated offset.
+            let want = geom::DVec3::new(1.0 + (f - 1.0), 1.0 + f / 10.0, 1.0);
+            assert!((cage.points[7] - want).length() < 1e-14, "frame {f}: {}", cage.points[7]);
+            assert!(
+                (cage.points[0] - geom::DVec3::new(-1.0 + (f - 1.0), -1.0, -1.0)).length() < 1e-14
+            );
         }
     }
 

@@ -162,7 +162,9 @@ pub struct Frame {
     pub objects: Vec<ObjectPose>,
     /// The active camera.
     pub camera: Option<CameraView>,
-    /// The scene's named node outputs.
+    /// The scene's named node outputs, then the line outputs ([`Value::Lines`]: lattice
+    /// cages) of the nodes each object's geometry is computed from, named `OBJECT.NODE`, in
+    /// object order, then node order, in the object's local space (the mesh's).
     pub outputs: Vec<(String, Value)>,
 }
 
@@ -712,13 +714,39 @@ impl Evaluator {
                     results.get(&g).and_then(|r| r.first()).and_then(|x| x.as_mesh().cloned());
             }
         }
-        let outputs = s
+        let mut outputs: Vec<(String, Value)> = s
             .outputs
             .iter()
             .filter_map(|(name, n, k)| {
                 results.get(n).and_then(|r| r.get(*k)).map(|x| (name.clone(), x.clone()))
             })
             .collect();
+        // The line outputs (lattice cages) of the nodes an object's geometry comes from.
+        let g = &s.nodes;
+        for o in &s.objects {
+            let Some(root) = o.geometry else { continue };
+            let mut seen = vec![false; g.instances.len()];
+            let mut stack = vec![root];
+            while let Some(i) = stack.pop() {
+                if i >= seen.len() || seen[i] {
+                    continue;
+                }
+                seen[i] = true;
+                for inp in &g.instances[i].inputs {
+                    if let Input::Node { node, .. } = inp {
+                        stack.push(*node);
+                    }
+                }
+            }
+            for (i, _) in seen.iter().enumerate().filter(|(_, s)| **s) {
+                for v in results.get(&i).into_iter().flat_map(|r| r.iter()) {
+                    if let Value::Lines(l) = v {
+                        let name = format!("{}.{}", o.name, g.instances[i].name);
+                        outputs.push((name, Value::Lines(Arc::clone(l))));
+                    }
+                }
+            }
+        }
         let camera = s
             .settings
             .camera

@@ -38,7 +38,7 @@ pub use model::{
     Handler, LookAt, Object, ObjectId, Program, ProgramKind, Read, RotateOrder, Scene,
     SceneBuilder, Settings, TRANSFORM_CHANNELS, canonical_attr,
 };
-pub use node::{Node, NodeRegistry, Port, PortType, Value};
+pub use node::{Lines, Node, NodeRegistry, Port, PortType, Value};
 pub use noise::{noise3, random};
 pub use span::Span;
 pub use track::{

@@ -36,6 +36,18 @@ pub enum Value {
     Mesh(Arc<Mesh>),
     /// An image.
     Image(Arc<Raster>),
+    /// Line segments, for drawing (a lattice's cage).
+    Lines(Arc<Lines>),
+}
+
+/// Points joined by line segments, in the space of the mesh a node works on: what an editor
+/// draws of a deformation tool (the control points and edges of a lattice).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Lines {
+    /// The points.
+    pub points: Vec<DVec3>,
+    /// The segments, as pairs of indices into `points`.
+    pub edges: Vec<[u32; 2]>,
 }
 
 impl Value {
@@ -46,6 +58,7 @@ impl Value {
             Value::Vec3(_) => PortType::Vec3,
             Value::Mesh(_) => PortType::Mesh,
             Value::Image(_) => PortType::Image,
+            Value::Lines(_) => PortType::Lines,
         }
     }
 
@@ -71,6 +84,8 @@ pub enum PortType {
     Mesh,
     /// [`Raster`]
     Image,
+    /// [`Lines`]
+    Lines,
 }
 
 impl fmt::Display for PortType {
@@ -80,6 +95,7 @@ impl fmt::Display for PortType {
             PortType::Vec3 => "vector",
             PortType::Mesh => "mesh",
             PortType::Image => "image",
+            PortType::Lines => "lines",
         })
     }
 }
