@@ -507,22 +507,30 @@ pub struct Scene {
     pub(crate) tracked: Vec<u32>,
     pub(crate) rest: Vec<f64>,
     pub(crate) init_outputs: Vec<u32>,
-    lookup: NameMap<ChannelId>,
+    avar_lookup: NameMap<ChannelId>,
     objects_by_name: NameMap<ObjectId>,
+}
+
+/// The transform channel `attr` (canonical name) of the object `obj`, if `attr` names one.
+fn transform_channel(
+    objects: &[Object],
+    by_name: &NameMap<ObjectId>,
+    obj: &str,
+    attr: &str,
+) -> Option<ChannelId> {
+    let k = TRANSFORM_CHANNELS.iter().position(|(a, _)| *a == attr)?;
+    let id = by_name.get(obj)?;
+    objects.get(id.index()).map(|o| o.transform[k])
 }
 
 impl Scene {
     /// The channel called `name` (`object.attr`, aliases such as `ball.translateX` included).
     pub fn channel(&self, name: &str) -> Option<ChannelId> {
-        if let Some(c) = self.lookup.get(name) {
+        if let Some(c) = self.avar_lookup.get(name) {
             return Some(*c);
         }
         let (obj, attr) = name.rsplit_once('.')?;
-        let canon = canonical_attr(attr);
-        if canon == attr {
-            return None;
-        }
-        get_joined(&self.lookup, obj, canon)
+        transform_channel(&self.objects, &self.objects_by_name, obj, canonical_attr(attr))
     }
 
     /// The object called `name`.
@@ -553,7 +561,8 @@ pub struct SceneBuilder {
     /// The dataflow graph.
     pub nodes: NodeGraph,
     outputs: Vec<(String, usize, usize)>,
-    lookup: NameMap<ChannelId>,
+    /// Avars by full name (`object.attr`); transform channels are found through their object.
+    avar_lookup: NameMap<ChannelId>,
     objects_by_name: NameMap<ObjectId>,
     errors: Vec<BuildError>,
 }
@@ -571,7 +580,6 @@ impl SceneBuilder {
         self.objects.reserve(objects);
         self.objects_by_name.reserve(objects);
         self.channels.reserve(channels);
-        self.lookup.reserve(channels);
     }
 
     /// Adds an object with its nine transform channels; `None` if the name is taken.
@@ -611,7 +619,6 @@ impl SceneBuilder {
         name.push_str(obj_name);
         name.push('.');
         name.push_str(attr);
-        self.lookup.insert(name.clone(), id);
         self.channels.push(Channel { name, object, rest, track: None, writer: None, span });
         id
     }
@@ -626,10 +633,13 @@ impl SceneBuilder {
     ) -> Option<ChannelId> {
         let obj_name = self.objects.get(object.index())?.name.clone();
         let canon = canonical_attr(attr);
-        if get_joined(&self.lookup, &obj_name, canon).is_some() {
+        if TRANSFORM_CHANNELS.iter().any(|(a, _)| *a == canon)
+            || get_joined(&self.avar_lookup, &obj_name, canon).is_some()
+        {
             return None;
         }
         let id = self.push_channel(object, &obj_name, attr, rest, span);
+        self.avar_lookup.insert(self.channels[id.index()].name.clone(), id);
         self.objects[object.index()].avars.push((attr.into(), id));
         Some(id)
     }
@@ -652,7 +662,11 @@ impl SceneBuilder {
     /// The channel `attr` of `object` (aliases included).
     pub fn channel(&self, object: ObjectId, attr: &str) -> Option<ChannelId> {
         let obj = self.objects.get(object.index())?;
-        get_joined(&self.lookup, &obj.name, canonical_attr(attr))
+        let canon = canonical_attr(attr);
+        if let Some(k) = TRANSFORM_CHANNELS.iter().position(|(a, _)| *a == canon) {
+            return Some(obj.transform[k]);
+        }
+        get_joined(&self.avar_lookup, &obj.name, canon)
     }
 
     /// A channel.
@@ -890,7 +904,7 @@ impl SceneBuilder {
             tracked,
             rest,
             init_outputs,
-            lookup: self.lookup,
+            avar_lookup: self.avar_lookup,
             objects_by_name: self.objects_by_name,
         })
     }
@@ -1025,6 +1039,34 @@ mod tests {
         let mut ev = crate::Evaluator::new(scene);
         let v = ev.values(1.0).unwrap();
         assert_eq!((v[tx[1].index()], v[tx[2].index()]), (1.0, 2.0));
+    }
+
+    #[test]
+    fn channels_are_found_by_object_and_by_full_name() {
+        let mut b = SceneBuilder::new();
+        let a = b.add_object("a", Span::default()).unwrap();
+        let dotted = b.add_object("rig.arm", Span::default()).unwrap();
+        let open = b.add_avar(a, "open", 0.5, Span::default()).unwrap();
+        // An avar may not shadow a transform channel, under its own name or an alias.
+        assert_eq!(b.add_avar(a, "ty", 0.0, Span::default()), None);
+        assert_eq!(b.add_avar(a, "translateZ", 0.0, Span::default()), None);
+        assert_eq!(b.add_avar(a, "open", 0.0, Span::default()), None);
+        let ry = b.channel(a, "rotateY").unwrap();
+        assert_eq!(b.channel(a, "ry"), Some(ry));
+        assert_eq!(b.channel(a, "open"), Some(open));
+        assert_eq!(b.channel(a, "shut"), None);
+        let arm_sz = b.channel(dotted, "sz").unwrap();
+        let scene = b.build().unwrap();
+        assert_eq!(scene.channel("a.open"), Some(open));
+        assert_eq!(scene.channel("a.ry"), Some(ry));
+        assert_eq!(scene.channel("a.rotateY"), Some(ry));
+        assert_eq!(scene.channel("rig.arm.sz"), Some(arm_sz));
+        assert_eq!(scene.channel("rig.arm.scaleZ"), Some(arm_sz));
+        assert_eq!(scene.channels[arm_sz.index()].name, "rig.arm.sz");
+        assert_eq!(scene.channels[arm_sz.index()].rest, 1.0);
+        for missing in ["a.shut", "b.tx", "a", "", "a.", ".tx", "rig.tx"] {
+            assert_eq!(scene.channel(missing), None, "{missing}");
+        }
     }
 
     #[test]
