@@ -144,8 +144,11 @@ async function loadGltf() {
       const m = await import('./preview.js');
       preview = new m.Preview($('view3d'));
     }
-    const buf = await post('/api/gltf', { path: doc.path, text: lastOkText }, 'buffer');
+    const text = lastOkText;
+    const buf = await post('/api/gltf', { path: doc.path, text }, 'buffer');
     await preview.load(buf, last.settings);
+    preview.showCages($('show-cages').checked);
+    preview.setCages(await post('/api/cages', { path: doc.path, text }));
     preview.setFrame(+$('timeline').value);
     window.__previewReady = true;
   } catch (e) { status(`3D preview: ${e.message}`, 'error'); }
@@ -267,6 +270,7 @@ function initScene() {
   const tl = $('timeline');
   tl.addEventListener('input', () => setFrame(+tl.value));
   $('play').addEventListener('click', togglePlay);
+  $('show-cages').addEventListener('change', () => { if (preview) preview.showCages($('show-cages').checked); });
 }
 
 function setFrame(f) {

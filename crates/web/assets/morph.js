@@ -169,9 +169,15 @@ export class MorphPanel {
     this.els.tLabel.textContent = t.toFixed(2);
     try {
       const blob = await post('/api/morph', { path: this.path, text: this.text(), t }, 'blob');
+      // Decoded before it is shown, and the old image released only then: revoking the URL
+      // of an image still loading aborts its request.
+      const url = URL.createObjectURL(blob);
+      const pre = new Image();
+      pre.src = url;
+      await pre.decode().catch(() => {});
       const old = this.els.out.src;
-      this.els.out.src = URL.createObjectURL(blob);
-      if (old && old.startsWith('blob:')) URL.revokeObjectURL(old);
+      this.els.out.src = url;
+      if (old && old.startsWith('blob:')) setTimeout(() => URL.revokeObjectURL(old), 1000);
       this.els.out.dataset.t = String(t);
     } catch (e) {
       this.els.out.removeAttribute('src');

@@ -1,5 +1,6 @@
 // The 3D preview: the glTF of the evaluated scene (exported by the Rust server, the same
-// code as `inbetween render --format gltf`), an orbit camera, scrubbing and playback.
+// code as `inbetween render --format gltf`), an orbit camera, scrubbing and playback, and the
+// cages of the lattices that deform the objects (toggleable).
 import * as THREE from './vendor/three.module.min.js';
 import { OrbitControls } from './vendor/addons/controls/OrbitControls.js';
 import { GLTFLoader } from './vendor/addons/loaders/GLTFLoader.js';
@@ -18,7 +19,8 @@ export class Preview {
     this.scene.add(new THREE.HemisphereLight(0xffffff, 0x333344, 2.2));
     const sun = new THREE.DirectionalLight(0xffffff, 1.5); sun.position.set(5, 10, 7); this.scene.add(sun);
     this.scene.add(new THREE.GridHelper(20, 20, 0x444444, 0x2a2a2a));
-    this.root = null; this.mixer = null; this.fps = 24; this.start = 1;
+    this.root = null; this.mixer = null; this.fps = 24; this.start = 1; this.frame = 1;
+    this.cages = []; this.cageFrames = []; this.cagesVisible = true;
     this.loader = new GLTFLoader();
     this.render();
   }
@@ -27,6 +29,8 @@ export class Preview {
     return new Promise((resolve, reject) => {
       this.loader.parse(buffer, '', (gltf) => {
         if (this.root) this.scene.remove(this.root);
+        for (const c of this.cages) c.line.removeFromParent();
+        this.cages = [];
         this.root = gltf.scene;
         // Objects without geometry get a small marker so their motion is visible.
         const marker = new THREE.BoxGeometry(0.4, 0.4, 0.4);
@@ -44,8 +48,49 @@ export class Preview {
     });
   }
 
+  // Lattice cages (from /api/cages): one LineSegments per cage, a child of its object's node
+  // (the cage is in the object's local space), its points replaced at each frame.
+  setCages(data) {
+    for (const c of this.cages) c.line.removeFromParent();
+    this.cages = [];
+    this.cageFrames = data.frames;
+    const mat = new THREE.LineBasicMaterial({ color: 0xf2c94c, depthTest: false, transparent: true, opacity: 0.85 });
+    for (const c of data.cages) {
+      let parent = this.root;
+      if (c.object && this.root) this.root.traverse((o) => { if (o.name === c.object && parent === this.root) parent = o; });
+      const geo = new THREE.BufferGeometry();
+      geo.setAttribute('position', new THREE.BufferAttribute(new Float32Array(c.points[0]), 3));
+      geo.setIndex(c.edges);
+      const line = new THREE.LineSegments(geo, mat);
+      line.name = `cage:${c.name}`;
+      line.renderOrder = 10;
+      line.frustumCulled = false;
+      line.visible = this.cagesVisible;
+      (parent || this.scene).add(line);
+      this.cages.push({ name: c.name, line, points: c.points });
+    }
+    this.setFrame(this.frame);
+  }
+
+  showCages(on) {
+    this.cagesVisible = on;
+    for (const c of this.cages) c.line.visible = on;
+    this.render();
+  }
+
   setFrame(frame) {
+    this.frame = frame;
     if (this.mixer) this.mixer.setTime(Math.max(0, (frame - this.start) / this.fps));
+    if (this.cages.length) {
+      const fs = this.cageFrames;
+      const i = Math.max(0, Math.min(fs.length - 1, Math.round(frame - fs[0])));
+      for (const c of this.cages) {
+        const pos = c.line.geometry.getAttribute('position');
+        pos.array.set(c.points[i]);
+        pos.needsUpdate = true;
+        c.line.geometry.computeBoundingSphere();
+      }
+    }
     this.render();
   }
 

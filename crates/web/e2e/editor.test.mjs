@@ -3,7 +3,7 @@
 //
 // On a temporary copy of the fixtures: open the editor, drag a key and a key's handle of a
 // scene and check what `inbetween eval` reports after saving; drag a handle of a curve file and check `inbetween
-// curve eval`; type a script error and see it inline; draw a feature line in the morph
+// curve eval`; see a lattice's cage in the 3D preview move; type a script error and see it inline; draw a feature line in the morph
 // panel and see the preview; compare a screenshot with a committed reference (tolerance);
 // assert zero console errors; measure first paint and the drag round trips.
 //
@@ -318,6 +318,37 @@ try {
   check(await page.evaluate(() => /handles aligned/.test(window.__editor.doc.text)), 'handle dragged in the 100-channel scene');
   console.log(`info handle drag round trip, 100-channel scene: median ${hrts[hrts.length >> 1].toFixed(1)} ms, p90 ${hrts[Math.floor(hrts.length * 0.9)].toFixed(1)} ms over ${hrts.length} moves; server part median ${hsrv[hsrv.length >> 1].toFixed(1)} ms`);
   perf(hrts[hrts.length >> 1], 30, 'handle drag round trip, 100-channel scene (median)');
+
+  // ---------------------------------------------------------------- lattice cage in the 3D preview
+  await page.selectOption('#file', 'lattice.inb');
+  await page.waitForFunction(() => window.__editor.doc.path === 'lattice.inb' && window.__lastEval, null, { timeout: 10000 });
+  await page.evaluate(() => { window.__previewReady = false; });
+  await page.waitForFunction(() => window.__previewReady === true && window.__editor.preview().cages.length === 1, null, { timeout: 20000 });
+  // The world position of the cage's corner (1, 1, 1) and of the object at a frame.
+  const cageAt = async (f) => {
+    await page.fill('#timeline', String(f));
+    await page.dispatchEvent('#timeline', 'input');
+    return page.evaluate(() => {
+      const p = window.__editor.preview();
+      const c = p.cages[0].line;
+      c.updateWorldMatrix(true, false);
+      const a = c.geometry.getAttribute('position');
+      const v = { x: a.getX(7), y: a.getY(7), z: a.getZ(7) };
+      const w = c.localToWorld(new c.position.constructor(v.x, v.y, v.z));
+      return { name: p.cages[0].name, segments: c.geometry.index.count / 2, visible: c.visible, parent: c.parent.name, world: [w.x, w.y, w.z] };
+    });
+  };
+  const c1 = await cageAt(1), c11 = await cageAt(11);
+  check(c1.name === 'blob.lat' && c1.segments === 12 && c1.visible && c1.parent === 'blob', `cage shown: ${c1.name}, ${c1.segments} segments, child of ${c1.parent}`);
+  const near = (a, b) => a.every((x, i) => Math.abs(x - b[i]) < 1e-5);
+  // Frame 1: corner at (1.5, 1.5, 1.5); frame 11: raised by 0.1·10 = 1, the object moved by 3·10/23.
+  check(near(c1.world, [1.5, 1.5, 1.5]) && near(c11.world, [1.5 + 30 / 23, 2.5, 1.5]),
+    `cage animated: corner at ${c1.world.map((x) => x.toFixed(4))} (frame 1), ${c11.world.map((x) => x.toFixed(4))} (frame 11)`);
+  await page.click('#show-cages');
+  check(await page.evaluate(() => window.__editor.preview().cages.every((c) => !c.line.visible)), 'the cage toggle hides it');
+  await page.click('#show-cages');
+  const cageShot = await page.locator('#view3d').screenshot();
+  fs.writeFileSync(path.join(here, 'out', 'lattice.png'), cageShot);
 
   // ---------------------------------------------------------------- morph panel
   await page.selectOption('#file', 'morph.json');

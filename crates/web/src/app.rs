@@ -17,11 +17,14 @@
 //! | `POST /api/scene/edit` `{path, text, edit, channels?}` | the edited text and its evaluation |
 //! | `POST /api/curve` `{text}` / `POST /api/curve/edit` `{text, edit}` | keys, samples (and text) |
 //! | `POST /api/gltf` `{path, text}` | the evaluated scene as GLB |
+//! | `POST /api/cages` `{path, text}` | the lattice cages at every frame (`{frames, cages: [{name, object, edges, points}]}`) |
 //! | `POST /api/morph` `{path, text, t}` | the morph frame at `t` as PNG |
 //! | `GET /api/file?path=P` | a project file (images for the morph panel) |
 
 use std::collections::HashMap;
+use std::hash::{Hash, Hasher};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use serde_json::{Value, json};
@@ -121,6 +124,11 @@ pub struct App {
     token: String,
     hosts: HostPolicy,
     open: Option<String>,
+    /// The node types, as `inbetween eval` has them (`nodes::registry`).
+    registry: scene::NodeRegistry,
+    /// The lattice cages of the last glTF request: a hash of its path and text, and the JSON
+    /// answer of `/api/cages` for it (the preview asks right after the glTF).
+    cages: Mutex<Option<(u64, Arc<Vec<u8>>)>>,
 }
 
 /// A JSON field error (400).
@@ -221,10 +229,62 @@ fn diagnostics_json(diags: &[script::Diagnostic], sources: &script::Sources) -> 
 }
 
 /// Loads a scene for the API.
-fn load_scene(jail: &Jail, rel: &str, text: &str) -> Result<script::Loaded, Value> {
+fn load_scene(
+    jail: &Jail,
+    registry: &scene::NodeRegistry,
+    rel: &str,
+    text: &str,
+) -> Result<script::Loaded, Value> {
     let base = rel.rsplit_once('/').map_or(String::new(), |(d, _)| d.to_string());
     let loader = JailLoader { jail, base };
-    script::load(rel, text, &loader).map_err(|f| diagnostics_json(&f.diagnostics, &f.sources))
+    script::load_with(rel, text, &loader, registry)
+        .map_err(|f| diagnostics_json(&f.diagnostics, &f.sources))
+}
+
+/// The lattice cages of evaluated frames ([`scene::Frame::outputs`] of type
+/// [`scene::Value::Lines`]): `{frames, cages: [{name, object, edges, points}]}`, `edges` flat
+/// index pairs, `points` one flat `x, y, z` array per frame, in the object's local space.
+/// The cages are those of the first frame; a frame without one repeats the previous points.
+fn cages_json(scene: &scene::Scene, frames: &[scene::Frame]) -> Value {
+    let lines = |f: &scene::Frame| -> Vec<(String, Arc<scene::Lines>)> {
+        f.outputs
+            .iter()
+            .filter_map(|(n, v)| match v {
+                scene::Value::Lines(l) => Some((n.clone(), Arc::clone(l))),
+                _ => None,
+            })
+            .collect()
+    };
+    let Some(first) = frames.first() else { return json!({"frames": [], "cages": []}) };
+    let per_frame: Vec<Vec<(String, Arc<scene::Lines>)>> = frames.iter().map(lines).collect();
+    let cages: Vec<Value> = lines(first)
+        .iter()
+        .map(|(name, l0)| {
+            let object = name.split_once('.').map_or(name.as_str(), |(o, _)| o);
+            let object = scene.object(object).map(|_| object.to_string());
+            let mut last: Vec<f64> = l0.points.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+            let points: Vec<Vec<f64>> = per_frame
+                .iter()
+                .map(|ls| {
+                    if let Some((_, l)) = ls.iter().find(|(n, _)| n == name)
+                        && l.points.len() == l0.points.len()
+                    {
+                        last = l.points.iter().flat_map(|p| [p.x, p.y, p.z]).collect();
+                    }
+                    last.clone()
+                })
+                .collect();
+            let edges: Vec<u32> = l0.edges.iter().flatten().copied().collect();
+            json!({"name": name, "object": object, "edges": edges, "points": points})
+        })
+        .collect();
+    json!({"frames": frames.iter().map(|f| f.frame).collect::<Vec<f64>>(), "cages": cages})
+}
+
+fn doc_hash(rel: &str, text: &str) -> u64 {
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    (rel, text).hash(&mut h);
+    h.finish()
 }
 
 fn scene_frames(s: &scene::Settings) -> Vec<f64> {
@@ -399,7 +459,14 @@ impl App {
         port: u16,
         open: Option<String>,
     ) -> std::io::Result<App> {
-        Ok(App { jail: Jail::new(root)?, token, hosts: HostPolicy::new(bind, port), open })
+        Ok(App {
+            jail: Jail::new(root)?,
+            token,
+            hosts: HostPolicy::new(bind, port),
+            open,
+            registry: nodes::registry(),
+            cages: Mutex::new(None),
+        })
     }
 
     /// The project folder.
@@ -472,12 +539,13 @@ impl App {
                 .and_then(curve_edit)
                 .and_then(|e| self.curve(&body, Some(e))),
             ("POST", "/api/gltf") => self.gltf(&body),
+            ("POST", "/api/cages") => self.cages(&body),
             ("POST", "/api/morph") => self.morph(&body),
             (
                 _,
                 "/api/project" | "/api/doc" | "/api/file" | "/api/save" | "/api/autosave"
                 | "/api/scene" | "/api/scene/edit" | "/api/curve" | "/api/curve/edit" | "/api/gltf"
-                | "/api/morph",
+                | "/api/cages" | "/api/morph",
             ) => Err(Response::error(405, "method not allowed")),
             _ => Err(Response::error(404, "no such API")),
         };
@@ -579,7 +647,7 @@ impl App {
             .get("channels")
             .and_then(Value::as_array)
             .map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect());
-        let mut loaded = match load_scene(&self.jail, rel, &text) {
+        let mut loaded = match load_scene(&self.jail, &self.registry, rel, &text) {
             Ok(l) => l,
             Err(d) => {
                 if edit.is_some() {
@@ -596,7 +664,7 @@ impl App {
             // vector target), from a second copy of the scene.
             let mut at: Vec<f64> = Vec::new();
             if let KeyEdit::Add { frame, .. } = &e
-                && let Ok(copy) = load_scene(&self.jail, rel, &text)
+                && let Ok(copy) = load_scene(&self.jail, &self.registry, rel, &text)
             {
                 at = scene::Evaluator::new(copy.scene).values(*frame).unwrap_or_default();
             }
@@ -608,7 +676,7 @@ impl App {
                 edit::apply(&text, sc, &e, &value_at)
             };
             text = new.map_err(|e| Response::error(422, &e.to_string()))?;
-            loaded = match load_scene(&self.jail, rel, &text) {
+            loaded = match load_scene(&self.jail, &self.registry, rel, &text) {
                 Ok(l) => l,
                 Err(d) => {
                     return Ok(Response::json(
@@ -648,7 +716,7 @@ impl App {
         let rel = str_field(b, "path")?;
         self.jail.lexical_ok(rel).map_err(|r| Response::refused(&r))?;
         let text = str_field(b, "text")?;
-        let loaded = load_scene(&self.jail, rel, text).map_err(|d| {
+        let loaded = load_scene(&self.jail, &self.registry, rel, text).map_err(|d| {
             Response::json(422, &json!({"error": "the scene has errors", "diagnostics": d}))
         })?;
         let frames = scene_frames(&loaded.scene.settings);
@@ -660,7 +728,40 @@ impl App {
         let glb = export::scene_document(ev.scene(), &evaluated)
             .and_then(|d| d.to_glb())
             .map_err(|e| Response::error(422, &e.to_string()))?;
+        let cages = cages_json(ev.scene(), &evaluated).to_string().into_bytes();
+        if let Ok(mut c) = self.cages.lock() {
+            *c = Some((doc_hash(rel, text), Arc::new(cages)));
+        }
         Ok(Response { status: 200, content_type: "model/gltf-binary", body: glb })
+    }
+
+    /// The lattice cages of the scene at every frame (from the last glTF request's
+    /// evaluation when it was of the same text).
+    fn cages(&self, b: &Value) -> Result<Response, Response> {
+        let rel = str_field(b, "path")?;
+        self.jail.lexical_ok(rel).map_err(|r| Response::refused(&r))?;
+        let text = str_field(b, "text")?;
+        let key = doc_hash(rel, text);
+        if let Ok(c) = self.cages.lock()
+            && let Some((k, body)) = c.as_ref()
+            && *k == key
+        {
+            return Ok(Response {
+                status: 200,
+                content_type: "application/json",
+                body: body.as_ref().clone(),
+            });
+        }
+        let loaded = load_scene(&self.jail, &self.registry, rel, text).map_err(|d| {
+            Response::json(422, &json!({"error": "the scene has errors", "diagnostics": d}))
+        })?;
+        let frames = scene_frames(&loaded.scene.settings);
+        let mut ev = scene::Evaluator::new(loaded.scene);
+        let mut evaluated = Vec::with_capacity(frames.len());
+        for f in frames {
+            evaluated.push(ev.evaluate(f).map_err(|e| Response::error(422, &e.to_string()))?);
+        }
+        Ok(Response::json(200, &cages_json(ev.scene(), &evaluated)))
     }
 
     fn morph(&self, b: &Value) -> Result<Response, Response> {

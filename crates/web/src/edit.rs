@@ -143,7 +143,7 @@ pub struct HandleClause {
 impl HandleClause {
     fn read(h: &KeyHandles, lets: &HashMap<String, f64>) -> HandleClause {
         HandleClause {
-            types: h.types.iter().map(|t| t.name.clone()).collect(),
+            types: h.types.iter().map(|t| t.name.to_string()).collect(),
             type_spans: h
                 .types
                 .iter()
@@ -345,7 +345,7 @@ fn sp(e: &Expr) -> (usize, usize) {
 fn const_eval(e: &Expr, lets: &HashMap<String, f64>) -> Option<f64> {
     let v = match &e.kind {
         ExprKind::Num(x) => *x,
-        ExprKind::Name(n) => *lets.get(n)?,
+        ExprKind::Name(n) => *lets.get(n.as_str())?,
         ExprKind::Neg(x) => -const_eval(x, lets)?,
         ExprKind::Bin(op, a, b) => {
             let (a, b) = (const_eval(a, lets)?, const_eval(b, lets)?);
@@ -391,7 +391,7 @@ pub fn key_statements(text: &str, scene: &Scene) -> Result<Vec<KeyStatement>, Ed
         if let Item::Let(name, e, _) = it
             && let Some(v) = const_eval(e, &lets)
         {
-            lets.insert(name.name.clone(), v);
+            lets.insert(name.name.to_string(), v);
         }
     }
     let mut out = Vec::new();
@@ -448,7 +448,7 @@ fn collect(
                     keys: ks,
                     interp: interp
                         .as_ref()
-                        .map_or_else(|| "linear".to_string(), |i| i.name.clone()),
+                        .map_or_else(|| "linear".to_string(), |i| i.name.to_string()),
                     interp_span: interp
                         .as_ref()
                         .map(|i| (i.span.start as usize, i.span.end as usize)),

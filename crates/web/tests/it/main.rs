@@ -358,3 +358,94 @@ fn every_edit_op_through_the_api_and_bad_requests() {
     assert_eq!(p["files"][0], json!({"path": "ball.inb", "kind": "scene"}));
     assert_eq!(p["files"][1], json!({"path": "curve.json", "kind": "curve"}));
 }
+
+#[test]
+fn handle_edits_through_the_api() {
+    let d = project("handles");
+    let a = app(&d);
+    let edit = |text: &str, e: Value| {
+        a.handle(&post("/api/scene/edit", &json!({"path": "ball.inb", "text": text, "edit": e})))
+    };
+    // The middle key's right handle to (13, 12): aligned, the left turned to oppose it.
+    let r = edit(
+        SCENE,
+        json!({"op": "handle", "stmt": 0, "key": 1, "side": "right", "t": 13, "v": 12}),
+    )
+    .body_json();
+    assert_eq!(r["ok"], true, "{r}");
+    let text = r["text"].as_str().unwrap();
+    assert!(
+        text.starts_with(
+            "# bouncing\nobject ball\nframes 1..21\nkey ball.ty 0 at 1, 10 at 11 handles aligned ("
+        ),
+        "{text}"
+    );
+    assert!(
+        text.ends_with(") (2, 2), 0 at 21 interp smooth\nkey ball.tx 0 at 1, 5 at 21\n"),
+        "{text}"
+    );
+    let k = &r["curves"]["ball.ty"][1];
+    assert_eq!(k["handle_right"], json!([13.0, 12.0]));
+    assert_eq!(
+        (k["handle_left_type"].as_str(), k["handle_right_type"].as_str()),
+        (Some("ALIGNED"), Some("ALIGNED"))
+    );
+    // The samples are the evaluator's on the new text.
+    let s = script::load("ball.inb", text, &scene::NoAssets).unwrap().scene;
+    let id = s.channel("ball.ty").unwrap();
+    let v13 = scene::Evaluator::new(s).evaluate(13.0).unwrap().value(id);
+    let ty = r["channels"].as_array().unwrap().iter().find(|c| c["name"] == "ball.ty").unwrap();
+    assert_eq!(ty["samples"][12].as_f64(), Some(v13));
+    // Handle types; bad sides and names; vector keys.
+    let r = edit(SCENE, json!({"op": "handle_type", "stmt": 0, "key": 0, "name": "vector"}))
+        .body_json();
+    assert_eq!(r["text"], SCENE.replace("0 at 1, 10", "0 at 1 handles vector, 10"));
+    assert_eq!(
+        edit(SCENE, json!({"op": "handle", "stmt": 0, "key": 1, "side": "up", "t": 1, "v": 1}))
+            .status,
+        400
+    );
+    assert_eq!(
+        edit(SCENE, json!({"op": "handle_type", "stmt": 0, "key": 1, "name": "bent"})).status,
+        422
+    );
+    let vec_scene = "object ball\nkey ball.position 0 at 1, 1 at 9 interp smooth\n";
+    let r = edit(
+        vec_scene,
+        json!({"op": "handle", "stmt": 0, "key": 0, "side": "right", "t": 3, "v": 1}),
+    );
+    assert_eq!(r.status, 422);
+    assert!(r.body_json()["error"].as_str().unwrap().contains("several channels"));
+}
+
+/// A scene with a lattice node loads in the editor (the node types of `inbetween eval`), and
+/// `/api/cages` gives the lattice's cage at every frame, in the object's space, as the
+/// evaluator computes it — from the glTF request's evaluation or its own.
+#[test]
+fn lattice_cages_through_the_api() {
+    let d = project("cages");
+    let a = app(&d);
+    let text = "frames 1..5\nnode s = icosphere(radius: 1, detail: 1)\n\
+                node lat = lattice(s, \"bernstein\", \"2x2x2\", min: (-1, -1, -1), max: (1, 1, 1), p_1_1_1: (0, frame, 0))\n\
+                object blob { geometry lat }\n";
+    let r = a.handle(&post("/api/scene", &json!({"path": "lat.inb", "text": text}))).body_json();
+    assert_eq!(r["ok"], true, "{r}");
+    let body = json!({"path": "lat.inb", "text": text});
+    let fresh = a.handle(&post("/api/cages", &body)).body_json();
+    assert_eq!(a.handle(&post("/api/gltf", &body)).status, 200);
+    let cached = a.handle(&post("/api/cages", &body)).body_json();
+    assert_eq!(fresh, cached);
+    assert_eq!(fresh["frames"], json!([1.0, 2.0, 3.0, 4.0, 5.0]));
+    let c = &fresh["cages"][0];
+    assert_eq!((c["name"].as_str(), c["object"].as_str()), (Some("blob.lat"), Some("blob")));
+    assert_eq!(c["edges"].as_array().unwrap().len(), 24);
+    for f in 0..5 {
+        let p: Vec<f64> =
+            c["points"][f].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(p.len(), 24);
+        // Corner (1, 1, 1) is point 7, raised by the frame number.
+        assert_eq!(p[21..24], [1.0, 1.0 + (f + 1) as f64, 1.0]);
+        assert_eq!(p[0..3], [-1.0, -1.0, -1.0]);
+    }
+    assert_eq!(a.handle(&get("/api/cages")).status, 405);
+}
