@@ -1,6 +1,7 @@
 // The morph panel: images A and B side by side with their feature lines (the morph project
 // JSON's "pairs", centre coordinates), drawn, moved and deleted with the mouse; a preview at
-// any t computed by the Rust morph crate, and playback of the sequence.
+// any t computed by the Rust morph crate, and playback of the sequence. Mesh-warp projects
+// show their two grids: points are dragged, rows and columns added and removed.
 import { fileUrl, post } from './api.js';
 
 export class MorphPanel {
@@ -19,7 +20,44 @@ export class MorphPanel {
     els.t.addEventListener('input', () => this.preview());
     els.del.addEventListener('click', () => this.remove());
     els.play.addEventListener('click', () => this.play());
+    els.addRow.addEventListener('click', () => this.gridEdit('addRow'));
+    els.addCol.addEventListener('click', () => this.gridEdit('addCol'));
+    els.delRow.addEventListener('click', () => this.gridEdit('delRow'));
+    els.delCol.addEventListener('click', () => this.gridEdit('delCol'));
     this.pending = false; this.again = false;
+    this.gsel = null; // the selected grid point { r, c }
+  }
+
+  // Rows and columns of a mesh-warp grid, on both grids at once (they keep one topology).
+  // Adding splits the cells after the selected point's row (column; before it for the last),
+  // through the midpoints, so the warp is unchanged but for the new freedom. Removing takes
+  // out the selected interior row (column); the boundary ones stay, and at least 2 remain.
+  gridEdit(op) {
+    if (!this.mesh || !this.gsel) return;
+    const { r, c } = this.gsel;
+    const mid = (p, q) => [+((p[0] + q[0]) / 2).toFixed(4), +((p[1] + q[1]) / 2).toFixed(4)];
+    const grids = [this.project.src_mesh, this.project.dst_mesh];
+    const ny = grids[0].length, nx = grids[0][0].length;
+    if (op === 'addRow') {
+      const a = r < ny - 1 ? r : r - 1;
+      for (const g of grids) g.splice(a + 1, 0, g[a].map((p, j) => mid(p, g[a + 1][j])));
+      this.gsel = { r: a + 1, c };
+    } else if (op === 'addCol') {
+      const a = c < nx - 1 ? c : c - 1;
+      for (const g of grids) for (const row of g) row.splice(a + 1, 0, mid(row[a], row[a + 1]));
+      this.gsel = { r, c: a + 1 };
+    } else if (op === 'delRow') {
+      if (r === 0 || r === ny - 1 || ny <= 2) return;
+      for (const g of grids) g.splice(r, 1);
+      this.gsel = null;
+    } else if (op === 'delCol') {
+      if (c === 0 || c === nx - 1 || nx <= 2) return;
+      for (const g of grids) for (const row of g) row.splice(c, 1);
+      this.gsel = null;
+    }
+    this.draw();
+    this.onChange(this.text());
+    this.preview();
   }
 
   open(path, text) {
@@ -33,13 +71,20 @@ export class MorphPanel {
     if (im.a) this.imgs[0].src = fileUrl(dir + im.a);
     if (im.b) this.imgs[1].src = fileUrl(dir + im.b);
     this.sel = -1;
+    this.gsel = null;
+    this.els.gridTools.classList.toggle('hidden', !this.mesh);
+    this.els.del.classList.toggle('hidden', this.mesh || this.readOnly);
     this.draw();
     this.preview();
   }
 
   text() { return JSON.stringify(this.project, null, 2) + '\n'; }
 
-  setText(text) { this.project = JSON.parse(text); this.mesh = Array.isArray(this.project.src_mesh); this.draw(); this.preview(); }
+  setText(text) {
+    this.project = JSON.parse(text); this.mesh = Array.isArray(this.project.src_mesh);
+    if (this.gsel && (!this.mesh || !this.project.src_mesh[this.gsel.r] || !this.project.src_mesh[this.gsel.r][this.gsel.c])) this.gsel = null;
+    this.draw(); this.preview();
+  }
 
   // Canvas pixel -> image centre coordinates.
   pos(side, e) {
@@ -60,7 +105,8 @@ export class MorphPanel {
       const g = side ? this.project.dst_mesh : this.project.src_mesh;
       let best = null, bd = tol;
       g.forEach((row, r) => row.forEach((p, c) => { const d = Math.hypot(p[0] - x, p[1] - y); if (d < bd) { bd = d; best = { r, c }; } }));
-      if (best) this.drag = { side, grid: true, ...best, moved: false };
+      if (best) { this.drag = { side, grid: true, ...best, moved: false }; this.gsel = best; }
+      this.draw();
       e.preventDefault();
       return;
     }
@@ -148,6 +194,8 @@ export class MorphPanel {
         for (let c = 0; c < (grid[0] || []).length; c++) { g.beginPath(); grid.forEach((row, i) => (i ? g.lineTo(X(row[c]), Y(row[c])) : g.moveTo(X(row[c]), Y(row[c])))); g.stroke(); }
         g.fillStyle = '#fff';
         for (const row of grid) for (const p of row) g.fillRect(X(p) - 2.5, Y(p) - 2.5, 5, 5);
+        const s = this.gsel && grid[this.gsel.r] && grid[this.gsel.r][this.gsel.c];
+        if (s) { g.fillStyle = '#ffeb3b'; g.fillRect(X(s) - 4, Y(s) - 4, 8, 8); }
         continue;
       }
       (this.project.pairs || []).forEach((_, i) => {

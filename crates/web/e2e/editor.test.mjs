@@ -4,7 +4,7 @@
 // On a temporary copy of the fixtures: open the editor, drag a key and a key's handle of a
 // scene and check what `inbetween eval` reports after saving; drag a handle of a curve file and check `inbetween
 // curve eval`; see a lattice's cage in the 3D preview move; type a script error and see it inline; draw a feature line in the morph
-// panel and see the preview; compare a screenshot with a committed reference (tolerance);
+// panel and see the preview; drag a grid point and add and remove grid columns and rows; compare a screenshot with a committed reference (tolerance);
 // assert zero console errors; measure first paint and the drag round trips.
 //
 // env: INBETWEEN_BIN (the binary; required), CHROMIUM_PATH (default /usr/bin/chromium),
@@ -389,6 +389,17 @@ try {
   await save();
   const mesh = JSON.parse(fs.readFileSync(path.join(dir, 'mesh.json'), 'utf8'));
   check(mesh.dst_mesh[1][1][0] < 36 && mesh.src_mesh[1][1][0] === 24 && mesh.note === 'grid', `grid point moved on B: ${JSON.stringify(mesh.dst_mesh[1][1])}`);
+  // The dragged point stays selected: a column after it, then its row removed (both grids).
+  const gsrc2 = await page.evaluate(() => document.getElementById('morph-out').src);
+  await page.click('#grid-add-col');
+  await page.click('#grid-del-row');
+  await page.waitForFunction((s) => document.getElementById('morph-out').src !== s && document.getElementById('morph-count').textContent.startsWith('2×4'), gsrc2, { timeout: 10000 });
+  await save();
+  const mesh2 = JSON.parse(fs.readFileSync(path.join(dir, 'mesh.json'), 'utf8'));
+  const dims = (g) => `${g.length}×${g[0].length}`;
+  check(dims(mesh2.src_mesh) === '2×4' && dims(mesh2.dst_mesh) === '2×4' && JSON.stringify(mesh2.src_mesh[0][2]) === '[47.25,0]'
+    && JSON.stringify(mesh2.src_mesh[1][2]) === '[47.25,63]' && mesh2.note === 'grid',
+    `grid column added through the midpoints and the middle row removed: ${dims(mesh2.src_mesh)}, new column ${JSON.stringify(mesh2.src_mesh.map((r) => r[2]))}`);
 
   check(consoleErrors.length === 0, `zero console errors${consoleErrors.length ? ': ' + consoleErrors.join(' | ') : ''}`);
 
