@@ -21,6 +21,8 @@ use crate::basis::{Basis, bernstein_into, binomials, cubic_weight_derivs, cubic_
 use crate::fastmath::dispatch;
 use crate::lattice::{Lattice, LatticeError};
 
+mod local_lanes;
+
 /// Tolerance on the `[0, 1]` membership test of [`OutsidePolicy::Untouched`]: points within
 /// 4 ulp of a box face count as inside, so points exactly on a face do deform (`PyGeM` #272).
 pub const MEMBERSHIP_EPS: f64 = 4.0 * f64::EPSILON;
@@ -208,6 +210,8 @@ pub struct FfdBinding {
     rest_points: Vec<DVec3>,
     options: FfdOptions,
     weights: Option<Vec<f64>>,
+    /// Local bases: the vertices grouped by lattice cell, when that saves work.
+    cells: Option<local_lanes::CellOrder>,
 }
 
 impl FfdBinding {
@@ -232,6 +236,7 @@ impl FfdBinding {
             rest_points: lattice.rest_points(),
             options,
             weights: None,
+            cells: local_lanes::CellOrder::new(rest, lattice, &options),
         })
     }
 
@@ -240,6 +245,9 @@ impl FfdBinding {
     pub fn with_weights(mut self, weights: Vec<f64>) -> Result<Self, FfdError> {
         if weights.len() != self.rest.len() || weights.iter().any(|w| !w.is_finite()) {
             return Err(FfdError::BadWeights { expected: self.rest.len(), got: weights.len() });
+        }
+        if let Some(c) = &mut self.cells {
+            c.set_weights(&weights);
         }
         self.weights = Some(weights);
         Ok(self)
@@ -269,6 +277,36 @@ impl FfdBinding {
         let kernel = Kernel::new(&self.lattice, &self.rest_points, posed, &self.options)?;
         let weights = self.weights.as_deref();
         const CHUNK: usize = 4096;
+        #[cfg(target_arch = "x86_64")]
+        if let (Some(cells), KernelData::Local { padded, d }) = (&self.cells, &kernel.data)
+            && kernel.simd != Simd::None
+        {
+            // Blocks in cell order; each vertex is written at its own index.
+            let ls = local_lanes::LaneSetup::new(&kernel, *padded, d);
+            let dst = SharedOut(out.as_mut_ptr());
+            let avx512 = kernel.simd == Simd::Avx512;
+            cells.order.par_chunks(CHUNK).enumerate().for_each(|(c, order)| {
+                let start = c * CHUNK;
+                let src = &cells.rest[start..start + order.len()];
+                let w = cells.weights.as_deref().map(|w| &w[start..start + order.len()]);
+                let emit = |i: usize, p: &[DVec3]| {
+                    for (&v, q) in order[i..i + p.len()].iter().zip(p) {
+                        // SAFETY: `order` is a permutation of `0..out.len()`, so every index
+                        // is in bounds and written by exactly one task.
+                        unsafe { dst.get().add(v as usize).write(*q) }
+                    }
+                };
+                // SAFETY: the CPU has the features of the chosen kernel (`Simd` is detected).
+                unsafe {
+                    if avx512 {
+                        local_lanes::local_lanes_avx512(&ls, src, w, emit)
+                    } else {
+                        local_lanes::local_lanes_avx2(&ls, src, w, emit)
+                    }
+                }
+            });
+            return Ok(());
+        }
         out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
             let start = c * CHUNK;
             let rest = &self.rest[start..start + chunk.len()];
@@ -317,6 +355,21 @@ impl FfdBinding {
             }
         }
         merged
+    }
+}
+
+/// The output buffer shared by the tasks of a scattered apply (each writes distinct indices).
+#[derive(Clone, Copy)]
+struct SharedOut(*mut DVec3);
+// SAFETY: the tasks write disjoint indices of one live buffer (see `FfdBinding::apply`).
+unsafe impl Send for SharedOut {}
+// SAFETY: as above.
+unsafe impl Sync for SharedOut {}
+
+impl SharedOut {
+    /// The pointer (a method, so closures capture the whole `Sync` wrapper).
+    fn get(self) -> *mut DVec3 {
+        self.0
     }
 }
 
@@ -1299,9 +1352,14 @@ fn local_chunk(
     out: &mut [DVec3],
 ) {
     #[cfg(target_arch = "x86_64")]
-    if k.simd == Simd::Avx512 && !matches!(k.opts.outside, OutsidePolicy::Falloff { .. }) {
-        // SAFETY: the CPU has AVX-512F, AVX2 and FMA (`Simd` is detected).
-        unsafe { local_fused_avx512(k, padded, d, rest, w, out) };
+    if k.simd != Simd::None && !matches!(k.opts.outside, OutsidePolicy::Falloff { .. }) {
+        let ls = local_lanes::LaneSetup::new(k, padded, d);
+        let emit = |i: usize, p: &[DVec3]| out[i..i + p.len()].copy_from_slice(p);
+        // SAFETY: the CPU has the features of the chosen kernel (`Simd` is detected).
+        match k.simd {
+            Simd::Avx512 => unsafe { local_lanes::local_lanes_avx512(&ls, rest, w, emit) },
+            _ => unsafe { local_lanes::local_lanes_avx2(&ls, rest, w, emit) },
+        }
         return;
     }
     let res = k.lattice.resolution();
@@ -1335,183 +1393,6 @@ fn local_chunk(
             z = az[a].mul_add(wu[a], z);
         }
         *o = finish(*p, DVec3::new(x, y, z), scale, w, i);
-    }
-}
-
-/// [`cubic_weights`] of 8 lanes (the same operations in the same order).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn cubic_weights8(
-    basis: Basis,
-    t: std::arch::x86_64::__m512d,
-) -> [std::arch::x86_64::__m512d; 4] {
-    use std::arch::x86_64::*;
-    let s = _mm512_set1_pd;
-    let (add, sub, mul) = (_mm512_add_pd, _mm512_sub_pd, _mm512_mul_pd);
-    let t2 = mul(t, t);
-    let t3 = mul(t2, t);
-    let neg = |x: __m512d| {
-        _mm512_castsi512_pd(_mm512_xor_si512(_mm512_castpd_si512(x), _mm512_set1_epi64(i64::MIN)))
-    };
-    match basis {
-        Basis::Linear | Basis::Bernstein => [s(0.0), sub(s(1.0), t), t, s(0.0)],
-        Basis::BSpline => {
-            let k = s(1.0 / 6.0);
-            [
-                mul(add(sub(add(neg(t3), mul(s(3.0), t2)), mul(s(3.0), t)), s(1.0)), k),
-                mul(add(sub(mul(s(3.0), t3), mul(s(6.0), t2)), s(4.0)), k),
-                mul(add(add(add(mul(s(-3.0), t3), mul(s(3.0), t2)), mul(s(3.0), t)), s(1.0)), k),
-                mul(t3, k),
-            ]
-        }
-        Basis::Cardinal | Basis::CatmullRom => {
-            let fc = if basis == Basis::Cardinal {
-                crate::basis::CARDINAL_TENSION
-            } else {
-                crate::basis::CATMULL_ROM_TENSION
-            };
-            [
-                sub(add(mul(s(-fc), t3), mul(s(2.0 * fc), t2)), mul(s(fc), t)),
-                add(add(mul(s(2.0 - fc), t3), mul(s(fc - 3.0), t2)), s(1.0)),
-                add(add(mul(s(fc - 2.0), t3), mul(s(3.0 - 2.0 * fc), t2)), mul(s(fc), t)),
-                sub(mul(s(fc), t3), mul(s(fc), t2)),
-            ]
-        }
-    }
-}
-
-/// [`local_axis`] of 8 lanes: the weights and the padded cell index (as `f64`).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-#[inline]
-unsafe fn local_axis8(
-    basis: Basis,
-    n: usize,
-    x: std::arch::x86_64::__m512d,
-    extrapolate: bool,
-) -> ([std::arch::x86_64::__m512d; 4], std::arch::x86_64::__m512d) {
-    use std::arch::x86_64::*;
-    let s = _mm512_set1_pd;
-    if n == 1 {
-        return ([s(0.0), s(1.0), s(0.0), s(0.0)], s(2.0));
-    }
-    let u = _mm512_mul_pd(x, s((n - 1) as f64));
-    let f = _mm512_roundscale_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(u);
-    let (c, t) = if extrapolate {
-        let c = _mm512_min_pd(_mm512_max_pd(f, s(0.0)), s((n - 2) as f64));
-        (c, _mm512_sub_pd(u, c))
-    } else {
-        let c = _mm512_min_pd(_mm512_max_pd(f, s(-2.0)), s(n as f64));
-        (c, _mm512_sub_pd(u, f))
-    };
-    // SAFETY: the same target features as this function.
-    (unsafe { cubic_weights8(basis, t) }, _mm512_add_pd(c, s(2.0)))
-}
-
-/// The local-basis FFD of a chunk with the per-vertex setup in AVX-512 registers, 8 vertices
-/// at a time (policies `Untouched`, `Extend`, `Extrapolate`), and the taps as in
-/// [`local_chunk`]: the same operations in the same order, so the same bits.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn local_fused_avx512(
-    k: &Kernel<'_>,
-    padded: [usize; 3],
-    d: &[Vec<f64>; 3],
-    rest: &[DVec3],
-    w: Option<&[f64]>,
-    out: &mut [DVec3],
-) {
-    use std::arch::x86_64::*;
-    let res = k.lattice.resolution();
-    let frame = *k.lattice.frame();
-    let (inv, origin) = (frame.inverse_axes(), frame.origin());
-    let b = k.opts.basis;
-    let extrapolate = matches!(k.opts.outside, OutsidePolicy::Extrapolate);
-    let untouched = matches!(k.opts.outside, OutsidePolicy::Untouched);
-    let (su, sw) = (padded[0], padded[0] * padded[1]);
-    assert!(rest.len() == out.len() && w.is_none_or(|w| w.len() == rest.len()), "lengths");
-    // SAFETY (whole body): 24-f64 loads of 8 `DVec3` at `b0 < full` (or of a local array for
-    // the tail), stores to local arrays; `local_rows_avx2` asserts its own bounds; the CPU
-    // features are guaranteed by the caller.
-    unsafe {
-        let s = _mm512_set1_pd;
-        let inv_r: [[__m512d; 3]; 3] =
-            std::array::from_fn(|a| [s(inv.x_axis[a]), s(inv.y_axis[a]), s(inv.z_axis[a])]);
-        let org = [s(origin.x), s(origin.y), s(origin.z)];
-        let (lo, hi) = (s(-MEMBERSHIP_EPS), s(1.0 + MEMBERSHIP_EPS));
-        let block = |src: &[DVec3], wts: Option<&[f64]>, dst: &mut [DVec3]| {
-            let (x, y, z) = load_xyz8(src.as_ptr().cast());
-            let dv = [_mm512_sub_pd(x, org[0]), _mm512_sub_pd(y, org[1]), _mm512_sub_pd(z, org[2])];
-            let mut q: [__m512d; 3] = std::array::from_fn(|a| {
-                _mm512_add_pd(
-                    _mm512_add_pd(
-                        _mm512_mul_pd(inv_r[a][0], dv[0]),
-                        _mm512_mul_pd(inv_r[a][1], dv[1]),
-                    ),
-                    _mm512_mul_pd(inv_r[a][2], dv[2]),
-                )
-            });
-            let mut live: __mmask8 = 0xff;
-            if untouched {
-                for c in &q {
-                    live &= _mm512_cmp_pd_mask::<_CMP_GE_OQ>(*c, lo)
-                        & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(*c, hi);
-                }
-                for c in &mut q {
-                    *c = _mm512_mask_blend_pd(live, s(0.5), *c);
-                }
-            }
-            let (wu, cu) = local_axis8(b[0], res[0], q[0], extrapolate);
-            let (wv, cv) = local_axis8(b[1], res[1], q[1], extrapolate);
-            let (ww, cw) = local_axis8(b[2], res[2], q[2], extrapolate);
-            // small integers: exact in f64
-            let base = _mm512_add_pd(
-                _mm512_add_pd(cu, _mm512_mul_pd(s(su as f64), cv)),
-                _mm512_mul_pd(s(sw as f64), cw),
-            );
-            let st = |v: __m512d| {
-                let mut a = [0.0f64; LANES];
-                _mm512_storeu_pd(a.as_mut_ptr(), v);
-                a
-            };
-            let (wu, wv, ww) = (wu.map(st), wv.map(st), ww.map(st));
-            let base = st(base);
-            for l in 0..LANES {
-                let p = src[l];
-                if (live >> l) & 1 == 0 {
-                    dst[l] = p;
-                    continue;
-                }
-                let lv = [wv[0][l], wv[1][l], wv[2][l], wv[3][l]];
-                let lw = [ww[0][l], ww[1][l], ww[2][l], ww[3][l]];
-                let [ax, ay, az] = local_rows_avx2(d, base[l] as usize, su, sw, &lv, &lw);
-                let (mut ox, mut oy, mut oz) = (0.0f64, 0.0f64, 0.0f64);
-                for a in 0..4 {
-                    ox = ax[a].mul_add(wu[a][l], ox);
-                    oy = ay[a].mul_add(wu[a][l], oy);
-                    oz = az[a].mul_add(wu[a][l], oz);
-                }
-                dst[l] = finish(p, DVec3::new(ox, oy, oz), 1.0, wts, l);
-            }
-        };
-        let full = rest.len() / LANES * LANES;
-        for b0 in (0..full).step_by(LANES) {
-            let wts = w.map(|w| &w[b0..b0 + LANES]);
-            block(&rest[b0..b0 + LANES], wts, &mut out[b0..b0 + LANES]);
-        }
-        let tail = rest.len() - full;
-        if tail > 0 {
-            let mut r = [rest[rest.len() - 1]; LANES];
-            r[..tail].copy_from_slice(&rest[full..]);
-            let mut ww = [1.0; LANES];
-            if let Some(w) = w {
-                ww[..tail].copy_from_slice(&w[full..]);
-            }
-            let mut o = [DVec3::ZERO; LANES];
-            block(&r, w.map(|_| &ww[..]), &mut o);
-            out[full..].copy_from_slice(&o[..tail]);
-        }
     }
 }
 
