@@ -93,10 +93,17 @@ pub fn token_matches(given: &str, expected: &str) -> bool {
 }
 
 /// The hosts a request may name: `127.0.0.1`, `localhost`, `[::1]` and the bind address,
-/// each with the server's port.
+/// each with the server's port. A server bound to every interface (`0.0.0.0`, `::`) also
+/// accepts any IP address literal with its port (`192.168.1.20:8080`, `[fe80::1]:8080`):
+/// DNS rebinding needs a host *name* that the attacker's DNS resolves to this machine, and a
+/// page can send an IP-literal `Host` only when it was itself loaded from that address, that
+/// is from this server. Names other than `localhost` stay refused.
 #[derive(Clone, Debug)]
 pub struct HostPolicy {
     allowed: Vec<String>,
+    /// `Some(port)` for a wildcard bind: IP literals with this port are allowed (IPv6 ones
+    /// only for `::`).
+    any_ip: Option<(u16, bool)>,
 }
 
 impl HostPolicy {
@@ -109,19 +116,39 @@ impl HostPolicy {
         } else {
             bind.to_string()
         };
-        if b != "0.0.0.0" && b != "[::]" {
-            let own = format!("{b}:{port}");
-            if !allowed.contains(&own) {
-                allowed.push(own);
+        let any_ip = match b.as_str() {
+            "0.0.0.0" => Some((port, false)),
+            "[::]" => Some((port, true)),
+            _ => {
+                let own = format!("{b}:{port}");
+                if !allowed.contains(&own) {
+                    allowed.push(own);
+                }
+                None
             }
+        };
+        HostPolicy { allowed, any_ip }
+    }
+
+    fn allows(&self, h: &str) -> bool {
+        if self.allowed.iter().any(|a| a.eq_ignore_ascii_case(h)) {
+            return true;
         }
-        HostPolicy { allowed }
+        let Some((port, v6)) = self.any_ip else { return false };
+        let Some((addr, p)) = h.rsplit_once(':') else { return false };
+        if p.parse::<u16>() != Ok(port) {
+            return false;
+        }
+        match addr.strip_prefix('[').and_then(|a| a.strip_suffix(']')) {
+            Some(a) => v6 && a.parse::<std::net::Ipv6Addr>().is_ok(),
+            None => addr.parse::<std::net::Ipv4Addr>().is_ok(),
+        }
     }
 
     /// Checks the `Host` header (required).
     pub fn check_host(&self, host: Option<&str>) -> Result<(), Refusal> {
         match host {
-            Some(h) if self.allowed.iter().any(|a| a.eq_ignore_ascii_case(h.trim())) => Ok(()),
+            Some(h) if self.allows(h.trim()) => Ok(()),
             Some(h) => Err(Refusal::Host(h.to_string())),
             None => Err(Refusal::Host(String::new())),
         }
@@ -133,7 +160,7 @@ impl HostPolicy {
         let Some(o) = origin else { return Ok(()) };
         let o = o.trim();
         match o.strip_prefix("http://") {
-            Some(h) if self.allowed.iter().any(|a| a.eq_ignore_ascii_case(h)) => Ok(()),
+            Some(h) if self.allows(h) => Ok(()),
             _ => Err(Refusal::Origin(o.to_string())),
         }
     }
@@ -311,6 +338,28 @@ mod tests {
         assert!(p.check_origin(Some("https://127.0.0.1:8080")).is_err());
         assert!(p.check_origin(Some("http://evil.example")).is_err());
         assert!(p.check_origin(Some("null")).is_err());
+        assert!(p.check_host(Some("192.168.1.20:8080")).is_err(), "a loopback bind");
+        // Every interface: IP literals with the port, never names (DNS rebinding).
+        let p = HostPolicy::new("0.0.0.0", 8080);
+        assert!(p.check_host(Some("192.168.1.20:8080")).is_ok());
+        assert!(p.check_host(Some("localhost:8080")).is_ok());
+        assert!(p.check_origin(Some("http://10.0.0.7:8080")).is_ok());
+        for bad in [
+            "192.168.1.20:8081",
+            "192.168.1.20",
+            "evil.example:8080",
+            "1.2.3.4.evil:8080",
+            "[::1]x:8080",
+            "[fe80::1]:8080",
+            "999.1.1.1:8080",
+        ] {
+            assert!(p.check_host(Some(bad)).is_err(), "{bad}");
+        }
+        assert!(p.check_origin(Some("http://rebind.example:8080")).is_err());
+        let p = HostPolicy::new("::", 8080);
+        assert!(p.check_host(Some("[fe80::1]:8080")).is_ok());
+        assert!(p.check_host(Some("10.0.0.7:8080")).is_ok());
+        assert!(p.check_host(Some("[fe80::1]:80")).is_err());
     }
 
     #[test]
