@@ -11,6 +11,7 @@ use std::sync::Arc;
 use geom::{DVec2, Raster, linear_to_srgb, srgb_to_linear};
 
 use crate::line::FeatureLine;
+use crate::scan::{Isa, isa_dispatch};
 
 /// A timing curve `[0, 1] → [0, 1]`; inputs are clamped to `[0, 1]`.
 #[derive(Clone, Default)]
@@ -345,6 +346,60 @@ pub(crate) fn blend_px(a: [f32; 4], b: [f32; 4], alpha: f32, space: BlendSpace) 
     }
 }
 
+/// [`blend_px`] over a row, `o[i] ← blend_px(o[i], b[i], alpha[i], space)`, the same values;
+/// sRGB blending branch-free so that it vectorises.
+#[inline(always)]
+fn blend_row_body(o: &mut [[f32; 4]], b: &[[f32; 4]], alpha: &[f32], space: BlendSpace) {
+    if space != BlendSpace::Srgb {
+        for ((oa, &pb), &x) in o.iter_mut().zip(b).zip(alpha) {
+            *oa = blend_px(*oa, pb, x, space);
+        }
+        return;
+    }
+    let len = o.len();
+    let (b, alpha) = (&b[..len], &alpha[..len]);
+    for i in 0..len {
+        let (pa, pb, al) = (o[i], b[i], alpha[i]);
+        let oa = (1.0 - al) * pa[3] + al * pb[3];
+        let opaque = pa[3] == 1.0 && pb[3] == 1.0;
+        let mut r = [0.0f32; 4];
+        for k in 0..3 {
+            let lerp = (1.0 - al) * pa[k] + al * pb[k];
+            let prem = ((1.0 - al) * pa[k] * pa[3] + al * pb[k] * pb[3]) / oa;
+            r[k] = if opaque {
+                lerp
+            } else if oa > 0.0 {
+                prem
+            } else {
+                0.0
+            };
+        }
+        r[3] = oa;
+        o[i] = if al <= 0.0 {
+            pa
+        } else if al >= 1.0 {
+            pb
+        } else {
+            r
+        };
+    }
+}
+
+isa_dispatch! {
+    /// [`blend_row_body`] compiled for `isa`.
+    fn blend_row_isa(
+        o: &mut [[f32; 4]],
+        b: &[[f32; 4]],
+        alpha: &[f32],
+        space: BlendSpace
+    ) -> () = blend_row_body
+}
+
+/// [`blend_px`] over a row with the widest instruction set of the CPU.
+pub(crate) fn blend_row(o: &mut [[f32; 4]], b: &[[f32; 4]], alpha: &[f32], space: BlendSpace) {
+    blend_row_isa(Isa::detect(), o, b, alpha, space);
+}
+
 fn decode(p: [f32; 4]) -> [f32; 4] {
     [srgb_to_linear(p[0]), srgb_to_linear(p[1]), srgb_to_linear(p[2]), p[3]]
 }
@@ -356,6 +411,45 @@ fn encode(p: [f32; 4]) -> [f32; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn row_blend_gives_the_bits_of_the_pixel_blend_on_every_isa() {
+        let mut st = 11u64;
+        let mut r = move || {
+            st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (st >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let n = 203;
+        let mut px = |i: usize| {
+            let a = match i % 5 {
+                0 => 1.0,
+                1 => 0.0,
+                _ => r(),
+            };
+            [r(), r(), r(), a]
+        };
+        let a: Vec<[f32; 4]> = (0..n).map(&mut px).collect();
+        let b: Vec<[f32; 4]> = (0..n).map(|i| px(i / 3)).collect();
+        let al: Vec<f32> = (0..n)
+            .map(|i| match i % 7 {
+                0 => 0.0,
+                1 => 1.0,
+                2 => -0.5,
+                _ => i as f32 / n as f32,
+            })
+            .collect();
+        for space in [BlendSpace::Srgb, BlendSpace::Linear] {
+            let want: Vec<[f32; 4]> = (0..n).map(|i| blend_px(a[i], b[i], al[i], space)).collect();
+            for isa in Isa::available() {
+                let mut o = a.clone();
+                blend_row_isa(isa, &mut o, &b, &al, space);
+                let bits = |v: &[[f32; 4]]| -> Vec<u32> {
+                    v.iter().flat_map(|p| p.map(f32::to_bits)).collect()
+                };
+                assert_eq!(bits(&o), bits(&want), "{isa:?} {space:?}");
+            }
+        }
+    }
     use test_support::assert_close;
 
     #[test]

@@ -36,6 +36,7 @@ use rayon::prelude::*;
 
 use crate::dissolve::{Curve, Dissolve};
 use crate::morph::{MorphError, blend_images, check_sizes};
+use crate::scan::{self, Isa, Taps, isa_dispatch};
 
 /// A curvilinear grid: `ny` rows (top to bottom) of `nx` vertices (left to right), image
 /// coordinates.
@@ -307,15 +308,22 @@ impl fmt::Display for GridIssue {
 
 /// Hermite tangents of a curve through `k` (uniform parameter).
 fn tangents(k: &[f64], spline: GridSpline) -> Vec<f64> {
+    let mut m = Vec::with_capacity(k.len());
+    tangents_into(k, spline, &mut m);
+    m
+}
+
+/// [`tangents`] into `m` (cleared).
+#[inline(always)]
+fn tangents_into(k: &[f64], spline: GridSpline, m: &mut Vec<f64>) {
     let n = k.len();
-    let mut m: Vec<f64> = (0..n)
-        .map(|i| {
-            // Phantom knots 2P₀ − P₁ and 2Pₙ₋₁ − Pₙ₋₂.
-            let prev = if i == 0 { 2.0 * k[0] - k[1] } else { k[i - 1] };
-            let next = if i == n - 1 { 2.0 * k[n - 1] - k[n - 2] } else { k[i + 1] };
-            0.5 * (next - prev)
-        })
-        .collect();
+    m.clear();
+    m.extend((0..n).map(|i| {
+        // Phantom knots 2P₀ − P₁ and 2Pₙ₋₁ − Pₙ₋₂.
+        let prev = if i == 0 { 2.0 * k[0] - k[1] } else { k[i - 1] };
+        let next = if i == n - 1 { 2.0 * k[n - 1] - k[n - 2] } else { k[i + 1] };
+        0.5 * (next - prev)
+    }));
     if spline == GridSpline::Monotone {
         for i in 0..n - 1 {
             let d = k[i + 1] - k[i];
@@ -340,7 +348,6 @@ fn tangents(k: &[f64], spline: GridSpline) -> Vec<f64> {
             }
         }
     }
-    m
 }
 
 /// The fractional indices where curves are sampled: `linspace(−1, n, (n + 1)·density + 1)`
@@ -355,49 +362,59 @@ fn dense_params(n: usize, density: usize) -> Vec<f64> {
 
 /// Hermite basis weights of a fixed set of curve parameters, shared by all curves with the
 /// same number of knots: sample `i` is `w₀ k[seg] + w₁ m[seg] + w₂ k[seg+1] + w₃ m[seg+1]`,
-/// which also expresses the straight continuation outside `[0, n − 1]`.
+/// which also expresses the straight continuation outside `[0, n − 1]`. The samples are
+/// grouped in runs of one segment, so that evaluation is a vector loop per run.
 struct Basis {
-    seg: Vec<usize>,
-    w: Vec<[f64; 4]>,
+    /// `(segment, first sample, end sample)`.
+    runs: Vec<(usize, usize, usize)>,
+    w: [Vec<f64>; 4],
 }
 
 impl Basis {
     fn new(n: usize, s: &[f64]) -> Basis {
-        let (mut seg, mut w) = (Vec::with_capacity(s.len()), Vec::with_capacity(s.len()));
+        let mut runs: Vec<(usize, usize, usize)> = Vec::new();
+        let mut w: [Vec<f64>; 4] = Default::default();
         let last = (n - 1) as f64;
-        for &sv in s {
-            if sv < 0.0 {
-                seg.push(0);
-                w.push([1.0, sv, 0.0, 0.0]);
+        for (i, &sv) in s.iter().enumerate() {
+            let (sg, wi) = if sv < 0.0 {
+                (0, [1.0, sv, 0.0, 0.0])
             } else if sv > last {
-                seg.push(n - 2);
-                w.push([0.0, 0.0, 1.0, sv - last]);
+                (n - 2, [0.0, 0.0, 1.0, sv - last])
             } else {
                 let sg = (sv as usize).min(n - 2); // sv ≥ 0: truncation is the floor
                 let t = sv - sg as f64;
                 let (t2, t3) = (t * t, t * t * t);
-                seg.push(sg);
-                w.push([
-                    2.0 * t3 - 3.0 * t2 + 1.0,
-                    t3 - 2.0 * t2 + t,
-                    -2.0 * t3 + 3.0 * t2,
-                    t3 - t2,
-                ]);
+                (sg, [2.0 * t3 - 3.0 * t2 + 1.0, t3 - 2.0 * t2 + t, -2.0 * t3 + 3.0 * t2, t3 - t2])
+            };
+            match runs.last_mut() {
+                Some(r) if r.0 == sg => r.2 = i + 1,
+                _ => runs.push((sg, i, i + 1)),
+            }
+            for c in 0..4 {
+                w[c].push(wi[c]);
             }
         }
-        Basis { seg, w }
+        Basis { runs, w }
     }
 
     /// Samples the cubic through knots `k` with tangents `m` into `out`.
-    #[inline]
+    #[inline(always)]
     fn eval(&self, k: &[f64], m: &[f64], out: &mut Vec<f64>) {
+        let len = self.w[0].len();
         out.clear();
-        out.extend(
-            self.seg
-                .iter()
-                .zip(&self.w)
-                .map(|(&sg, w)| w[0] * k[sg] + w[1] * m[sg] + w[2] * k[sg + 1] + w[3] * m[sg + 1]),
-        );
+        out.resize(len, 0.0);
+        for &(sg, start, end) in &self.runs {
+            let (k0, m0, k1, m1) = (k[sg], m[sg], k[sg + 1], m[sg + 1]);
+            let (w0, w1, w2, w3) = (
+                &self.w[0][start..end],
+                &self.w[1][start..end],
+                &self.w[2][start..end],
+                &self.w[3][start..end],
+            );
+            for (i, o) in out[start..end].iter_mut().enumerate() {
+                *o = w0[i] * k0 + w1[i] * m0 + w2[i] * k1 + w3[i] * m1;
+            }
+        }
     }
 }
 
@@ -409,6 +426,7 @@ fn eval_curve(k: &[f64], m: &[f64], s: &[f64], out: &mut Vec<f64>) {
 }
 
 /// Running maximum; returns how many samples went backwards.
+#[inline(always)]
 fn force_monotone(v: &mut [f64]) -> usize {
     let mut bad = 0;
     for i in 1..v.len() {
@@ -504,18 +522,24 @@ impl CurveFamily {
     }
 }
 
-/// Scratch buffers of one line map.
+/// Scratch buffers of one line map and its resampling.
 #[derive(Default)]
 struct LineScratch {
     xs: Vec<f64>,
     xd: Vec<f64>,
+    ms: Vec<f64>,
+    md: Vec<f64>,
     bounds: Vec<f64>,
-    slopes: Vec<f64>,
+    segs: Vec<[f64; 3]>,
+    counts: Vec<u32>,
+    tile: Vec<f64>,
+    taps: Taps,
 }
 
 /// One output line's map: the source positions of its pixel edges `k − ½`, `k = 0..=npix`
 /// (centre coordinates) into `sc.bounds`, from knots `ks → kd` (a cubic in the curve index).
 /// Returns how many samples of the destination curve had to be forced monotone.
+#[inline(always)]
 fn line_map(
     ks: &[f64],
     kd: &[f64],
@@ -524,40 +548,188 @@ fn line_map(
     spline: GridSpline,
     sc: &mut LineScratch,
 ) -> usize {
-    basis.eval(ks, &tangents(ks, spline), &mut sc.xs);
-    basis.eval(kd, &tangents(kd, spline), &mut sc.xd);
+    tangents_into(ks, spline, &mut sc.ms);
+    tangents_into(kd, spline, &mut sc.md);
+    basis.eval(ks, &sc.ms, &mut sc.xs);
+    basis.eval(kd, &sc.md, &mut sc.xd);
     let bad = force_monotone(&mut sc.xd);
-    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.slopes, &mut sc.bounds);
+    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.segs, &mut sc.counts, &mut sc.bounds);
     bad
 }
 
+/// Pass 1 on one scanline: its map, then its resampling; returns the forced samples.
+#[inline(always)]
+#[allow(clippy::too_many_arguments, reason = "one call per scanline")]
+fn pass1_row_body(
+    ks: &[f64],
+    kd: &[f64],
+    basis: &Basis,
+    spline: GridSpline,
+    wmin: f64,
+    src: &[[f32; 4]],
+    out: &mut [[f32; 4]],
+    sc: &mut LineScratch,
+) -> usize {
+    let bad = line_map(ks, kd, out.len(), basis, spline, sc);
+    scan::resample_line(src, &sc.bounds, wmin, &mut sc.taps, out);
+    bad
+}
+
+isa_dispatch! {
+    /// [`pass1_row_body`] compiled for `isa`.
+    fn pass1_row(
+        ks: &[f64],
+        kd: &[f64],
+        basis: &Basis,
+        spline: GridSpline,
+        wmin: f64,
+        src: &[[f32; 4]],
+        out: &mut [[f32; 4]],
+        sc: &mut LineScratch
+    ) -> usize = pass1_row_body
+}
+
+/// Columns per tile of pass 2.
+const TILE: usize = 32;
+
+/// The output image of pass 2, written by tiles of disjoint columns from several threads.
+struct ColumnBlocks<'a> {
+    ptr: *mut [f32; 4],
+    w: usize,
+    h: usize,
+    _out: std::marker::PhantomData<&'a mut [[f32; 4]]>,
+}
+
+// SAFETY: the threads write disjoint column ranges (see `ColumnBlocks::row`).
+unsafe impl Sync for ColumnBlocks<'_> {}
+
+impl<'a> ColumnBlocks<'a> {
+    fn new(out: &'a mut [[f32; 4]], w: usize) -> ColumnBlocks<'a> {
+        let h = out.len() / w;
+        ColumnBlocks { ptr: out.as_mut_ptr(), w, h, _out: std::marker::PhantomData }
+    }
+
+    /// Pixels `x0 .. x0 + len` of row `k`.
+    ///
+    /// # Safety
+    /// No other reference to these pixels may be alive: each pass-2 tile takes only its own
+    /// columns, one row at a time.
+    #[allow(clippy::mut_from_ref, reason = "disjoint column blocks of one buffer")]
+    unsafe fn row(&self, k: usize, x0: usize, len: usize) -> &mut [[f32; 4]] {
+        assert!(k < self.h && x0 + len <= self.w, "block inside the image");
+        // SAFETY: in bounds (asserted); exclusive by the caller's contract.
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(k * self.w + x0), len) }
+    }
+}
+
+/// Pass 2 on the columns `x0 .. x0 + TILE` (fewer at the right edge): their maps into a
+/// tile `e[k · TILE + x − x0]`, `k = 0..=h`, then the output rows of the block, each
+/// averaging the intermediate image `tmp` over its mapped rows. Returns the forced samples.
+#[inline(always)]
+#[allow(clippy::too_many_arguments, reason = "one call per tile")]
+fn pass2_tile_body(
+    ya: &[Vec<f64>],
+    yd: &[Vec<f64>],
+    x0: usize,
+    tmp: &[[f32; 4]],
+    basis: &Basis,
+    spline: GridSpline,
+    wmin: f64,
+    out: &ColumnBlocks<'_>,
+    sc: &mut LineScratch,
+) -> usize {
+    let (w, h) = (out.w, out.h);
+    let tw = TILE.min(w - x0);
+    let mut bad = 0;
+    // Every value read below is written first (rows 0..=h of columns 0..tw).
+    if sc.tile.len() < (h + 1) * TILE {
+        sc.tile.resize((h + 1) * TILE, 0.0);
+    }
+    for dx in 0..tw {
+        bad += line_map(&ya[x0 + dx], &yd[x0 + dx], h, basis, spline, sc);
+        for (k, v) in sc.bounds.iter().enumerate() {
+            sc.tile[k * TILE + dx] = *v;
+        }
+    }
+    for k in 0..h {
+        let e = &sc.tile[k * TILE..(k + 2) * TILE];
+        let (lo, hi) = (&e[..tw], &e[TILE..TILE + tw]);
+        // SAFETY: this tile is the only writer of columns x0 .. x0 + tw.
+        let orow = unsafe { out.row(k, x0, tw) };
+        scan::resample_columns(tmp, w, h, x0, lo, hi, wmin, &mut sc.taps, orow);
+    }
+    bad
+}
+
+isa_dispatch! {
+    /// [`pass2_tile_body`] compiled for `isa`.
+    fn pass2_tile(
+        ya: &[Vec<f64>],
+        yd: &[Vec<f64>],
+        x0: usize,
+        tmp: &[[f32; 4]],
+        basis: &Basis,
+        spline: GridSpline,
+        wmin: f64,
+        out: &ColumnBlocks<'_>,
+        sc: &mut LineScratch
+    ) -> usize = pass2_tile_body
+}
+
 /// [`interp_sorted`] at the pixel edges `k − ½`, `k = 0..=npix`, into `out` (cleared), with the
-/// slope of every segment computed once (the same quotient, so the same values) and a
-/// forward-only search: `xp` is non-decreasing and finite (forced monotone), the queries
-/// increase.
-fn interp_edges(npix: usize, xp: &[f64], fp: &[f64], slopes: &mut Vec<f64>, out: &mut Vec<f64>) {
+/// slope of every segment computed once (the same quotient, so the same values): `xp` is
+/// non-decreasing (forced monotone), the queries increase.
+///
+/// Without a search: sample `j` is counted at the first edge at or after it, `K_j`, and a
+/// running sum gives each edge the number `c` of samples `xp[j] ≤ x`, so its segment is
+/// `c − 1` (the largest such `j`, as the search of `interp_sorted` finds); `c = 0` (edges
+/// before `K₀`) and `c = n` (from `K_{n−1}` on) are the clamped ends.
+#[inline(always)]
+fn interp_edges(
+    npix: usize,
+    xp: &[f64],
+    fp: &[f64],
+    segs: &mut Vec<[f64; 3]>,
+    counts: &mut Vec<u32>,
+    out: &mut Vec<f64>,
+) {
     let n = xp.len();
-    slopes.clear();
-    // Flat segments (0/0) are never used: the search skips past equal abscissas.
-    slopes.extend((0..n - 1).map(|j| (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])));
+    segs.clear();
+    // Flat segments (0/0) are never used: a segment j is used only when xp[j] ≤ x < xp[j+1].
+    segs.extend((0..n - 1).map(|j| [xp[j], fp[j], (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])]));
+    counts.clear();
+    counts.resize(npix + 3, 0);
+    let top = npix as f64 + 1.0;
+    let (mut kfirst, mut klast) = (0, 0);
+    for (j, &x) in xp.iter().enumerate() {
+        // K = the smallest integer k with k − ½ ≥ x. With x clamped to [−1, npix + 1] (a NaN
+        // to −1), q = ⌊fl(x + 2½)⌋ − 2 is K or K − 1 (the sum rounds by less than 1, never
+        // past the integer K + 2 ≥ x + 2½); one comparison fixes it. K ∈ [0, npix + 2].
+        let xc = x.max(-1.0).min(top);
+        // SAFETY: 1.5 ≤ xc + 2.5 ≤ npix + 3.5, far inside i64.
+        let mut q = unsafe { (xc + 2.5).to_int_unchecked::<i64>() } - 2;
+        q += i64::from((q as f64 - 0.5) < xc);
+        let q = q.max(0).min(npix as i64 + 2) as usize;
+        counts[q] += 1;
+        if j == 0 {
+            kfirst = q;
+        }
+        klast = q;
+    }
+    // c(k) = 0 before the first sample's edge and n from the last one's on (c is monotone).
+    let k_first = kfirst.min(npix + 1);
+    let k_last = klast.min(npix + 1).max(k_first);
     out.clear();
-    out.reserve(npix + 1);
-    let (first, last) = (xp[0], xp[n - 1]);
-    let mut j = 0usize;
-    for k in 0..=npix {
-        let x = k as f64 - 0.5;
-        let v = if x < first {
-            fp[0]
-        } else if x >= last {
-            fp[n - 1]
-        } else {
-            // x < xp[n − 1], so the search stops at some j + 1 ≤ n − 1.
-            while xp[j + 1] <= x {
-                j += 1;
-            }
-            if xp[j] == x { fp[j] } else { slopes[j] * (x - xp[j]) + fp[j] }
-        };
-        out.push(v);
+    out.resize(npix + 1, fp[n - 1]);
+    out[..k_first].fill(fp[0]);
+    let mut c = counts[..k_first].iter().sum::<u32>() as usize;
+    let mut x = k_first as f64 - 0.5;
+    for (o, &ck) in out[k_first..k_last].iter_mut().zip(&counts[k_first..k_last]) {
+        // k_first ≤ k < k_last: 1 ≤ c ≤ n − 1 (sample 0 counted, sample n − 1 not yet).
+        c += ck as usize;
+        let [xj, fj, sj] = segs[c - 1];
+        *o = if xj == x { fj } else { sj * (x - xj) + fj };
+        x += 1.0;
     }
 }
 
@@ -619,7 +791,8 @@ fn integrate(src: Strided<'_>, a: f64, b: f64) -> [f32; 4] {
     acc
 }
 
-const BIG: f64 = 4096.0;
+/// How far outside the line a window may reach (beyond that it is clamped).
+pub(crate) const BIG: f64 = 4096.0;
 
 /// Output pixel of the mapped interval `[lo, hi]`: the average of the source over a window of
 /// width `max(|hi − lo|, wmin)` centred on it.
@@ -666,14 +839,6 @@ fn three_taps(src: Strided<'_>, a: f64, b: f64, inv: f64) -> [f32; 4] {
     acc
 }
 
-/// Resamples one contiguous line: output pixel `k` averages `src` over its mapped interval.
-fn resample_line(src: &[[f32; 4]], bounds: &[f64], wmin: f64, out: &mut [[f32; 4]]) {
-    let line = Strided { px: src, base: 0, stride: 1, n: src.len() };
-    for (k, o) in out.iter_mut().enumerate() {
-        *o = resample_px(line, bounds[k], bounds[k + 1], wmin);
-    }
-}
-
 /// A prepared two-pass warp from grid `src` (where the image's features are) to grid `dst`.
 #[derive(Clone, Debug)]
 pub struct GridWarp {
@@ -696,6 +861,12 @@ impl GridWarp {
     /// Warps `img`; returns the warped image and the repairs made (folds). Identical grids
     /// copy the image.
     pub fn warp(&self, img: &Raster) -> (Raster, Vec<GridIssue>) {
+        self.warp_with(img, Isa::detect())
+    }
+
+    /// [`GridWarp::warp`] with the kernels compiled for `isa` (every `isa` gives the same
+    /// bits).
+    pub(crate) fn warp_with(&self, img: &Raster, isa: Isa) -> (Raster, Vec<GridIssue>) {
         if self.src == self.dst {
             return (img.clone(), Vec::new());
         }
@@ -706,7 +877,7 @@ impl GridWarp {
                 dst: self.dst.transposed(),
                 options: GridOptions { transposed: false, ..self.options },
             };
-            let (out, issues) = w.warp(&t);
+            let (out, issues) = w.warp_with(&t, isa);
             return (transpose(&out), issues);
         }
         let (w, h) = (img.width() as usize, img.height() as usize);
@@ -750,9 +921,7 @@ impl GridWarp {
             .zip(img.pixels().par_chunks(w))
             .enumerate()
             .map_init(LineScratch::default, |sc, (y, (out, src))| {
-                let bad = line_map(&xs_src[y], &xs_aux[y], w, &basis_row, o.spline, sc);
-                resample_line(src, &sc.bounds, wmin, out);
-                bad
+                pass1_row(isa, &xs_src[y], &xs_aux[y], &basis_row, o.spline, wmin, src, out, sc)
             })
             .sum();
         if bad > 0 {
@@ -783,39 +952,19 @@ impl GridWarp {
         let ya = fa2.intercepts(w);
         let yd = fd.intercepts(w);
         let basis_col = Basis::new(ny, &s_col);
-        // Column maps in tiles of TILE columns: edges[tile][k][x mod TILE].
-        const TILE: usize = 16;
-        let ntiles = w.div_ceil(TILE);
-        let mut edges = vec![0.0f64; ntiles * (h + 1) * TILE];
-        let bad: usize = edges
-            .par_chunks_mut((h + 1) * TILE)
-            .enumerate()
-            .map_init(LineScratch::default, |sc, (tile, e)| {
-                let mut bad = 0;
-                for x in tile * TILE..((tile + 1) * TILE).min(w) {
-                    bad += line_map(&ya[x], &yd[x], h, &basis_col, o.spline, sc);
-                    let dx = x - tile * TILE;
-                    for (k, v) in sc.bounds.iter().enumerate() {
-                        e[k * TILE + dx] = *v;
-                    }
-                }
-                bad
+        // Tiles of TILE columns: their maps, then their pixels (row by row of the tile).
+        let mut out_px = vec![[0.0f32; 4]; w * h];
+        let blocks = ColumnBlocks::new(&mut out_px, w);
+        let bad: usize = (0..w.div_ceil(TILE))
+            .into_par_iter()
+            .map_init(LineScratch::default, |sc, tile| {
+                let x0 = tile * TILE;
+                pass2_tile(isa, &ya, &yd, x0, &tmp_px, &basis_col, o.spline, wmin, &blocks, sc)
             })
             .sum();
         if bad > 0 {
             issues.push(GridIssue { what: "pass-2 column map", samples: bad });
         }
-        // Resample the columns row by row of the output (no transposes): output row k reads
-        // column x of the intermediate image around the source rows of its window.
-        let mut out_px = vec![[0.0f32; 4]; w * h];
-        out_px.par_chunks_mut(w).enumerate().for_each(|(k, orow)| {
-            for (x, o) in orow.iter_mut().enumerate() {
-                let e = &edges[(x / TILE) * (h + 1) * TILE..];
-                let (lo, hi) = (e[k * TILE + x % TILE], e[(k + 1) * TILE + x % TILE]);
-                let col = Strided { px: &tmp_px, base: x, stride: w, n: h };
-                *o = resample_px(col, lo, hi, wmin);
-            }
-        });
         let out = Raster::from_pixels(w as u32, h as u32, out_px).expect("same size as the input");
         (out, issues)
     }
@@ -969,6 +1118,70 @@ mod tests {
         eval_curve(&k, &tangents(&k, GridSpline::Monotone), &s, &mut mono);
         assert!(force_monotone(&mut cr.clone()) > 0, "Catmull-Rom overshoots here");
         assert_eq!(force_monotone(&mut mono.clone()), 0);
+    }
+
+    #[test]
+    fn edge_interpolation_gives_the_bits_of_the_sorted_search() {
+        // Monotone samples with ties, flat runs, knots exactly on edges (k − ½), and ranges
+        // starting before and ending after the line.
+        let mut st = 5u64;
+        let mut r = move || {
+            st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let cases: [(usize, f64, f64); 4] =
+            [(40, -3.0, 50.0), (40, 5.5, 20.0), (17, -80.0, 30.0), (9, 2.0, 1e-9)];
+        for (npix, start, span) in cases {
+            let n = 61;
+            let mut xp: Vec<f64> = Vec::with_capacity(n);
+            let mut x = start;
+            for i in 0..n {
+                match i % 9 {
+                    0 => {}                           // tie with the previous sample
+                    4 => x = (x + 0.5).floor() + 0.5, // on an edge
+                    _ => x += span / n as f64 * 2.0 * r(),
+                }
+                xp.push(x);
+            }
+            let fp: Vec<f64> = (0..n).map(|i| i as f64 * 0.7 - 3.0 + r()).collect();
+            let mut want = Vec::new();
+            interp_sorted((0..=npix).map(|k| k as f64 - 0.5), &xp, &fp, &mut want);
+            let (mut segs, mut counts, mut got) = (Vec::new(), Vec::new(), Vec::new());
+            interp_edges(npix, &xp, &fp, &mut segs, &mut counts, &mut got);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got), bits(&want), "npix {npix} start {start}");
+        }
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        // Folds, minification (windows over 2 px), magnification, box and linear filters, both
+        // pass orders, an odd width (a partial tile).
+        let (w, h) = (71u32, 45u32);
+        let img = ramp(w, h);
+        let g = Grid::regular(5, 4, w, h).unwrap();
+        let mut rows: Vec<Vec<DVec2>> =
+            (0..4).map(|i| (0..5).map(|j| g.at(i, j)).collect()).collect();
+        rows[1][1] += DVec2::new(9.0, 6.0);
+        rows[1][2].x = rows[1][3].x + 3.0;
+        rows[2][3] += DVec2::new(-12.0, -7.0);
+        let d = Grid::new(&rows).unwrap();
+        for filter in [CoverageFilter::Linear, CoverageFilter::Box] {
+            for transposed in [false, true] {
+                let opts = GridOptions { filter, transposed, ..GridOptions::DEFAULT };
+                let warp = GridWarp::new(&g, &d, &opts).unwrap();
+                let (want, want_issues) = warp.warp_with(&img, Isa::Portable);
+                assert!(!want_issues.is_empty());
+                for isa in Isa::available() {
+                    let (got, issues) = warp.warp_with(&img, isa);
+                    let bits = |r: &Raster| {
+                        r.pixels().iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>()
+                    };
+                    assert_eq!(bits(&got), bits(&want), "{isa:?} {filter:?} {transposed}");
+                    assert_eq!(issues, want_issues);
+                }
+            }
+        }
     }
 
     #[test]

@@ -44,6 +44,7 @@ mod mls;
 mod morph;
 pub mod project;
 mod sample;
+mod scan;
 mod sequence;
 mod tri;
 

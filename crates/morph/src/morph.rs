@@ -14,7 +14,7 @@ use std::fmt;
 use geom::Raster;
 use rayon::prelude::*;
 
-use crate::dissolve::{Curve, Dissolve, DissolveError, blend_px};
+use crate::dissolve::{Curve, Dissolve, DissolveError, blend_row};
 use crate::field::{FieldError, FieldOptions, FieldWarp, RowScratch};
 use crate::grid::GridError;
 use crate::line::{LineInterpolation, LineIssue, LinePair, check_pairs, interpolate_pairs};
@@ -161,9 +161,7 @@ fn blend_warps(
             wa.warp_row(&ta, row, o, s);
             wb.warp_row(&tb, row, rowb, s);
             d.alpha_row(t, row, al);
-            for ((oa, &pb), &x) in o.iter_mut().zip(rowb.iter()).zip(al.iter()) {
-                *oa = blend_px(*oa, pb, x, d.space);
-            }
+            blend_row(o, rowb, al, d.space);
         },
     );
     out
@@ -177,9 +175,7 @@ pub(crate) fn blend_images(wa: Raster, wb: &Raster, d: &Dissolve, t: f64) -> Ras
         || vec![0.0f32; w],
         |al, (row, (o, pb))| {
             d.alpha_row(t, row, al);
-            for ((oa, &b), &x) in o.iter_mut().zip(pb).zip(al.iter()) {
-                *oa = blend_px(*oa, b, x, d.space);
-            }
+            blend_row(o, pb, al, d.space);
         },
     );
     out

@@ -1,0 +1,348 @@
+//! The vectorised 1D resampling kernel of the two-pass mesh warp (and of [`crate::fit_to`]'s
+//! stretch): per output pixel, the three source taps and their weights of a window at most
+//! 2 px wide, computed for a whole scanline (or a block of columns) at once in f64 and shared
+//! by the four channels, then one f32 weighted sum per pixel.
+//!
+//! # Determinism
+//! The same Rust code is compiled three times — portable, AVX2 and AVX-512 (`#[target_feature]`,
+//! chosen at run time by [`Isa::detect`]) — with the same operations in the same order and no
+//! fused multiply-adds (Rust never contracts `a * b + c`), so every path gives the same bits;
+//! `tests::all_isas_give_identical_bits` checks it. The values are also those of the scalar
+//! per-pixel [`resample_px`] (same formulas, same rounding), which remains the path of windows
+//! wider than 2 px and of degenerate ones.
+
+use crate::grid::{Strided, resample_px};
+
+/// The instruction set a kernel is compiled for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Isa {
+    /// Baseline target features only.
+    Portable,
+    /// AVX2 (x86-64).
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+    /// AVX-512 F/VL/DQ (x86-64).
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
+}
+
+impl Isa {
+    /// The widest instruction set of this CPU.
+    pub(crate) fn detect() -> Isa {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f")
+                && std::arch::is_x86_feature_detected!("avx512vl")
+                && std::arch::is_x86_feature_detected!("avx512dq")
+                && std::arch::is_x86_feature_detected!("avx2")
+            {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+        }
+        Isa::Portable
+    }
+
+    /// Every instruction set this CPU can run (for the equivalence tests).
+    #[cfg(test)]
+    pub(crate) fn available() -> Vec<Isa> {
+        let mut v = vec![Isa::Portable];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                v.push(Isa::Avx2);
+            }
+            if Isa::detect() == Isa::Avx512 {
+                v.push(Isa::Avx512);
+            }
+        }
+        v
+    }
+}
+
+/// Defines `fn $name(isa: Isa, args…) -> R` that runs `$body(args…)` compiled for `isa`: the
+/// body and everything it inlines (`#[inline(always)]`) are compiled once per instruction set.
+macro_rules! isa_dispatch {
+    ($(#[$m:meta])* fn $name:ident($($a:ident: $t:ty),* $(,)?) -> $r:ty = $body:ident) => {
+        $(#[$m])*
+        #[allow(clippy::too_many_arguments, reason = "the arguments of the kernel")]
+        fn $name(isa: Isa, $($a: $t),*) -> $r {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            #[allow(clippy::too_many_arguments, reason = "the arguments of the kernel")]
+            fn avx2($($a: $t),*) -> $r {
+                $body($($a),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2")]
+            #[allow(clippy::too_many_arguments, reason = "the arguments of the kernel")]
+            fn avx512($($a: $t),*) -> $r {
+                $body($($a),*)
+            }
+            match isa {
+                Isa::Portable => $body($($a),*),
+                // SAFETY: `Isa::Avx2` and `Isa::Avx512` only come from `Isa::detect` and
+                // `Isa::available`, which checked that the CPU has the features.
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx2 => unsafe { avx2($($a),*) },
+                // SAFETY: as above.
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx512 => unsafe { avx512($($a),*) },
+            }
+        }
+    };
+}
+pub(crate) use isa_dispatch;
+
+/// Marks a pixel whose window is wider than 2 px, degenerate or not finite: it takes the
+/// scalar [`resample_px`].
+const SPECIAL: i32 = i32::MIN;
+
+/// Lines longer than this take the scalar path (the tap index is an `i32`).
+const MAX_VECTOR_LINE: usize = 1 << 30;
+
+/// Taps of a batch of output pixels: first source tap (or [`SPECIAL`]) and three weights.
+#[derive(Default)]
+pub(crate) struct Taps {
+    j: Vec<i32>,
+    w0: Vec<f32>,
+    w1: Vec<f32>,
+    w2: Vec<f32>,
+}
+
+impl Taps {
+    fn resize(&mut self, len: usize) {
+        if self.j.len() < len {
+            self.j.resize(len, 0);
+            self.w0.resize(len, 0.0);
+            self.w1.resize(len, 0.0);
+            self.w2.resize(len, 0.0);
+        }
+    }
+}
+
+/// Computes the taps of output pixels `i = 0..lo.len()` whose mapped intervals are
+/// `[lo[i], hi[i]]` on a source line of `1 ≤ n ≤ MAX_VECTOR_LINE` pixels: exactly the arithmetic
+/// of [`resample_px`] and its three-tap case, for a whole batch (vectorisable, no branches).
+#[inline(always)]
+pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) {
+    const BIG: f64 = crate::grid::BIG;
+    const OFF: f64 = 8192.0; // a ≥ −½ − BIG: a + ½ + OFF > 0, so truncation is the floor
+    let len = lo.len();
+    assert!(n <= MAX_VECTOR_LINE, "line of {n} pixels");
+    t.resize(len);
+    let (hi, j, w0, w1, w2) =
+        (&hi[..len], &mut t.j[..len], &mut t.w0[..len], &mut t.w1[..len], &mut t.w2[..len]);
+    let nf = n as f64;
+    let (lim_lo, lim_hi) = (-0.5 - BIG, nf - 0.5 + BIG);
+    for i in 0..len {
+        let (l, h) = (lo[i], hi[i]);
+        let m = 0.5 * (l + h);
+        let ww = (h - l).abs().max(wmin);
+        let a = (m - 0.5 * ww).max(lim_lo).min(lim_hi);
+        let b = (m + 0.5 * ww).max(lim_lo).min(lim_hi);
+        let w = if b - a > 0.0 { b - a } else { ww };
+        // False for NaN.
+        let ok = (1e-9..=2.0).contains(&w);
+        let inv = 1.0 / w;
+        // SAFETY: `a` is clamped to [−½ − BIG, n − ½ + BIG] (`max` drops a NaN), so
+        // a + ½ + OFF lies in [OFF − BIG, n + BIG + OFF] ⊂ (0, 2³¹) for n ≤ MAX_VECTOR_LINE.
+        let ja = unsafe { (a + 0.5 + OFF).to_int_unchecked::<i32>() } - OFF as i32;
+        let e0 = ja as f64 - 0.5;
+        let (e1, e2) = (e0 + 1.0, e0 + 2.0);
+        w0[i] = ((b.min(e0 + 1.0) - a.max(e0)).max(0.0) * inv) as f32;
+        w1[i] = ((b.min(e1 + 1.0) - a.max(e1)).max(0.0) * inv) as f32;
+        w2[i] = ((b.min(e2 + 1.0) - a.max(e2)).max(0.0) * inv) as f32;
+        j[i] = if ok { ja } else { SPECIAL };
+    }
+}
+
+/// The taps `j, j + 1, j + 2` clamped to `0..=last` (`last ≥ 0`); inside the line (the
+/// common case) without clamping.
+#[inline(always)]
+fn taps3(j: i32, last: i32) -> (usize, usize, usize) {
+    if j >= 0 && j <= last - 2 {
+        let j = j as usize;
+        (j, j + 1, j + 2)
+    } else {
+        let c = |j: i32| j.max(0).min(last) as usize;
+        (c(j), c(j + 1), c(j + 2))
+    }
+}
+
+/// `Σₖ wₖ · p[k]` over three pixels, in the order of [`resample_px`]'s accumulation.
+#[inline(always)]
+fn sum3(p0: &[f32; 4], p1: &[f32; 4], p2: &[f32; 4], w0: f32, w1: f32, w2: f32) -> [f32; 4] {
+    let mut acc = [0.0f32; 4];
+    for c in 0..4 {
+        acc[c] = ((0.0 + p0[c] * w0) + p1[c] * w1) + p2[c] * w2;
+    }
+    acc
+}
+
+/// Resamples one contiguous line `src` (`src.len() ≤ MAX_VECTOR_LINE`): output pixel `k`
+/// averages `src` over the mapped interval `[bounds[k], bounds[k + 1]]`.
+#[inline(always)]
+pub(crate) fn resample_line(
+    src: &[[f32; 4]],
+    bounds: &[f64],
+    wmin: f64,
+    t: &mut Taps,
+    out: &mut [[f32; 4]],
+) {
+    let n = src.len();
+    let len = out.len();
+    if n > MAX_VECTOR_LINE {
+        let line = Strided { px: src, base: 0, stride: 1, n };
+        for (k, o) in out.iter_mut().enumerate() {
+            *o = resample_px(line, bounds[k], bounds[k + 1], wmin);
+        }
+        return;
+    }
+    taps(&bounds[..len], &bounds[1..=len], n, wmin, t);
+    let last = n as i32 - 1;
+    let (j, w0, w1, w2) = (&t.j[..len], &t.w0[..len], &t.w1[..len], &t.w2[..len]);
+    for i in 0..len {
+        let ja = j[i];
+        if ja == SPECIAL {
+            let line = Strided { px: src, base: 0, stride: 1, n };
+            out[i] = resample_px(line, bounds[i], bounds[i + 1], wmin);
+            continue;
+        }
+        let (t0, t1, t2) = taps3(ja, last);
+        // SAFETY: the taps are clamped to 0..n.
+        let (p0, p1, p2) =
+            unsafe { (src.get_unchecked(t0), src.get_unchecked(t1), src.get_unchecked(t2)) };
+        out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
+    }
+}
+
+/// Resamples the columns `x0 .. x0 + out.len()` of the `stride`-wide image `img` (`n` rows,
+/// `n ≤ MAX_VECTOR_LINE`) for one output row: output pixel `i` averages column `x0 + i` over
+/// the rows `[lo[i], hi[i]]`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments, reason = "one kernel call per row and tile")]
+pub(crate) fn resample_columns(
+    img: &[[f32; 4]],
+    stride: usize,
+    n: usize,
+    x0: usize,
+    lo: &[f64],
+    hi: &[f64],
+    wmin: f64,
+    t: &mut Taps,
+    out: &mut [[f32; 4]],
+) {
+    let len = out.len();
+    assert!(
+        x0 + len <= stride && img.len() >= stride * n && n >= 1,
+        "column block inside the image"
+    );
+    if n > MAX_VECTOR_LINE {
+        for (i, o) in out.iter_mut().enumerate() {
+            let col = Strided { px: img, base: x0 + i, stride, n };
+            *o = resample_px(col, lo[i], hi[i], wmin);
+        }
+        return;
+    }
+    taps(&lo[..len], &hi[..len], n, wmin, t);
+    let last = n as i32 - 1;
+    let (j, w0, w1, w2) = (&t.j[..len], &t.w0[..len], &t.w1[..len], &t.w2[..len]);
+    for i in 0..len {
+        let x = x0 + i;
+        let ja = j[i];
+        if ja == SPECIAL {
+            let col = Strided { px: img, base: x, stride, n };
+            out[i] = resample_px(col, lo[i], hi[i], wmin);
+            continue;
+        }
+        let (t0, t1, t2) = taps3(ja, last);
+        // SAFETY: rows clamped to 0..n and x < stride, with img.len() ≥ stride · n (asserted).
+        let (p0, p1, p2) = unsafe {
+            (
+                img.get_unchecked(t0 * stride + x),
+                img.get_unchecked(t1 * stride + x),
+                img.get_unchecked(t2 * stride + x),
+            )
+        };
+        out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A deterministic pseudo-random sequence in `[0, 1)`.
+    fn rng(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    fn image(n: usize, seed: u64) -> Vec<[f32; 4]> {
+        let mut r = rng(seed);
+        (0..n).map(|_| [r() as f32, r() as f32, r() as f32 - 0.5, 1.0]).collect()
+    }
+
+    /// Bounds mixing gentle maps, minification, magnification, the image edges, far outside,
+    /// reversed intervals, zero width and NaN.
+    fn bounds(len: usize, n: usize, seed: u64) -> Vec<f64> {
+        let mut r = rng(seed);
+        let mut v = Vec::with_capacity(len + 1);
+        let mut x = -3.0;
+        for k in 0..=len {
+            let step = match k % 97 {
+                13 => 2.7 + r(),
+                14 => -0.8 * r(),
+                15 => 0.0,
+                _ => 0.3 + 1.2 * r(),
+            };
+            x += step * n as f64 / len as f64;
+            v.push(x);
+        }
+        if len >= 20 {
+            v[len / 3] = f64::NAN;
+            v[len / 2] = -1e7;
+            v[len / 2 + 5] = 1e7;
+        }
+        v
+    }
+
+    #[test]
+    fn kernel_matches_the_scalar_resampler() {
+        for &(n, len) in &[(1usize, 7usize), (2, 9), (37, 50), (200, 131)] {
+            let src = image(n, n as u64);
+            for wmin in [1.0, 0.0] {
+                let b = bounds(len, n, 3 + n as u64);
+                let mut out = vec![[0.0f32; 4]; len];
+                resample_line(&src, &b, wmin, &mut Taps::default(), &mut out);
+                let line = Strided { px: &src, base: 0, stride: 1, n };
+                for k in 0..len {
+                    assert_eq!(out[k], resample_px(line, b[k], b[k + 1], wmin), "n {n} k {k}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn column_kernel_matches_the_scalar_resampler() {
+        let (w, h) = (23usize, 41usize);
+        let img = image(w * h, 9);
+        let lo = bounds(w, h, 5);
+        let hi: Vec<f64> = lo.iter().enumerate().map(|(i, v)| v + 0.4 * (i % 7) as f64).collect();
+        for x0 in [0usize, 5] {
+            let len = w - x0;
+            let mut out = vec![[0.0f32; 4]; len];
+            resample_columns(&img, w, h, x0, &lo, &hi, 1.0, &mut Taps::default(), &mut out);
+            for i in 0..len {
+                let col = Strided { px: &img, base: x0 + i, stride: w, n: h };
+                assert_eq!(out[i], resample_px(col, lo[i], hi[i], 1.0), "x {}", x0 + i);
+            }
+        }
+    }
+}
