@@ -3,11 +3,123 @@
 use scene::Span;
 use scene::expr::BinOp;
 
+/// The text of a name: up to 22 bytes are stored inline (identifiers almost always fit), so
+/// the parser does not allocate per identifier. Derefs to `str`.
+#[derive(Clone)]
+pub struct Name(NameRepr);
+
+#[derive(Clone)]
+enum NameRepr {
+    Inline { len: u8, buf: [u8; 22] },
+    Heap(Box<str>),
+}
+
+impl Name {
+    /// The name as a string slice.
+    pub fn as_str(&self) -> &str {
+        match &self.0 {
+            NameRepr::Inline { len, buf } => {
+                // SAFETY: `buf[..len]` is a copy of a whole `&str` (see `From<&str>`), so it
+                // is valid UTF-8.
+                unsafe { std::str::from_utf8_unchecked(&buf[..*len as usize]) }
+            }
+            NameRepr::Heap(s) => s,
+        }
+    }
+}
+
+impl From<&str> for Name {
+    fn from(s: &str) -> Name {
+        if s.len() <= 22 {
+            let mut buf = [0u8; 22];
+            buf[..s.len()].copy_from_slice(s.as_bytes());
+            Name(NameRepr::Inline { len: s.len() as u8, buf })
+        } else {
+            Name(NameRepr::Heap(s.into()))
+        }
+    }
+}
+
+impl From<String> for Name {
+    fn from(s: String) -> Name {
+        if s.len() <= 22 { Name::from(s.as_str()) } else { Name(NameRepr::Heap(s.into())) }
+    }
+}
+
+impl From<Name> for String {
+    fn from(n: Name) -> String {
+        n.as_str().to_string()
+    }
+}
+
+impl std::ops::Deref for Name {
+    type Target = str;
+    fn deref(&self) -> &str {
+        self.as_str()
+    }
+}
+
+impl AsRef<str> for Name {
+    fn as_ref(&self) -> &str {
+        self.as_str()
+    }
+}
+
+impl std::borrow::Borrow<str> for Name {
+    fn borrow(&self) -> &str {
+        self.as_str()
+    }
+}
+
+impl PartialEq for Name {
+    fn eq(&self, other: &Name) -> bool {
+        self.as_str() == other.as_str()
+    }
+}
+
+impl Eq for Name {}
+
+impl std::hash::Hash for Name {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        self.as_str().hash(state);
+    }
+}
+
+impl PartialEq<str> for Name {
+    fn eq(&self, other: &str) -> bool {
+        self.as_str() == other
+    }
+}
+
+impl PartialEq<&str> for Name {
+    fn eq(&self, other: &&str) -> bool {
+        self.as_str() == *other
+    }
+}
+
+impl PartialEq<String> for Name {
+    fn eq(&self, other: &String) -> bool {
+        self.as_str() == other
+    }
+}
+
+impl std::fmt::Debug for Name {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        std::fmt::Debug::fmt(self.as_str(), f)
+    }
+}
+
+impl std::fmt::Display for Name {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 /// A name and where it was written.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ident {
     /// The text.
-    pub name: String,
+    pub name: Name,
     /// Where.
     pub span: Span,
 }
@@ -43,7 +155,7 @@ pub enum ExprKind {
     /// A number.
     Num(f64),
     /// A name: a local, state variable, `let` constant, `frame`, `time`, …
-    Name(String),
+    Name(Name),
     /// A channel read.
     Chan(ChanRef),
     /// A string (only where a file name is expected).
@@ -316,4 +428,32 @@ pub enum Item {
     Node(Ident, Ident, Vec<Expr>, Span),
     /// `output node [as "name"]`
     Output(Ident, Option<Expr>, Span),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Name;
+
+    #[test]
+    fn names_keep_their_text_inline_and_on_the_heap() {
+        let texts = [
+            "",
+            "a",
+            "o9999",
+            "exactly_twenty_two_abc",
+            "twenty_three_bytes_long",
+            "ünïcødé_名前_längerer_name",
+        ];
+        for t in texts {
+            let n = Name::from(t);
+            assert_eq!(n.as_str(), t);
+            assert_eq!(&*n, t);
+            assert_eq!(Name::from(t.to_string()), n);
+            assert_eq!(String::from(n.clone()), t);
+            assert_eq!(format!("{n}"), t);
+            assert_eq!(format!("{n:?}"), format!("{t:?}"));
+        }
+        assert_eq!("exactly_twenty_two_abc".len(), 22);
+        assert_ne!(Name::from("a"), Name::from("b"));
+    }
 }

@@ -166,7 +166,7 @@ impl<'a> Compiler<'a> {
                 Item::Setting(name, args, span) => self.setting(name, args, *span),
                 Item::Let(name, e, _) => match self.const_eval(e) {
                     Ok(v) => {
-                        self.lets.insert(name.name.clone(), v);
+                        self.lets.insert(name.name.to_string(), v);
                     }
                     Err(d) => self.diags.push(d),
                 },
@@ -196,7 +196,7 @@ impl<'a> Compiler<'a> {
                     }
                 }
                 Item::Node(name, _, _, span) => {
-                    if self.node_index.contains_key(&name.name) {
+                    if self.node_index.contains_key(name.name.as_str()) {
                         self.diags.push(err(
                             "E0501",
                             format!("node `{}` is declared twice", name.name),
@@ -205,7 +205,7 @@ impl<'a> Compiler<'a> {
                         ));
                     } else {
                         let k = self.node_index.len();
-                        self.node_index.insert(name.name.clone(), k);
+                        self.node_index.insert(name.name.to_string(), k);
                     }
                 }
                 _ => {}
@@ -347,7 +347,7 @@ impl<'a> Compiler<'a> {
         };
         Ok(match &e.kind {
             ExprKind::Num(v) => Const::Num(*v),
-            ExprKind::Name(n) => match self.lets.get(n) {
+            ExprKind::Name(n) => match self.lets.get(n.as_str()) {
                 Some(v) => v.clone(),
                 None => match n.as_str() {
                     "fps" => Const::Num(self.b.settings.fps),
@@ -585,7 +585,7 @@ impl<'a> Compiler<'a> {
                         "expected xyz, xzy, yxz, yzx, zxy or zyx",
                     )),
                 },
-                ObjItem::Geometry(n) => match self.node_index.get(&n.name) {
+                ObjItem::Geometry(n) => match self.node_index.get(n.name.as_str()) {
                     Some(&k) => {
                         if let Some(ob) = self.b.object_mut(id) {
                             ob.geometry = Some(k);
@@ -708,7 +708,7 @@ impl<'a> Compiler<'a> {
         };
         if let (Some(e), None) = (value, rest) {
             let oname = self.b.object_ref(id).map_or(String::new(), |o| o.name.clone());
-            let c = ChanRef { object: Ident { name: oname, span: name.span }, attr: name.clone() };
+            let c = ChanRef { object: Ident { name: oname.into(), span: name.span }, attr: name.clone() };
             self.binding(&c, e, *span);
         }
         if let Some((file, col, tcol)) = data {
@@ -1186,7 +1186,7 @@ impl<'a> Compiler<'a> {
     fn block(&mut self, name: Option<&Ident>, body: &[Stmt], span: Span) {
         let pname = name.map_or_else(
             || format!("expression at line {}", self.sources.line_col(span).0),
-            |n| n.name.clone(),
+            |n| n.name.to_string(),
         );
         let mut l = Lower::new(self, ProgramKind::Expression, None);
         let mut outs = Vec::new();
@@ -1198,12 +1198,12 @@ impl<'a> Compiler<'a> {
 
     fn declare_actor(&mut self, name: &Ident, body: &[ObjItem]) {
         let Some(id) = self.b.object(&name.name) else { return };
-        if self.actors.contains_key(&name.name) {
+        if self.actors.contains_key(name.name.as_str()) {
             return;
         }
         // Actors are the first programs, in declaration order.
         let index = self.actors.len() as u32;
-        self.actors.insert(name.name.clone(), (id, index));
+        self.actors.insert(name.name.to_string(), (id, index));
         for it in body {
             if let ObjItem::On(msg, params, _, _) = it {
                 self.handlers
@@ -1213,7 +1213,7 @@ impl<'a> Compiler<'a> {
     }
 
     fn actor(&mut self, name: &Ident, body: &[ObjItem], span: Span) {
-        let Some(&(id, index)) = self.actors.get(&name.name) else { return };
+        let Some(&(id, index)) = self.actors.get(name.name.as_str()) else { return };
         if index as usize != self.b.program_count() {
             self.diags.push(err(
                 "E0999",
@@ -1278,7 +1278,7 @@ impl<'a> Compiler<'a> {
                     for p in params {
                         let s = l.slot(0.0);
                         if let Some(sc) = l.scopes.last_mut() {
-                            sc.insert(p.name.clone(), s);
+                            sc.insert(p.name.to_string(), s);
                         }
                     }
                     let stmts = l.stmts(b);
@@ -1296,7 +1296,7 @@ impl<'a> Compiler<'a> {
         l.init = init_stmts;
         l.active = active;
         l.sticky = true;
-        l.finish(name.name.clone(), span, every, handlers);
+        l.finish(name.name.to_string(), span, every, handlers);
     }
 
     fn rhai_block(
@@ -1309,7 +1309,7 @@ impl<'a> Compiler<'a> {
     ) {
         let pname = name.map_or_else(
             || format!("rhai block at line {}", self.sources.line_col(span).0),
-            |n| n.name.clone(),
+            |n| n.name.to_string(),
         );
         let mut ins = Vec::new();
         let mut outs = Vec::new();
@@ -1391,7 +1391,7 @@ impl<'a> Compiler<'a> {
                 continue;
             }
             let (k, e) = match &a.kind {
-                ExprKind::Named(n, e) => match ports.iter().position(|p| p.name == n.name) {
+                ExprKind::Named(n, e) => match ports.iter().position(|p| n.name == p.name) {
                     Some(k) => (k, &**e),
                     None => {
                         let names: Vec<&str> = ports.iter().map(|p| p.name.as_str()).collect();
@@ -1423,8 +1423,8 @@ impl<'a> Compiler<'a> {
                 }
             };
             let input = match &e.kind {
-                ExprKind::Name(n) if self.node_index.contains_key(n) => {
-                    Input::Node { node: self.node_index[n], output: 0 }
+                ExprKind::Name(n) if self.node_index.contains_key(n.as_str()) => {
+                    Input::Node { node: self.node_index[n.as_str()], output: 0 }
                 }
                 _ => {
                     let mut l = Lower::new(self, ProgramKind::Expression, None);
@@ -1487,8 +1487,8 @@ impl<'a> Compiler<'a> {
             }
         }
         self.b.nodes.add(NodeInstance {
-            name: name.name.clone(),
-            type_name: ty.name.clone(),
+            name: name.name.to_string(),
+            type_name: ty.name.to_string(),
             node,
             inputs: wired,
             span,
@@ -1497,7 +1497,7 @@ impl<'a> Compiler<'a> {
     }
 
     fn output(&mut self, n: &Ident, label: Option<&Expr>, span: Span) {
-        let Some(&k) = self.node_index.get(&n.name) else {
+        let Some(&k) = self.node_index.get(n.name.as_str()) else {
             self.diags.push(err(
                 "E0501",
                 format!("unknown node `{}`", n.name),
@@ -1512,7 +1512,7 @@ impl<'a> Compiler<'a> {
                 self.diags.push(err("E0106", "an output name is written in quotes", span, "here"));
                 return;
             }
-            None => n.name.clone(),
+            None => n.name.to_string(),
         };
         self.b.add_output(&name, k, 0);
     }
@@ -1762,7 +1762,7 @@ impl<'c, 'a> Lower<'c, 'a> {
         match self.c.const_num(e) {
             Ok(v) => {
                 let s = self.slot(v);
-                self.state_names.insert(n.name.clone(), s);
+                self.state_names.insert(n.name.to_string(), s);
                 self.sticky = true;
             }
             Err(d) => self.c.diags.push(
@@ -1851,12 +1851,12 @@ impl<'c, 'a> Lower<'c, 'a> {
                 let v = self.expr(e);
                 let slot = self.slot(0.0);
                 if let Some(sc) = self.scopes.last_mut() {
-                    sc.insert(n.name.clone(), slot);
+                    sc.insert(n.name.to_string(), slot);
                 }
                 Some(IrStmt::Local(slot, v))
             }
             Stmt::State(n, e) => {
-                if self.state_names.contains_key(&n.name) {
+                if self.state_names.contains_key(n.name.as_str()) {
                     self.c.diags.push(err(
                         "E0106",
                         format!("`state {}` is declared twice", n.name),
@@ -1975,7 +1975,7 @@ impl<'c, 'a> Lower<'c, 'a> {
                 Some(IrStmt::If(cond, ta, tb))
             }
             Stmt::Send { msg, args, to, span } => {
-                let Some(&(_, index)) = self.c.actors.get(&to.name) else {
+                let Some(&(_, index)) = self.c.actors.get(to.name.as_str()) else {
                     let names: Vec<String> = self.c.actors.keys().cloned().collect();
                     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
                     let mut d = err(
@@ -2084,7 +2084,7 @@ impl<'c, 'a> Lower<'c, 'a> {
                 if let Some(s) = self.lookup_local(n) {
                     return Ok(IrExpr::Local(s));
                 }
-                if let Some(c) = self.c.lets.get(n) {
+                if let Some(c) = self.c.lets.get(n.as_str()) {
                     return match c {
                         Const::Num(v) => Ok(IrExpr::Const(*v)),
                         Const::Vec(_) => Err(err(

@@ -45,7 +45,7 @@ fn lower(e: &Expr, inputs: &[&str]) -> Result<IrExpr, Diagnostic> {
         ExprKind::Num(v) => IrExpr::Const(*v),
         ExprKind::Name(n) if n == "frame" => IrExpr::Frame,
         ExprKind::Name(n) if n == "time" => IrExpr::Time,
-        ExprKind::Name(n) => match inputs.iter().position(|i| i == n) {
+        ExprKind::Name(n) => match inputs.iter().position(|i| n == i) {
             Some(k) => IrExpr::Local(k as u32),
             None => {
                 return Err(Diagnostic::error(

@@ -189,7 +189,8 @@ pub fn lex(src: &str, file: u32) -> (Vec<Token>, Vec<LexError>) {
                 i = i2;
             }
             c if c.is_ascii_alphabetic() || c == b'_' => {
-                while i < n && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                i += 1;
+                while i < n && IDENT_CONTINUE[b[i] as usize] {
                     i += 1;
                 }
                 toks.push(Token { tok: Tok::Ident, span: sp(start, i) });
@@ -277,6 +278,18 @@ pub fn lex(src: &str, file: u32) -> (Vec<Token>, Vec<LexError>) {
     (toks, errs)
 }
 
+/// Bytes that continue an identifier: ASCII letters, digits and `_`.
+static IDENT_CONTINUE: [bool; 256] = {
+    let mut t = [false; 256];
+    let mut c = 0;
+    while c < 256 {
+        let b = c as u8;
+        t[c] = b.is_ascii_alphanumeric() || b == b'_';
+        c += 1;
+    }
+    t
+};
+
 fn prev_is_value(toks: &[Token]) -> bool {
     matches!(toks.last().map(|t| t.tok), Some(Tok::Ident | Tok::RParen | Tok::RBracket))
 }
@@ -319,10 +332,16 @@ fn lex_number(
         }
     }
     let span = Span::new(file, start as u32, i as u32);
-    match src[start..i].parse::<f64>() {
-        Ok(v) => toks.push(Token { tok: Tok::Num(v), span }),
-        Err(_) => {
-            errs.push(LexError { message: format!("`{}` is not a number", &src[start..i]), span })
+    let text = &src.as_bytes()[start..i];
+    if text.len() <= 15 && text.iter().all(u8::is_ascii_digit) {
+        // A whole number below 10¹⁵ is exact in f64: the same value `parse` gives, faster.
+        let v = text.iter().fold(0u64, |acc, d| acc * 10 + u64::from(d - b'0'));
+        toks.push(Token { tok: Tok::Num(v as f64), span });
+    } else {
+        match src[start..i].parse::<f64>() {
+            Ok(v) => toks.push(Token { tok: Tok::Num(v), span }),
+            Err(_) => errs
+                .push(LexError { message: format!("`{}` is not a number", &src[start..i]), span }),
         }
     }
     // A number glued to letters (`12abc`) is a mistake worth naming.
@@ -396,6 +415,33 @@ mod tests {
         assert_eq!(kinds("1..240"), vec![Tok::Num(1.0), Tok::DotDot, Tok::Num(240.0), Tok::Eof]);
         assert_eq!(kinds("2.5e-1 .5"), vec![Tok::Num(0.25), Tok::Num(0.5), Tok::Eof]);
         assert_eq!(kinds("a.tx"), vec![Tok::Ident, Tok::Dot, Tok::Ident, Tok::Eof]);
+    }
+
+    #[test]
+    fn lexer_numbers_equal_the_standard_parse() {
+        let texts = [
+            "0",
+            "7",
+            "007",
+            "123456789012345",
+            "1234567890123456",
+            "99999999999999999999",
+            "9007199254740993",
+            "1.",
+            "1.5",
+            "0.1",
+            "3e2",
+            "12E-3",
+            "4.5e+7",
+            "1e400",
+        ];
+        for t in texts {
+            let (toks, errs) = lex(t, 0);
+            assert!(errs.is_empty(), "{t}: {errs:?}");
+            let want: f64 = t.parse().unwrap();
+            assert_eq!(toks[0].tok, Tok::Num(want), "{t}");
+            assert_eq!((toks[0].span.start, toks[0].span.end), (0, t.len() as u32), "{t}");
+        }
     }
 
     #[test]

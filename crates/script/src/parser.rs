@@ -193,7 +193,7 @@ impl<'a> Parser<'a> {
     fn ident(&mut self, what: &str) -> R<Ident> {
         if self.peek() == Tok::Ident {
             let t = self.bump();
-            Some(Ident { name: self.text_of(t.span).to_string(), span: t.span })
+            Some(Ident { name: self.text_of(t.span).into(), span: t.span })
         } else {
             let msg = format!("expected {what}, found {}", self.describe());
             let sp = self.span();
@@ -554,7 +554,7 @@ impl<'a> Parser<'a> {
                 if vals.len() == 1 && n.name == "scale" {
                     for c in comps {
                         items.push(ObjItem::Rest(
-                            Ident { name: format!("s{c}"), span: n.span },
+                            Ident { name: format!("s{c}").into(), span: n.span },
                             vals[0].clone(),
                             sp,
                         ));
@@ -563,7 +563,7 @@ impl<'a> Parser<'a> {
                     let p = if prefix == "p" { "t" } else { prefix };
                     for (c, v) in comps.iter().zip(vals) {
                         items.push(ObjItem::Rest(
-                            Ident { name: format!("{p}{c}"), span: n.span },
+                            Ident { name: format!("{p}{c}").into(), span: n.span },
                             v,
                             sp,
                         ));

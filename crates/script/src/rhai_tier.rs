@@ -160,11 +160,11 @@ mod imp {
         })?;
         let mut objects: Vec<String> = Vec::new();
         for (_, c) in inputs.iter().chain(outputs) {
-            if !objects.contains(&c.object.name) {
-                objects.push(c.object.name.clone());
+            if !objects.iter().any(|o| c.object.name == *o) {
+                objects.push(c.object.name.to_string());
             }
         }
-        let pair = |c: &ChanRef| (c.object.name.clone(), c.attr.name.clone());
+        let pair = |c: &ChanRef| (c.object.name.to_string(), c.attr.name.to_string());
         Ok(Arc::new(Wrapper(RhaiBlock {
             name: name.into(),
             engine,
