@@ -374,7 +374,7 @@ function initMorph() {
   morphPanel = new MorphPanel({
     a: $('morph-a'), b: $('morph-b'), out: $('morph-out'), t: $('morph-t'), tLabel: $('morph-t-label'),
     del: $('morph-delete'), play: $('morph-play'), count: $('morph-count'), gridTools: $('grid-tools'),
-    addRow: $('grid-add-row'), addCol: $('grid-add-col'), delRow: $('grid-del-row'), delCol: $('grid-del-col'),
+    keySel: $('morph-key'), addRow: $('grid-add-row'), addCol: $('grid-add-col'), delRow: $('grid-del-row'), delCol: $('grid-del-col'),
   }, (text) => { pushUndo(doc.text); doc.text = text; changed(); });
 }
 

@@ -20,12 +20,14 @@ export class MorphPanel {
     els.t.addEventListener('input', () => this.preview());
     els.del.addEventListener('click', () => this.remove());
     els.play.addEventListener('click', () => this.play());
+    els.keySel.addEventListener('change', () => this.selectKey(+els.keySel.value));
     els.addRow.addEventListener('click', () => this.gridEdit('addRow'));
     els.addCol.addEventListener('click', () => this.gridEdit('addCol'));
     els.delRow.addEventListener('click', () => this.gridEdit('delRow'));
     els.delCol.addEventListener('click', () => this.gridEdit('delCol'));
     this.pending = false; this.again = false;
     this.gsel = null; // the selected grid point { r, c }
+    this.key = 0; // the edited key of an animated project
   }
 
   // Rows and columns of a mesh-warp grid, on both grids at once (they keep one topology).
@@ -36,7 +38,7 @@ export class MorphPanel {
     if (!this.mesh || !this.gsel) return;
     const { r, c } = this.gsel;
     const mid = (p, q) => [+((p[0] + q[0]) / 2).toFixed(4), +((p[1] + q[1]) / 2).toFixed(4)];
-    const grids = [this.project.src_mesh, this.project.dst_mesh];
+    const grids = this.all().flatMap((k) => [k.src_mesh, k.dst_mesh]);
     const ny = grids[0].length, nx = grids[0][0].length;
     if (op === 'addRow') {
       const a = r < ny - 1 ? r : r - 1;
@@ -63,9 +65,11 @@ export class MorphPanel {
   open(path, text) {
     this.path = path;
     this.project = JSON.parse(text);
-    this.mesh = Array.isArray(this.project.src_mesh) && Array.isArray(this.project.dst_mesh);
-    if (!this.mesh && !Array.isArray(this.project.pairs) && !this.project.keys) this.project.pairs = [];
-    this.readOnly = !this.mesh && !Array.isArray(this.project.pairs); // animated line keys: preview only
+    this.key = 0;
+    this.modes();
+    if (!this.mesh && !this.keyed && !Array.isArray(this.project.pairs)) this.project.pairs = [];
+    this.readOnly = !this.mesh && !Array.isArray(this.cur().pairs); // keys of neither kind
+    this.keyList();
     const dir = path.includes('/') ? path.slice(0, path.lastIndexOf('/') + 1) : '';
     const im = this.project.images || {};
     if (im.a) this.imgs[0].src = fileUrl(dir + im.a);
@@ -81,8 +85,11 @@ export class MorphPanel {
   text() { return JSON.stringify(this.project, null, 2) + '\n'; }
 
   setText(text) {
-    this.project = JSON.parse(text); this.mesh = Array.isArray(this.project.src_mesh);
-    if (this.gsel && (!this.mesh || !this.project.src_mesh[this.gsel.r] || !this.project.src_mesh[this.gsel.r][this.gsel.c])) this.gsel = null;
+    this.project = JSON.parse(text);
+    this.modes();
+    this.keyList();
+    const g = this.mesh && this.cur().src_mesh;
+    if (this.gsel && (!g || !g[this.gsel.r] || !g[this.gsel.r][this.gsel.c])) this.gsel = null;
     this.draw(); this.preview();
   }
 
@@ -94,7 +101,36 @@ export class MorphPanel {
     return [(e.clientX - r.left) * sx - 0.5, (e.clientY - r.top) * sy - 0.5];
   }
 
-  line(side, i) { const p = this.project.pairs[i]; return side ? p.dst : p.src; }
+  // An animated project ("keys") is edited one key at a time: the selected key's lines or
+  // grids are drawn and dragged; lines are added and removed, and grid rows and columns, in
+  // every key at once (the keys must correspond).
+  modes() {
+    const p = this.project;
+    this.keyed = !Array.isArray(p.pairs) && !Array.isArray(p.src_mesh) && Array.isArray(p.keys) && p.keys.length > 0;
+    if (this.keyed && !(this.key < p.keys.length)) this.key = 0;
+    const c = this.cur();
+    this.mesh = Array.isArray(c.src_mesh) && Array.isArray(c.dst_mesh);
+  }
+
+  cur() { return this.keyed ? this.project.keys[this.key] : this.project; }
+  all() { return this.keyed ? this.project.keys : [this.project]; }
+
+  keyList() {
+    const sel = this.els.keySel;
+    sel.classList.toggle('hidden', !this.keyed);
+    if (!this.keyed) return;
+    sel.replaceChildren(...this.project.keys.map((k, i) => {
+      const o = document.createElement('option'); o.value = String(i); o.textContent = `key ${i + 1} @ frame ${k.frame}`; return o;
+    }));
+    sel.value = String(this.key);
+  }
+
+  selectKey(i) {
+    this.key = i; this.sel = -1; this.gsel = null;
+    this.draw(); this.preview();
+  }
+
+  line(side, i) { const p = this.cur().pairs[i]; return side ? p.dst : p.src; }
 
   down(side, e) {
     if (!this.project || this.readOnly) return;
@@ -102,7 +138,7 @@ export class MorphPanel {
     const tol = 6 * ((this.imgs[side].naturalWidth || 256) / 256);
     if (this.mesh) {
       // Grid points: drag the nearest one (the grid's topology is fixed).
-      const g = side ? this.project.dst_mesh : this.project.src_mesh;
+      const g = side ? this.cur().dst_mesh : this.cur().src_mesh;
       let best = null, bd = tol;
       g.forEach((row, r) => row.forEach((p, c) => { const d = Math.hypot(p[0] - x, p[1] - y); if (d < bd) { bd = d; best = { r, c }; } }));
       if (best) { this.drag = { side, grid: true, ...best, moved: false }; this.gsel = best; }
@@ -111,7 +147,7 @@ export class MorphPanel {
       return;
     }
     // An endpoint?
-    for (let i = 0; i < this.project.pairs.length; i++) {
+    for (let i = 0; i < this.cur().pairs.length; i++) {
       const l = this.line(side, i);
       for (let j = 0; j < 2; j++) {
         if (Math.hypot(l[j][0] - x, l[j][1] - y) < tol) {
@@ -120,7 +156,7 @@ export class MorphPanel {
       }
     }
     // A line body: select it.
-    for (let i = 0; i < this.project.pairs.length; i++) {
+    for (let i = 0; i < this.cur().pairs.length; i++) {
       const [p, q] = this.line(side, i);
       const dx = q[0] - p[0], dy = q[1] - p[1], L = dx * dx + dy * dy;
       const u = L ? Math.max(0, Math.min(1, ((x - p[0]) * dx + (y - p[1]) * dy) / L)) : 0;
@@ -129,8 +165,8 @@ export class MorphPanel {
     // Draw a new line on A (its partner on B starts at the same place).
     if (side === 0) {
       const pt = [+x.toFixed(2), +y.toFixed(2)];
-      this.project.pairs.push({ src: [pt, [...pt]], dst: [[...pt], [...pt]] });
-      this.sel = this.project.pairs.length - 1;
+      for (const k of this.all()) k.pairs.push({ src: [pt, [...pt]], dst: [[...pt], [...pt]] });
+      this.sel = this.cur().pairs.length - 1;
       this.drag = { side: 0, i: this.sel, j: 1, moved: false, fresh: true };
       this.draw();
     }
@@ -143,14 +179,17 @@ export class MorphPanel {
     const [x, y] = this.pos(d.side, e);
     const pt = [+x.toFixed(2), +y.toFixed(2)];
     if (d.grid) {
-      (d.side ? this.project.dst_mesh : this.project.src_mesh)[d.r][d.c] = pt;
+      (d.side ? this.cur().dst_mesh : this.cur().src_mesh)[d.r][d.c] = pt;
       d.moved = true;
       this.draw();
       return;
     }
-    const p = this.project.pairs[d.i];
+    const p = this.cur().pairs[d.i];
     (d.side ? p.dst : p.src)[d.j] = pt;
-    if (d.fresh) p.dst[d.j] = [...pt];
+    if (d.fresh) {
+      // A new line is drawn in every key alike.
+      for (const k of this.all()) { k.pairs[d.i].src[d.j] = [...pt]; k.pairs[d.i].dst[d.j] = [...pt]; }
+    }
     d.moved = true;
     this.draw();
   }
@@ -160,15 +199,15 @@ export class MorphPanel {
     this.drag = null;
     if (!d) return;
     if (d.fresh) {
-      const [a, b] = this.project.pairs[d.i].src;
-      if (Math.hypot(a[0] - b[0], a[1] - b[1]) < 2) { this.project.pairs.splice(d.i, 1); this.sel = -1; this.draw(); return; }
+      const [a, b] = this.cur().pairs[d.i].src;
+      if (Math.hypot(a[0] - b[0], a[1] - b[1]) < 2) { for (const k of this.all()) k.pairs.splice(d.i, 1); this.sel = -1; this.draw(); return; }
     }
     if (d.moved) { this.onChange(this.text()); this.preview(); }
   }
 
   remove() {
     if (this.sel < 0 || !this.project || this.mesh || this.readOnly) return;
-    this.project.pairs.splice(this.sel, 1);
+    for (const k of this.all()) k.pairs.splice(this.sel, 1);
     this.sel = -1;
     this.draw();
     this.onChange(this.text());
@@ -177,9 +216,11 @@ export class MorphPanel {
 
   draw() {
     if (!this.project) return;
-    this.els.count.textContent = this.mesh
-      ? `${this.project.src_mesh.length}×${(this.project.src_mesh[0] || []).length} grid points`
-      : this.readOnly ? 'animated line keys (preview only)' : `${this.project.pairs.length} line pair(s)`;
+    const c = this.cur();
+    this.els.count.textContent = (this.mesh
+      ? `${c.src_mesh.length}×${(c.src_mesh[0] || []).length} grid points`
+      : this.readOnly ? 'no lines or grids to edit (preview only)' : `${c.pairs.length} line pair(s)`)
+      + (this.keyed ? ` in each of ${this.project.keys.length} keys` : '');
     for (const side of [0, 1]) {
       const cv = side ? this.els.b : this.els.a, g = cv.getContext('2d'), im = this.imgs[side];
       const w = im.naturalWidth || cv.width, h = im.naturalHeight || cv.height;
@@ -187,7 +228,7 @@ export class MorphPanel {
       if (im.complete && im.naturalWidth) g.drawImage(im, 0, 0, cv.width, cv.height);
       const sx = cv.width / w, sy = cv.height / h;
       if (this.mesh) {
-        const grid = side ? this.project.dst_mesh : this.project.src_mesh;
+        const grid = side ? c.dst_mesh : c.src_mesh;
         const X = (p) => (p[0] + 0.5) * sx, Y = (p) => (p[1] + 0.5) * sy;
         g.strokeStyle = '#4fc3f7'; g.lineWidth = 1;
         for (const row of grid) { g.beginPath(); row.forEach((p, i) => (i ? g.lineTo(X(p), Y(p)) : g.moveTo(X(p), Y(p)))); g.stroke(); }
@@ -198,7 +239,7 @@ export class MorphPanel {
         if (s) { g.fillStyle = '#ffeb3b'; g.fillRect(X(s) - 4, Y(s) - 4, 8, 8); }
         continue;
       }
-      (this.project.pairs || []).forEach((_, i) => {
+      (c.pairs || []).forEach((_, i) => {
         const [p, q] = this.line(side, i);
         g.strokeStyle = i === this.sel ? '#ffeb3b' : '#4fc3f7'; g.lineWidth = 2;
         g.beginPath(); g.moveTo((p[0] + 0.5) * sx, (p[1] + 0.5) * sy); g.lineTo((q[0] + 0.5) * sx, (q[1] + 0.5) * sy); g.stroke();
@@ -210,13 +251,14 @@ export class MorphPanel {
   }
 
   async preview() {
-    if (!this.project || (!this.mesh && !this.readOnly && !this.project.pairs.length)) return;
+    if (!this.project || (!this.mesh && !this.readOnly && !this.cur().pairs.length)) return;
     if (this.pending) { this.again = true; return; }
     this.pending = true;
     const t = +this.els.t.value;
     this.els.tLabel.textContent = t.toFixed(2);
     try {
-      const blob = await post('/api/morph', { path: this.path, text: this.text(), t }, 'blob');
+      const frame = this.keyed ? Math.max(0, Math.round(+this.project.keys[this.key].frame || 0)) : 0;
+      const blob = await post('/api/morph', { path: this.path, text: this.text(), t, frame }, 'blob');
       // Decoded before it is shown, and the old image released only then: revoking the URL
       // of an image still loading aborts its request.
       const url = URL.createObjectURL(blob);

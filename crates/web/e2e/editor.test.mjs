@@ -401,6 +401,33 @@ try {
     && JSON.stringify(mesh2.src_mesh[1][2]) === '[47.25,63]' && mesh2.note === 'grid',
     `grid column added through the midpoints and the middle row removed: ${dims(mesh2.src_mesh)}, new column ${JSON.stringify(mesh2.src_mesh.map((r) => r[2]))}`);
 
+  // An animated line project: the second key's line moved on B, a new line in every key.
+  await page.selectOption('#file', 'keys.json');
+  await page.waitForFunction(() => window.__editor.doc.path === 'keys.json', null, { timeout: 5000 });
+  await page.waitForFunction(() => document.getElementById('morph-out').naturalWidth > 0 && document.getElementById('morph-count').textContent.includes('keys'), null, { timeout: 10000 });
+  check((await page.textContent('#morph-count')) === '1 line pair(s) in each of 2 keys', `keyed project editable: "${await page.textContent('#morph-count')}"`);
+  await page.selectOption('#morph-key', '1');
+  const kb = await page.locator('#morph-b').boundingBox();
+  const ksrc = await page.evaluate(() => document.getElementById('morph-out').src);
+  const e0 = [kb.x + (34.5 / 64) * kb.width, kb.y + (20.5 / 64) * kb.height];
+  await page.mouse.move(e0[0], e0[1]);
+  await page.mouse.down();
+  for (let i = 1; i <= 5; i++) await page.mouse.move(e0[0] + i * 4, e0[1]);
+  await page.mouse.up();
+  const ka = await page.locator('#morph-a').boundingBox();
+  const l0 = [ka.x + 0.6 * ka.width, ka.y + 0.2 * ka.height], l1 = [ka.x + 0.6 * ka.width, ka.y + 0.8 * ka.height];
+  await page.mouse.move(l0[0], l0[1]);
+  await page.mouse.down();
+  for (let i = 1; i <= 6; i++) await page.mouse.move(l0[0], l0[1] + (l1[1] - l0[1]) * i / 6);
+  await page.mouse.up();
+  await page.waitForFunction((s) => document.getElementById('morph-out').src !== s, ksrc, { timeout: 10000 });
+  await save();
+  const kj = JSON.parse(fs.readFileSync(path.join(dir, 'keys.json'), 'utf8'));
+  check(kj.keys[0].pairs[0].dst[0][0] === 30 && kj.keys[1].pairs[0].dst[0][0] > 36 && kj.keys[1].pairs[0].src[0][0] === 14,
+    `only the selected key's endpoint moved: key 1 dst ${JSON.stringify(kj.keys[0].pairs[0].dst[0])}, key 2 dst ${JSON.stringify(kj.keys[1].pairs[0].dst[0])}`);
+  check(kj.keys.every((k) => k.pairs.length === 2) && JSON.stringify(kj.keys[0].pairs[1]) === JSON.stringify(kj.keys[1].pairs[1]) && kj.note === 'keyed' && kj.frames === 3,
+    `a new line was added to every key: ${JSON.stringify(kj.keys[1].pairs[1].src)}`);
+
   check(consoleErrors.length === 0, `zero console errors${consoleErrors.length ? ': ' + consoleErrors.join(' | ') : ''}`);
 
   // ---------------------------------------------------------------- autosave and conflicts

@@ -18,7 +18,7 @@
 //! | `POST /api/curve` `{text}` / `POST /api/curve/edit` `{text, edit}` | keys, samples (and text) |
 //! | `POST /api/gltf` `{path, text}` | the evaluated scene as GLB |
 //! | `POST /api/cages` `{path, text}` | the lattice cages at every frame (`{frames, cages: [{name, object, edges, points}]}`) |
-//! | `POST /api/morph` `{path, text, t}` | the morph frame at `t` as PNG |
+//! | `POST /api/morph` `{path, text, t, frame?}` | the morph frame at `t` (of output frame `frame` of an animated project) as PNG |
 //! | `GET /api/file?path=P` | a project file (images for the morph panel) |
 
 use std::collections::HashMap;
@@ -769,6 +769,9 @@ impl App {
         self.jail.lexical_ok(rel).map_err(|r| Response::refused(&r))?;
         let text = str_field(b, "text")?;
         let t = num_field(b, "t")?;
+        // The output frame (animated projects evaluate their keys there).
+        let frame =
+            b.get("frame").and_then(Value::as_u64).unwrap_or(0).min(u64::from(u32::MAX)) as u32;
         let project = morph::project::Project::from_json(text)
             .map_err(|e| Response::error(422, &e.to_string()))?;
         let base = rel.rsplit_once('/').map_or(String::new(), |(d, _)| format!("{d}/"));
@@ -787,7 +790,7 @@ impl App {
         let a = image(&project.images.0, "a")?;
         let b_img = image(&project.images.1, "b")?;
         let frame = project
-            .morph_frame(&a, &b_img, 0, t)
+            .morph_frame(&a, &b_img, frame, t)
             .map_err(|e| Response::error(422, &e.to_string()))?;
         let png = inbetween_io::image::encode_png(&frame).map_err(|e| Response::error(500, &e))?;
         Ok(Response { status: 200, content_type: "image/png", body: png })
