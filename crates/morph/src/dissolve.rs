@@ -292,13 +292,20 @@ impl Dissolve {
 
     /// Per-pixel α for row `row` of a `width`-wide image at time `t`, into `out`.
     pub(crate) fn alpha_row(&self, t: f64, row: usize, out: &mut [f32]) {
+        let w = out.len();
+        self.alpha_span(t, row, 0, w, out);
+    }
+
+    /// Per-pixel α for the pixels `x0 .. x0 + out.len()` of row `row` of a `width`-wide image
+    /// at time `t`, into `out`.
+    pub(crate) fn alpha_span(&self, t: f64, row: usize, x0: usize, width: usize, out: &mut [f32]) {
         match &self.map {
             None => out.fill(self.curve.eval(t) as f32),
             Some(m) => {
-                let w = out.len();
                 let d = m.max_delay;
+                let base = row * width + x0;
                 for (j, o) in out.iter_mut().enumerate() {
-                    let start = m.delay[row * w + j] as f64 * d;
+                    let start = m.delay[base + j] as f64 * d;
                     // t ≤ 0 and t ≥ 1 are exact whatever the delay.
                     let local = if t <= 0.0 {
                         0.0
@@ -349,7 +356,7 @@ pub(crate) fn blend_px(a: [f32; 4], b: [f32; 4], alpha: f32, space: BlendSpace) 
 /// [`blend_px`] over a row, `o[i] ← blend_px(o[i], b[i], alpha[i], space)`, the same values;
 /// sRGB blending branch-free so that it vectorises.
 #[inline(always)]
-fn blend_row_body(o: &mut [[f32; 4]], b: &[[f32; 4]], alpha: &[f32], space: BlendSpace) {
+pub(crate) fn blend_row_body(o: &mut [[f32; 4]], b: &[[f32; 4]], alpha: &[f32], space: BlendSpace) {
     if space != BlendSpace::Srgb {
         for ((oa, &pb), &x) in o.iter_mut().zip(b).zip(alpha) {
             *oa = blend_px(*oa, pb, x, space);

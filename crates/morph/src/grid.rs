@@ -34,7 +34,7 @@ use std::fmt;
 use geom::{DVec2, Raster};
 use rayon::prelude::*;
 
-use crate::dissolve::{Curve, Dissolve};
+use crate::dissolve::{Curve, Dissolve, blend_row_body};
 use crate::morph::{MorphError, blend_images, check_sizes};
 use crate::scan::{self, Isa, Taps, isa_dispatch};
 
@@ -533,6 +533,8 @@ struct LineScratch {
     segs: Vec<[f64; 3]>,
     counts: Vec<u32>,
     tile: Vec<f64>,
+    chunk: Vec<[f32; 4]>,
+    alpha: Vec<f32>,
     taps: Taps,
 }
 
@@ -589,56 +591,119 @@ isa_dispatch! {
     ) -> usize = pass1_row_body
 }
 
-/// Columns per tile of pass 2.
+/// Columns per tile of pass 2 (and of the tiled intermediate image).
 const TILE: usize = 32;
 
-/// The output image of pass 2, written by tiles of disjoint columns from several threads.
-struct ColumnBlocks<'a> {
-    ptr: *mut [f32; 4],
-    w: usize,
-    h: usize,
-    _out: std::marker::PhantomData<&'a mut [[f32; 4]]>,
+/// A buffer written in disjoint pieces by several threads.
+struct Shared<'a, T> {
+    ptr: *mut T,
+    len: usize,
+    _buf: std::marker::PhantomData<&'a mut [T]>,
 }
 
-// SAFETY: the threads write disjoint column ranges (see `ColumnBlocks::row`).
-unsafe impl Sync for ColumnBlocks<'_> {}
+// SAFETY: the threads take disjoint pieces (see `Shared::piece`).
+unsafe impl<T: Send> Sync for Shared<'_, T> {}
 
-impl<'a> ColumnBlocks<'a> {
-    fn new(out: &'a mut [[f32; 4]], w: usize) -> ColumnBlocks<'a> {
-        let h = out.len() / w;
-        ColumnBlocks { ptr: out.as_mut_ptr(), w, h, _out: std::marker::PhantomData }
+impl<'a, T> Shared<'a, T> {
+    fn new(buf: &'a mut [T]) -> Shared<'a, T> {
+        Shared { ptr: buf.as_mut_ptr(), len: buf.len(), _buf: std::marker::PhantomData }
     }
 
-    /// Pixels `x0 .. x0 + len` of row `k`.
+    /// Elements `start .. start + len`.
     ///
     /// # Safety
-    /// No other reference to these pixels may be alive: each pass-2 tile takes only its own
-    /// columns, one row at a time.
-    #[allow(clippy::mut_from_ref, reason = "disjoint column blocks of one buffer")]
-    unsafe fn row(&self, k: usize, x0: usize, len: usize) -> &mut [[f32; 4]] {
-        assert!(k < self.h && x0 + len <= self.w, "block inside the image");
+    /// No other reference to these elements may be alive: pass 1 writes one row of every
+    /// tile per scanline, pass 2 one row of its own tile's columns at a time.
+    #[inline(always)]
+    #[allow(clippy::mut_from_ref, reason = "disjoint pieces of one buffer")]
+    unsafe fn piece(&self, start: usize, len: usize) -> &mut [T] {
+        assert!(start <= self.len && len <= self.len - start, "piece inside the buffer");
         // SAFETY: in bounds (asserted); exclusive by the caller's contract.
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(k * self.w + x0), len) }
+        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
     }
 }
 
-/// Pass 2 on the columns `x0 .. x0 + TILE` (fewer at the right edge): their maps into a
-/// tile `e[k · TILE + x − x0]`, `k = 0..=h`, then the output rows of the block, each
-/// averaging the intermediate image `tmp` over its mapped rows. Returns the forced samples.
+/// Where pass 2 puts its output rows.
+enum Sink<'a> {
+    /// Into the row-major `w`-wide image.
+    Store(&'a Shared<'a, [f32; 4]>),
+    /// Blended into the row-major image (which holds the warped A): the cross-dissolve at
+    /// `t` with this warp's pixels as B.
+    Blend {
+        /// Warped A, then the frame.
+        out: &'a Shared<'a, [f32; 4]>,
+        /// The dissolve.
+        dissolve: &'a Dissolve,
+        /// The time.
+        t: f64,
+    },
+}
+
+impl Sink<'_> {
+    /// Asks the cache for the pixels `x0 .. x0 + len` of row `k` that a blend will read (the
+    /// warped A, written long before: pass 2 walks it down a column tile, a page per row,
+    /// which the hardware prefetchers do not follow).
+    #[inline(always)]
+    fn prefetch(&self, k: usize, x0: usize, w: usize, len: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if let Sink::Blend { out, .. } = self {
+            let start = k * w + x0;
+            if start + len <= out.len {
+                for i in (0..len).step_by(4) {
+                    // SAFETY: the address is inside the buffer; a prefetch reads nothing.
+                    unsafe {
+                        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                            out.ptr.add(start + i).cast::<i8>(),
+                        );
+                    }
+                }
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = (k, x0, w, len);
+    }
+
+    /// Takes the pixels `x0 .. x0 + px.len()` of output row `k` (`w` wide).
+    ///
+    /// # Safety
+    /// As [`Shared::piece`]: no other thread touches these pixels meanwhile.
+    #[inline(always)]
+    unsafe fn put(&self, k: usize, x0: usize, w: usize, px: &[[f32; 4]], alpha: &mut [f32]) {
+        match self {
+            Sink::Store(out) => {
+                // SAFETY: forwarded from the caller.
+                unsafe { out.piece(k * w + x0, px.len()) }.copy_from_slice(px);
+            }
+            Sink::Blend { out, dissolve, t } => {
+                let alpha = &mut alpha[..px.len()];
+                dissolve.alpha_span(*t, k, x0, w, alpha);
+                // SAFETY: forwarded from the caller.
+                let o = unsafe { out.piece(k * w + x0, px.len()) };
+                blend_row_body(o, px, alpha, dissolve.space);
+            }
+        }
+    }
+}
+
+/// Pass 2 on the columns `x0 .. x0 + tw` (`tw ≤ TILE`) of a `w × h` image: their maps into
+/// a tile `e[k · TILE + x − x0]`, `k = 0..=h`, then the output rows of the block, each
+/// averaging `block` (this tile of the intermediate image, `h` rows of `TILE` pixels) over
+/// its mapped rows, to `sink`. Returns the forced samples.
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one call per tile")]
 fn pass2_tile_body(
     ya: &[Vec<f64>],
     yd: &[Vec<f64>],
     x0: usize,
-    tmp: &[[f32; 4]],
+    w: usize,
+    block: &[[f32; 4]],
     basis: &Basis,
     spline: GridSpline,
     wmin: f64,
-    out: &ColumnBlocks<'_>,
+    sink: &Sink<'_>,
     sc: &mut LineScratch,
 ) -> usize {
-    let (w, h) = (out.w, out.h);
+    let h = block.len() / TILE;
     let tw = TILE.min(w - x0);
     let mut bad = 0;
     // Every value read below is written first (rows 0..=h of columns 0..tw).
@@ -651,12 +716,16 @@ fn pass2_tile_body(
             sc.tile[k * TILE + dx] = *v;
         }
     }
+    sc.chunk.resize(TILE, [0.0; 4]);
+    sc.alpha.resize(TILE, 0.0);
     for k in 0..h {
         let e = &sc.tile[k * TILE..(k + 2) * TILE];
         let (lo, hi) = (&e[..tw], &e[TILE..TILE + tw]);
-        // SAFETY: this tile is the only writer of columns x0 .. x0 + tw.
-        let orow = unsafe { out.row(k, x0, tw) };
-        scan::resample_columns(tmp, w, h, x0, lo, hi, wmin, &mut sc.taps, orow);
+        let chunk = &mut sc.chunk[..tw];
+        scan::resample_columns(block, TILE, h, 0, lo, hi, wmin, &mut sc.taps, chunk);
+        sink.prefetch(k + 6, x0, w, tw);
+        // SAFETY: this tile is the only one with columns x0 .. x0 + tw.
+        unsafe { sink.put(k, x0, w, chunk, &mut sc.alpha) };
     }
     bad
 }
@@ -667,13 +736,27 @@ isa_dispatch! {
         ya: &[Vec<f64>],
         yd: &[Vec<f64>],
         x0: usize,
-        tmp: &[[f32; 4]],
+        w: usize,
+        block: &[[f32; 4]],
         basis: &Basis,
         spline: GridSpline,
         wmin: f64,
-        out: &ColumnBlocks<'_>,
+        sink: &Sink<'_>,
         sc: &mut LineScratch
     ) -> usize = pass2_tile_body
+}
+
+/// The curve intercepts of one warp on a `w × h` image.
+struct Plan {
+    xs_src: Vec<Vec<f64>>,
+    xs_aux: Vec<Vec<f64>>,
+    ya: Vec<Vec<f64>>,
+    yd: Vec<Vec<f64>>,
+    basis_row: Basis,
+    basis_col: Basis,
+    /// Repairs of the pass-1 and of the pass-2 curve families.
+    issues1: Vec<GridIssue>,
+    issues2: Vec<GridIssue>,
 }
 
 /// [`interp_sorted`] at the pixel edges `k − ½`, `k = 0..=npix`, into `out` (cleared), with the
@@ -881,11 +964,21 @@ impl GridWarp {
             return (transpose(&out), issues);
         }
         let (w, h) = (img.width() as usize, img.height() as usize);
+        if w == 0 || h == 0 {
+            return (img.clone(), Vec::new());
+        }
+        let mut out_px = vec![[0.0f32; 4]; w * h];
+        let issues = self.run(img, isa, &mut Vec::new(), &Sink::Store(&Shared::new(&mut out_px)));
+        let out = Raster::from_pixels(w as u32, h as u32, out_px).expect("same size as the input");
+        (out, issues)
+    }
+
+    /// The curve families of both passes and their intercepts on a `w × h` image.
+    fn plan(&self, w: usize, h: usize) -> Plan {
         let (nx, ny) = (self.src.nx, self.src.ny);
         let half = 0.5;
         let sp = |g: &Grid, i: usize, j: usize| g.at(i, j) - DVec2::splat(half);
-        let mut issues = Vec::new();
-        let wmin = if self.options.filter == CoverageFilter::Linear { 1.0 } else { 0.0 };
+        let (mut issues1, mut issues2) = (Vec::new(), Vec::new());
         let o = &self.options;
         // Pass 1: the vertical curves (columns) of S and Aux crossed by every scanline.
         let s_col = dense_params(ny, o.density);
@@ -899,7 +992,7 @@ impl GridWarp {
             &s_col,
             o,
             "source columns",
-            &mut issues,
+            &mut issues1,
         );
         let fa = family(
             nx,
@@ -908,25 +1001,9 @@ impl GridWarp {
             &s_col,
             o,
             "auxiliary columns",
-            &mut issues,
+            &mut issues1,
         );
-        let xs_src = fs.intercepts(h);
-        let xs_aux = fa.intercepts(h);
         let s_row = dense_params(nx, o.density);
-        let basis_row = Basis::new(nx, &s_row);
-        // Pass 1, fused with its maps: one scanline at a time.
-        let mut tmp_px = vec![[0.0f32; 4]; w * h];
-        let bad: usize = tmp_px
-            .par_chunks_mut(w)
-            .zip(img.pixels().par_chunks(w))
-            .enumerate()
-            .map_init(LineScratch::default, |sc, (y, (out, src))| {
-                pass1_row(isa, &xs_src[y], &xs_aux[y], &basis_row, o.spline, wmin, src, out, sc)
-            })
-            .sum();
-        if bad > 0 {
-            issues.push(GridIssue { what: "pass-1 scanline map", samples: bad });
-        }
         // Pass 2: the horizontal curves (rows) of Aux and D crossed by every column.
         let fa2 = family(
             ny,
@@ -935,7 +1012,7 @@ impl GridWarp {
             &s_row,
             o,
             "auxiliary rows",
-            &mut issues,
+            &mut issues2,
         );
         let fd = family(
             ny,
@@ -947,26 +1024,93 @@ impl GridWarp {
             &s_row,
             o,
             "destination rows",
-            &mut issues,
+            &mut issues2,
         );
-        let ya = fa2.intercepts(w);
-        let yd = fd.intercepts(w);
-        let basis_col = Basis::new(ny, &s_col);
-        // Tiles of TILE columns: their maps, then their pixels (row by row of the tile).
-        let mut out_px = vec![[0.0f32; 4]; w * h];
-        let blocks = ColumnBlocks::new(&mut out_px, w);
-        let bad: usize = (0..w.div_ceil(TILE))
-            .into_par_iter()
-            .map_init(LineScratch::default, |sc, tile| {
-                let x0 = tile * TILE;
-                pass2_tile(isa, &ya, &yd, x0, &tmp_px, &basis_col, o.spline, wmin, &blocks, sc)
+        Plan {
+            xs_src: fs.intercepts(h),
+            xs_aux: fa.intercepts(h),
+            ya: fa2.intercepts(w),
+            yd: fd.intercepts(w),
+            basis_row: Basis::new(nx, &s_row),
+            basis_col: Basis::new(ny, &s_col),
+            issues1,
+            issues2,
+        }
+    }
+
+    /// Both passes on `img` (rows first, the grids differ), pass 2's output rows to `sink`;
+    /// `tmp` holds the intermediate image, in tiles of `TILE` columns (`h` rows of `TILE`
+    /// pixels each, so that pass 2 reads it in order). Returns the repairs made.
+    fn run(
+        &self,
+        img: &Raster,
+        isa: Isa,
+        tmp: &mut Vec<[f32; 4]>,
+        sink: &Sink<'_>,
+    ) -> Vec<GridIssue> {
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let plan = self.plan(w, h);
+        let o = &self.options;
+        let wmin = if o.filter == CoverageFilter::Linear { 1.0 } else { 0.0 };
+        let ntiles = w.div_ceil(TILE);
+        // Every pixel pass 2 reads is written by pass 1 (the columns past `w` of the last
+        // tile are neither written nor read): no need to clear a reused buffer.
+        if tmp.len() != ntiles * h * TILE {
+            tmp.clear();
+            tmp.resize(ntiles * h * TILE, [0.0; 4]);
+        }
+        // Pass 1, fused with its maps: one scanline at a time, then into the tiles.
+        let bad1: usize = {
+            let tiles = Shared::new(tmp);
+            img.pixels()
+                .par_chunks(w)
+                .enumerate()
+                .map_init(
+                    || (LineScratch::default(), vec![[0.0f32; 4]; w]),
+                    |(sc, row), (y, src)| {
+                        let (ks, kd) = (&plan.xs_src[y], &plan.xs_aux[y]);
+                        let bad =
+                            pass1_row(isa, ks, kd, &plan.basis_row, o.spline, wmin, src, row, sc);
+                        for (t, px) in row.chunks(TILE).enumerate() {
+                            // SAFETY: row y of tile t is written by this scanline only.
+                            unsafe { tiles.piece((t * h + y) * TILE, px.len()) }
+                                .copy_from_slice(px);
+                        }
+                        bad
+                    },
+                )
+                .sum()
+        };
+        // Pass 2, tile by tile: the column maps, then the tile's rows.
+        let bad2: usize = tmp
+            .par_chunks(h * TILE)
+            .enumerate()
+            .map_init(LineScratch::default, |sc, (t, block)| {
+                let (ya, yd) = (&plan.ya, &plan.yd);
+                pass2_tile(
+                    isa,
+                    ya,
+                    yd,
+                    t * TILE,
+                    w,
+                    block,
+                    &plan.basis_col,
+                    o.spline,
+                    wmin,
+                    sink,
+                    sc,
+                )
             })
             .sum();
-        if bad > 0 {
-            issues.push(GridIssue { what: "pass-2 column map", samples: bad });
+        let mut issues = plan.issues1;
+        if bad1 > 0 {
+            issues.push(GridIssue { what: "pass-1 scanline map", samples: bad1 });
         }
-        let out = Raster::from_pixels(w as u32, h as u32, out_px).expect("same size as the input");
-        (out, issues)
+        issues.extend(plan.issues2);
+        if bad2 > 0 {
+            issues.push(GridIssue { what: "pass-2 column map", samples: bad2 });
+        }
+        issues
     }
 }
 
@@ -1057,6 +1201,14 @@ impl GridMorph {
     /// The frame at `t`.
     pub fn frame(&self, a: &Raster, b: &Raster, t: f64) -> Result<GridFrame, MorphError> {
         check_sizes(a, b)?;
+        if let Some(m) = &self.dissolve.map
+            && (m.width(), m.height()) != (a.width(), a.height())
+        {
+            return Err(MorphError::Dissolve(crate::DissolveError::MapSize {
+                map: (m.width(), m.height()),
+                image: (a.width(), a.height()),
+            }));
+        }
         if !t.is_finite() {
             return Err(MorphError::BadTime { t });
         }
@@ -1074,9 +1226,24 @@ impl GridMorph {
             let (image, issues) = wb.warp(b);
             return Ok(GridFrame { image, issues });
         }
-        let ((ia, mut issues), (ib, ib_issues)) = rayon::join(|| wa.warp(a), || wb.warp(b));
-        issues.extend(ib_issues);
-        Ok(GridFrame { image: blend_images(ia, &ib, &self.dissolve, t), issues })
+        let (w, h) = (a.width() as usize, a.height() as usize);
+        let plain = |g: &GridWarp| g.src == g.dst || g.options.transposed;
+        if plain(&wa) || plain(&wb) || w == 0 || h == 0 {
+            let ((ia, mut issues), (ib, ib_issues)) = rayon::join(|| wa.warp(a), || wb.warp(b));
+            issues.extend(ib_issues);
+            return Ok(GridFrame { image: blend_images(ia, &ib, &self.dissolve, t), issues });
+        }
+        // Warp A into the frame, then warp B with its output rows blended straight into it:
+        // the same pixels as `blend_images(warp A, warp B)` without B's image in memory, and
+        // one intermediate buffer for both.
+        let isa = Isa::detect();
+        let mut tmp = Vec::new();
+        let mut out = vec![[0.0f32; 4]; w * h];
+        let mut issues = wa.run(a, isa, &mut tmp, &Sink::Store(&Shared::new(&mut out)));
+        let (shared, dissolve) = (Shared::new(&mut out), &self.dissolve);
+        issues.extend(wb.run(b, isa, &mut tmp, &Sink::Blend { out: &shared, dissolve, t }));
+        let image = Raster::from_pixels(w as u32, h as u32, out).expect("same size as the input");
+        Ok(GridFrame { image, issues })
     }
 }
 
@@ -1182,6 +1349,54 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn fused_frame_gives_the_bits_of_two_warps_and_a_blend() {
+        let (w, h) = (67u32, 41u32);
+        let a = ramp(w, h);
+        let b = Raster::from_pixels(
+            w,
+            h,
+            a.pixels().iter().map(|p| [1.0 - p[1], p[0], 0.25, 0.5 + 0.5 * p[0]]).collect(),
+        )
+        .unwrap();
+        let ga = Grid::regular(4, 5, w, h).unwrap();
+        let mut rows: Vec<Vec<DVec2>> =
+            (0..5).map(|i| (0..4).map(|j| ga.at(i, j)).collect()).collect();
+        rows[2][1] += DVec2::new(4.0, -3.0);
+        rows[1][2] += DVec2::new(-2.0, 5.0);
+        let gb = Grid::new(&rows).unwrap();
+        let delay = Raster::from_pixels(
+            w,
+            h,
+            (0..w * h).map(|i| [(i % w) as f32 / w as f32, 0.0, 0.0, 1.0]).collect(),
+        )
+        .unwrap();
+        let mut m = GridMorph::new(ga, gb);
+        for with_map in [false, true] {
+            if with_map {
+                m.dissolve.map = Some(crate::DissolveMap::from_grey(&delay, 0.4).unwrap());
+            }
+            for t in [0.3, 0.7] {
+                let f = m.frame(&a, &b, t).unwrap();
+                let mid = Grid::lerp(&m.a, &m.b, m.warp_curve.eval(t)).unwrap();
+                let (wa, mut issues) = GridWarp::new(&m.a, &mid, &m.options).unwrap().warp(&a);
+                let (wb, ib) = GridWarp::new(&m.b, &mid, &m.options).unwrap().warp(&b);
+                issues.extend(ib);
+                let want = blend_images(wa, &wb, &m.dissolve, t);
+                let bits = |r: &Raster| {
+                    r.pixels().iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>()
+                };
+                assert_eq!(bits(&f.image), bits(&want), "t {t} map {with_map}");
+                assert_eq!(f.issues, issues);
+            }
+        }
+        // A map of another size is refused, not a panic.
+        let small = Raster::from_pixels(3, 2, vec![[0.5, 0.0, 0.0, 1.0]; 6]).unwrap();
+        m.dissolve.map = Some(crate::DissolveMap::from_grey(&small, 0.4).unwrap());
+        let e = m.frame(&a, &b, 0.5).unwrap_err();
+        assert!(e.to_string().contains("3×2"), "{e}");
     }
 
     #[test]
