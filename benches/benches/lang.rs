@@ -166,8 +166,16 @@ fn run(n: usize, frames: usize, reps: usize) {
         best_ms = best_ms.min(t.elapsed().as_secs_f64() * 1e3);
         check = v.iter().map(|r| r[5]).sum::<f64>();
     }
+    // Re-evaluation into the same rows (the editor's case): no fresh memory per row.
+    let mut rows = Vec::new();
+    let mut warm_ms = f64::MAX;
+    for _ in 0..reps + 1 {
+        let t = Instant::now();
+        ev.values_many_into(&frame_list, &mut rows).expect("eval");
+        warm_ms = warm_ms.min(t.elapsed().as_secs_f64() * 1e3);
+    }
     println!(
-        "scene: {} expression channels × 100 frames on one thread: {best_ms:.2} ms (target ≤ 30 ms; checksum {check:.6})",
+        "scene: {} expression channels × 100 frames on one thread: {best_ms:.2} ms with fresh rows, {warm_ms:.2} ms into the same rows (target ≤ 30 ms; checksum {check:.6})",
         2 * objects
     );
 

@@ -25,16 +25,27 @@ fn eval() {
     let loaded = script::load("bench.inb", &src, &scene::NoAssets).expect("scene");
     let frames: Vec<f64> = (1..=100).map(f64::from).collect();
     let mut ev = scene::Evaluator::new(loaded.scene);
-    let mut best = f64::MAX;
+    // Cold: every call allocates (and the kernel first maps) fresh output rows, as a one-off
+    // `inbetween eval` does.
+    let (mut cold, mut warm) = (f64::MAX, f64::MAX);
     let mut check = 0.0;
     for _ in 0..5 {
         let t = Instant::now();
         let v = ev.values_many(&frames).expect("eval");
-        best = best.min(t.elapsed().as_secs_f64() * 1e3);
+        cold = cold.min(t.elapsed().as_secs_f64() * 1e3);
         check = v.iter().map(|r| r[5]).sum::<f64>();
     }
+    // Warm: re-evaluation into the same rows, as the editor does after each edit.
+    let mut rows = Vec::new();
+    for _ in 0..6 {
+        let t = Instant::now();
+        ev.values_many_into(&frames, &mut rows).expect("eval");
+        warm = warm.min(t.elapsed().as_secs_f64() * 1e3);
+    }
+    assert_eq!(rows.iter().map(|r| r[5]).sum::<f64>(), check, "the two paths agree");
     println!(
-        "10,000 expression channels × 100 frames: {best:.2} ms (target ≤ 30; checksum {check})"
+        "10,000 expression channels × 100 frames: {warm:.2} ms re-evaluated into the same rows, \
+         {cold:.2} ms with fresh rows (target ≤ 30; checksum {check})"
     );
 }
 

@@ -341,30 +341,50 @@ impl Evaluator {
     /// Channel values for many frames: stateless scenes in parallel, stateful ones in order.
     /// The results are identical either way.
     pub fn values_many(&mut self, frames: &[f64]) -> Result<Vec<Vec<f64>>, EvalError> {
+        let mut rows = Vec::new();
+        self.values_many_into(frames, &mut rows)?;
+        Ok(rows)
+    }
+
+    /// [`Evaluator::values_many`] into `rows`, reusing its rows' memory: `rows` ends with one
+    /// row per frame, each as long as the scene has channels. For repeated evaluation of
+    /// the same frames (an editor re-evaluating after each edit) this saves allocating and
+    /// first touching every row again, which for large scenes costs as much as evaluating.
+    /// On error `rows` holds unspecified values.
+    pub fn values_many_into(
+        &mut self,
+        frames: &[f64],
+        rows: &mut Vec<Vec<f64>>,
+    ) -> Result<(), EvalError> {
+        rows.truncate(frames.len());
+        rows.resize_with(frames.len(), Vec::new);
         if self.scene.stateful || self.scene.programs.iter().any(|p| p.external.is_some()) {
-            return frames.iter().map(|&f| self.values(f)).collect();
+            for (row, &f) in rows.iter_mut().zip(frames) {
+                let v = self.values(f)?;
+                row.clear();
+                row.extend_from_slice(&v);
+            }
+            return Ok(());
         }
         let this = &*self;
         // Slots are scratch in a stateless scene: each worker keeps one set and resets only the
         // programs that have slots before each frame (most bindings have none), so a frame
-        // costs no allocation but its output row.
+        // costs no allocation.
         let with_slots: Vec<usize> = (0..this.scene.programs.len())
             .filter(|&i| !this.scene.programs[i].slots.is_empty())
             .collect();
-        frames
-            .par_iter()
-            .map_init(
-                || this.fresh_slots(),
-                |slots, &f| {
-                    for &i in &with_slots {
-                        slots[i].copy_from_slice(&this.scene.programs[i].slots);
-                    }
-                    let mut values = this.scene.rest.clone();
-                    this.step(f, &this.scene.rest, slots, &[], false, &mut values, 0)?;
-                    Ok(values)
-                },
-            )
-            .collect()
+        rows.par_iter_mut().zip(frames.par_iter()).try_for_each_init(
+            || this.fresh_slots(),
+            |slots, (values, &f)| {
+                for &i in &with_slots {
+                    slots[i].copy_from_slice(&this.scene.programs[i].slots);
+                }
+                values.clear();
+                values.extend_from_slice(&this.scene.rest);
+                this.step(f, &this.scene.rest, slots, &[], false, values, 0)?;
+                Ok(())
+            },
+        )
     }
 
     /// Every program's slots at their initial values.

@@ -54,6 +54,30 @@ fn results_are_bit_identical_at_any_thread_count() {
 }
 
 #[test]
+fn values_many_into_reuses_rows_and_equals_values() {
+    let stateless =
+        "object a\nobject b\nkey a.tx 0 at 1, 5 at 50 interp smooth\nb.ty = sin(frame) * a.tx\n";
+    for src in [stateless, STATEFUL] {
+        let frames: Vec<f64> = [9, 1, 40, 3, 3, 120].map(f64::from).to_vec();
+        let mut ev = scene::Evaluator::new(load_ok(src).scene);
+        let want: Vec<Vec<u64>> = frames
+            .iter()
+            .map(|&f| ev.values(f).unwrap().into_iter().map(f64::to_bits).collect())
+            .collect();
+        // Rows left from earlier calls, too many and too long or too short, are reused.
+        let mut rows = vec![vec![7.0; 3]; 9];
+        rows[1] = vec![1.0; 500];
+        for frames_now in [&frames[..], &frames[..2], &frames[..]] {
+            ev.values_many_into(frames_now, &mut rows).unwrap();
+            let got: Vec<Vec<u64>> =
+                rows.iter().map(|r| r.iter().map(|v| v.to_bits()).collect()).collect();
+            assert_eq!(got, want[..frames_now.len()], "{src}");
+        }
+        assert_eq!(ev.values_many(&frames).unwrap(), rows);
+    }
+}
+
+#[test]
 fn statement_order_never_matters() {
     let lines = [
         "change a.tx by 4 from frame 5 to frame 9 ease sine",
