@@ -35,7 +35,8 @@ fn eval() {
         cold = cold.min(t.elapsed().as_secs_f64() * 1e3);
         check = v.iter().map(|r| r[5]).sum::<f64>();
     }
-    // Warm: re-evaluation into the same rows, as the editor does after each edit.
+    // Warm: re-evaluation into the same rows (`values_many_into`), as a caller that evaluates
+    // the same frames again and again (a playback cache, a driver loop) can do.
     let mut rows = Vec::new();
     for _ in 0..6 {
         let t = Instant::now();

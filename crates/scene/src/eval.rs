@@ -348,8 +348,8 @@ impl Evaluator {
 
     /// [`Evaluator::values_many`] into `rows`, reusing its rows' memory: `rows` ends with one
     /// row per frame, each as long as the scene has channels. For repeated evaluation of
-    /// the same frames (an editor re-evaluating after each edit) this saves allocating and
-    /// first touching every row again, which for large scenes costs as much as evaluating.
+    /// the same frames (a playback cache, a driver loop) this saves allocating and first
+    /// touching every row again, which for large scenes costs as much as evaluating.
     /// On error `rows` holds unspecified values.
     pub fn values_many_into(
         &mut self,
