@@ -4,6 +4,8 @@
 //!
 //! Targets (issue 6): Bernstein 3³ ≤ 5 ms, 8³ ≤ 40 ms; local cubic ≤ 20 ms at any resolution;
 //! twist/bend/taper ≤ 5 ms; edge-hop falloff ≤ 50 ms.
+//! `SimpleDeform` is timed bound (`SimpleDeform::bind`, one pass per apply) and, for taper,
+//! unbound (`apply_to`, which measures the extent first).
 
 use std::hint::black_box;
 
@@ -48,11 +50,17 @@ fn bench(c: &mut Criterion) {
         ("bend", SimpleDeformMode::Bend, 1.5),
         ("taper", SimpleDeformMode::Taper, 0.5),
     ] {
-        let d = SimpleDeform::new(mode, amount).with_axis(Axis::Z);
+        // Bound once (the extent of the rest mesh is measured at bind time), as `FfdBinding`.
+        let d = SimpleDeform::new(mode, amount).with_axis(Axis::Z).bind(&verts).expect("bind");
         g.bench_function(format!("simple_deform_{name}"), |b| {
-            b.iter(|| pool.install(|| d.apply_to(black_box(&verts), &mut out).expect("apply")))
+            b.iter(|| pool.install(|| black_box(&d).apply(&mut out).expect("apply")))
         });
     }
+    // The unbound form measures the extent on every call, as Blender's modifier does.
+    let taper = SimpleDeform::new(SimpleDeformMode::Taper, 0.5).with_axis(Axis::Z);
+    g.bench_function("simple_deform_taper_unbound", |b| {
+        b.iter(|| pool.install(|| taper.apply_to(black_box(&verts), &mut out).expect("apply")))
+    });
     let adj = mesh.vertex_adjacency();
     g.bench_function("pull_edge_hops_50", |b| {
         b.iter(|| {

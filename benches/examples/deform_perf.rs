@@ -38,7 +38,7 @@ fn main() {
         let s: f64 = verts.iter().map(|p| p.x + p.y + p.z).sum();
         std::hint::black_box(s);
     });
-    let cases: [(&str, [usize; 3], FfdOptions); 7] = [
+    let cases: [(&str, [usize; 3], FfdOptions); 9] = [
         ("ffd_bernstein_3", [3; 3], FfdOptions::BERNSTEIN),
         ("ffd_bernstein_8", [8; 3], FfdOptions::BERNSTEIN),
         ("ffd_bspline_3", [3; 3], FfdOptions::DEFAULT),
@@ -46,6 +46,8 @@ fn main() {
         ("ffd_bspline_64", [64; 3], FfdOptions::DEFAULT),
         ("ffd_linear_8", [8; 3], FfdOptions::DEFAULT.with_basis(Basis::Linear)),
         ("ffd_cardinal_3", [3; 3], FfdOptions::DEFAULT.with_basis(Basis::Cardinal)),
+        ("ffd_catmull_rom_8", [8; 3], FfdOptions::DEFAULT.with_basis(Basis::CatmullRom)),
+        ("ffd_bspline_64x8x8", [64, 8, 8], FfdOptions::DEFAULT),
     ];
     for (name, res, opts) in cases {
         if !name.contains(&filter) {
@@ -62,6 +64,9 @@ fn main() {
         ("simple_deform_taper", SimpleDeformMode::Taper, 0.5),
     ] {
         let d = SimpleDeform::new(mode, amount).with_axis(Axis::Z);
-        time(name, &mut || d.apply_to(&verts, &mut out).expect("apply"));
+        let bound = d.bind(&verts).expect("bind");
+        time(name, &mut || bound.apply(&mut out).expect("apply"));
+        let unbound = format!("{name}_unbound");
+        time(&unbound, &mut || d.apply_to(&verts, &mut out).expect("apply"));
     }
 }

@@ -289,8 +289,8 @@ impl FfdBinding {
                 let start = c * CHUNK;
                 let src = &cells.rest[start..start + order.len()];
                 let w = cells.weights.as_deref().map(|w| &w[start..start + order.len()]);
-                let emit = |i: usize, p: &[DVec3]| {
-                    for (&v, q) in order[i..i + p.len()].iter().zip(p) {
+                let emit = |i: usize, p: &[DVec3; local_lanes::MAX_LANES], len: usize| {
+                    for (&v, q) in order[i..i + len].iter().zip(p) {
                         // SAFETY: `order` is a permutation of `0..out.len()`, so every index
                         // is in bounds and written by exactly one task.
                         unsafe { dst.get().add(v as usize).write(*q) }
@@ -1354,7 +1354,13 @@ fn local_chunk(
     #[cfg(target_arch = "x86_64")]
     if k.simd != Simd::None && !matches!(k.opts.outside, OutsidePolicy::Falloff { .. }) {
         let ls = local_lanes::LaneSetup::new(k, padded, d);
-        let emit = |i: usize, p: &[DVec3]| out[i..i + p.len()].copy_from_slice(p);
+        let emit = |i: usize, p: &[DVec3; local_lanes::MAX_LANES], len: usize| {
+            if len == local_lanes::MAX_LANES {
+                out[i..i + local_lanes::MAX_LANES].copy_from_slice(p);
+            } else {
+                out[i..i + len].copy_from_slice(&p[..len]);
+            }
+        };
         // SAFETY: the CPU has the features of the chosen kernel (`Simd` is detected).
         match k.simd {
             Simd::Avx512 => unsafe { local_lanes::local_lanes_avx512(&ls, rest, w, emit) },

@@ -76,7 +76,9 @@ pub use pull::{
     Falloff, Metric, PullBinding, PullError, edge_hops, edge_path_distances, euclidean_distances,
     geodesic_distances, nearest_vertex,
 };
-pub use simple_deform::{Axis, SimpleDeform, SimpleDeformError, SimpleDeformMode};
+pub use simple_deform::{
+    Axis, SimpleDeform, SimpleDeformBinding, SimpleDeformError, SimpleDeformMode,
+};
 pub use spec::{
     CurvilinearStage, Displacement, Displacement2, Fit, GlobalStage, Grid2dStage, LatticeStage,
     NodeDisplacement, OneOrThree, Placement, PolylineStage, PullStage, RandomField,

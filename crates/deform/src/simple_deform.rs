@@ -194,8 +194,17 @@ impl SimpleDeform {
         Ok(())
     }
 
-    /// Validates and computes the per-apply constants (`None`: the identity).
-    fn prepare(&self, positions: &[DVec3]) -> Result<Option<Prepared>, SimpleDeformError> {
+    /// Binds to rest positions: their extent along the limit axis is measured once, so each
+    /// [`SimpleDeformBinding::apply`] is a single pass over the vertices (the same values as
+    /// [`apply_to`](SimpleDeform::apply_to) on the rest positions).
+    pub fn bind(&self, rest: &[DVec3]) -> Result<SimpleDeformBinding, SimpleDeformError> {
+        self.validate()?;
+        let f = self.frames();
+        let extent = extent_of(rest, f.row, f.tr);
+        Ok(SimpleDeformBinding { deform: *self, rest: rest.to_vec(), extent })
+    }
+
+    fn validate(&self) -> Result<(), SimpleDeformError> {
         if !self.amount.is_finite() {
             return Err(SimpleDeformError::NonFinite { field: "amount" });
         }
@@ -207,9 +216,11 @@ impl SimpleDeform {
         {
             return Err(SimpleDeformError::NonFinite { field: "origin" });
         }
-        if positions.is_empty() {
-            return Ok(None);
-        }
+        Ok(())
+    }
+
+    /// The mapped frame: into and out of the computation's coordinates, and the limit axis.
+    fn frames(&self) -> Frames {
         let (to_local, to_world) = match self.origin {
             Some(o) => (o.inverse(), o),
             None => (DAffine3::IDENTITY, DAffine3::IDENTITY),
@@ -233,15 +244,30 @@ impl SimpleDeform {
         let lm = if !bend || axis < 2 { 2 } else { 0 };
         let row = [to_m.matrix3.x_axis[lm], to_m.matrix3.y_axis[lm], to_m.matrix3.z_axis[lm]];
         let tr = to_m.translation[lm];
-        let (lo, hi) = positions
-            .par_chunks(CHUNK)
-            .map(|c| extent(c, row, tr))
-            .reduce(|| (f64::INFINITY, f64::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)));
+        Frames { to_m, from_m, map, lm, row, tr }
+    }
+
+    /// Validates and computes the per-apply constants (`None`: the identity).
+    fn prepare(&self, positions: &[DVec3]) -> Result<Option<Prepared>, SimpleDeformError> {
+        self.validate()?;
+        if positions.is_empty() {
+            return Ok(None);
+        }
+        let f = self.frames();
+        let extent = extent_of(positions, f.row, f.tr);
+        Ok(self.prepare_with(f, extent))
+    }
+
+    /// The per-apply constants for a measured extent `(lower, upper)` along the limit axis.
+    fn prepare_with(&self, f: Frames, (lo, hi): (f64, f64)) -> Option<Prepared> {
+        let Frames { to_m, from_m, map, lm, .. } = f;
+        let axis = self.axis.index();
+        let bend = self.mode == SimpleDeformMode::Bend;
         let l0 = self.limits[0].clamp(0.0, 1.0).min(self.limits[1]);
         let lim = [lo + (hi - lo) * l0, lo + (hi - lo) * self.limits[1]];
         let k = self.amount / FLT_EPSILON.max(lim[1] - lim[0]);
         if bend && k.abs() < 1e-6 {
-            return Ok(None);
+            return None;
         }
         let mut lock = self.lock;
         if bend {
@@ -251,7 +277,7 @@ impl SimpleDeform {
         let lock_m = [lock[map[0]], lock[map[1]], lock[map[2]]];
         // θ = k·(clamped coordinate) never leaves the polynomial sin/cos range?
         let fast_trig = (k.abs() * lim[0].abs().max(lim[1].abs())) <= SINCOS_FAST_LIMIT;
-        Ok(Some(Prepared {
+        Some(Prepared {
             to_m,
             from_m,
             lock: lock_m,
@@ -261,7 +287,7 @@ impl SimpleDeform {
             axis,
             limit_is_z: lm == 2,
             fast_trig,
-        }))
+        })
     }
 }
 
@@ -269,6 +295,80 @@ impl SimpleDeform {
 const CHUNK: usize = 8192;
 /// Vertices per block of the in-place path.
 const BLOCK: usize = 64;
+
+/// A [`SimpleDeform`] bound to rest positions (see [`SimpleDeform::bind`]): the extent of the
+/// rest positions along the limit axis is measured once, so an apply is a single pass.
+#[derive(Clone, Debug)]
+pub struct SimpleDeformBinding {
+    deform: SimpleDeform,
+    rest: Vec<DVec3>,
+    extent: (f64, f64),
+}
+
+impl SimpleDeformBinding {
+    /// The bound deformer.
+    pub fn deform(&self) -> &SimpleDeform {
+        &self.deform
+    }
+
+    /// The bound rest positions.
+    pub fn rest(&self) -> &[DVec3] {
+        &self.rest
+    }
+
+    /// Changes the angle (radians) or factor for the next applies (an animated amount); the
+    /// extent does not depend on it.
+    pub fn set_amount(&mut self, amount: f64) -> Result<(), SimpleDeformError> {
+        if !amount.is_finite() {
+            return Err(SimpleDeformError::NonFinite { field: "amount" });
+        }
+        self.deform.amount = amount;
+        Ok(())
+    }
+
+    /// Writes the deformed rest positions into `out` (same length): bit for bit what
+    /// [`SimpleDeform::apply_to`] gives on the rest positions, without measuring them again.
+    pub fn apply(&self, out: &mut [DVec3]) -> Result<(), SimpleDeformError> {
+        let input = &self.rest[..];
+        if out.len() != input.len() {
+            return Err(SimpleDeformError::OutputLength { expected: input.len(), got: out.len() });
+        }
+        let prm = if input.is_empty() {
+            None
+        } else {
+            self.deform.prepare_with(self.deform.frames(), self.extent)
+        };
+        let Some(prm) = prm else {
+            out.copy_from_slice(input);
+            return Ok(());
+        };
+        out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
+            prm.run(&input[c * CHUNK..c * CHUNK + chunk.len()], chunk);
+        });
+        Ok(())
+    }
+}
+
+/// The computation's frame of a [`SimpleDeform`].
+#[derive(Clone, Copy)]
+struct Frames {
+    to_m: DAffine3,
+    from_m: DAffine3,
+    map: [usize; 3],
+    /// The limit axis in mapped coordinates.
+    lm: usize,
+    /// Row `lm` of `to_m` and its translation.
+    row: [f64; 3],
+    tr: f64,
+}
+
+/// `(min, max)` of `row · p + t` over `positions`, in parallel chunks (order-independent).
+fn extent_of(positions: &[DVec3], row: [f64; 3], tr: f64) -> (f64, f64) {
+    positions
+        .par_chunks(CHUNK)
+        .map(|c| extent(c, row, tr))
+        .reduce(|| (f64::INFINITY, f64::NEG_INFINITY), |a, b| (a.0.min(b.0), a.1.max(b.1)))
+}
 
 /// `(min, max)` of `row · p + t` over `c`, in 8 independent lanes (vectorised).
 fn extent(c: &[DVec3], row: [f64; 3], t: f64) -> (f64, f64) {
@@ -479,6 +579,65 @@ mod tests {
             assert_close!((*q - DVec3::new(0.0, r, 0.0)).length(), r, 1e-12);
         }
         assert_close!(p[0].to_array(), p[100].to_array(), 1e-12);
+    }
+
+    #[test]
+    fn binding_matches_apply_to_bit_for_bit() {
+        // The cached extent gives exactly the numbers of measuring the input each time.
+        let rest: Vec<DVec3> = (0..1000)
+            .map(|i| {
+                let a = i as f64 * 0.37;
+                DVec3::new(0.4 * a.cos() + 0.1, 0.3 * a.sin() - 0.2, (i as f64 * 0.61).sin())
+            })
+            .collect();
+        let origin = DAffine3::from_rotation_translation(
+            geom::DQuat::from_euler(geom::EulerRot::XYZ, 0.3, -0.2, 0.5),
+            DVec3::new(0.1, -0.3, 0.2),
+        );
+        for mode in [
+            SimpleDeformMode::Twist,
+            SimpleDeformMode::Bend,
+            SimpleDeformMode::Taper,
+            SimpleDeformMode::Stretch,
+        ] {
+            for axis in [Axis::X, Axis::Y, Axis::Z] {
+                for d in [
+                    SimpleDeform::new(mode, 0.8).with_axis(axis),
+                    SimpleDeform::new(mode, -1.3)
+                        .with_axis(axis)
+                        .with_limits(0.2, 0.7)
+                        .with_lock([true, false, true])
+                        .with_origin(origin),
+                ] {
+                    let mut b = d.bind(&rest).unwrap();
+                    let (mut e, mut o) =
+                        (vec![DVec3::ZERO; rest.len()], vec![DVec3::ZERO; rest.len()]);
+                    d.apply_to(&rest, &mut e).unwrap();
+                    b.apply(&mut o).unwrap();
+                    for (a, x) in o.iter().zip(&e) {
+                        assert_eq!(a.to_array().map(f64::to_bits), x.to_array().map(f64::to_bits));
+                    }
+                    b.set_amount(0.25).unwrap();
+                    let mut d2 = d;
+                    d2.amount = 0.25;
+                    d2.apply_to(&rest, &mut e).unwrap();
+                    b.apply(&mut o).unwrap();
+                    assert_eq!(o, e, "{mode:?} {axis:?} after set_amount");
+                }
+            }
+        }
+        let mut b = SimpleDeform::new(SimpleDeformMode::Taper, 0.5).bind(&rest).unwrap();
+        assert!(matches!(
+            b.apply(&mut [DVec3::ZERO; 3]),
+            Err(SimpleDeformError::OutputLength { expected: 1000, got: 3 })
+        ));
+        assert_eq!(
+            b.set_amount(f64::INFINITY),
+            Err(SimpleDeformError::NonFinite { field: "amount" })
+        );
+        assert!(SimpleDeform::new(SimpleDeformMode::Twist, f64::NAN).bind(&rest).is_err());
+        let empty = SimpleDeform::new(SimpleDeformMode::Twist, 1.0).bind(&[]).unwrap();
+        empty.apply(&mut []).unwrap();
     }
 
     #[test]

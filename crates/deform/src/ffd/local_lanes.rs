@@ -35,6 +35,8 @@ pub(super) trait Lanes: Copy {
     unsafe fn min(self, o: Self) -> Self;
     unsafe fn max(self, o: Self) -> Self;
     unsafe fn floor(self) -> Self;
+    /// Bit `l` set where lane `l` of `self` equals that of `o`.
+    unsafe fn eq_mask(self, o: Self) -> u32;
     /// x, y, z of `N` consecutive `DVec3` (`3N` f64) at `p`.
     unsafe fn load_xyz(p: *const f64) -> [Self; 3];
     /// Stores x, y, z as `N` consecutive `DVec3` at `p`.
@@ -101,6 +103,10 @@ mod x86 {
             }
         }
         #[inline(always)]
+        unsafe fn eq_mask(self, o: Self) -> u32 {
+            unsafe { _mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, o.0) as u32 }
+        }
+        #[inline(always)]
         unsafe fn load_xyz(p: *const f64) -> [Self; 3] {
             let (x, y, z) = unsafe { crate::ffd::load_xyz8(p) };
             [V8(x), V8(y), V8(z)]
@@ -154,6 +160,10 @@ mod x86 {
             unsafe { V4(_mm256_round_pd::<{ _MM_FROUND_TO_NEG_INF | _MM_FROUND_NO_EXC }>(self.0)) }
         }
         #[inline(always)]
+        unsafe fn eq_mask(self, o: Self) -> u32 {
+            unsafe { _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, o.0)) as u32 }
+        }
+        #[inline(always)]
         unsafe fn load_xyz(p: *const f64) -> [Self; 3] {
             unsafe {
                 let g = |o: usize| {
@@ -183,7 +193,7 @@ mod x86 {
 pub(super) use x86::{V4, V8};
 
 /// Most lanes of any [`Lanes`] type (scratch arrays are this long).
-const MAX_LANES: usize = 8;
+pub(super) const MAX_LANES: usize = 8;
 
 /// [`crate::basis::cubic_weights`] in lanes: the same operations in the same order.
 #[cfg(target_arch = "x86_64")]
@@ -320,8 +330,9 @@ impl<'a> LaneSetup<'a> {
     }
 }
 
-/// Deforms `src` (any length) through the lanes of `V`, calling `emit(i, &P'[i..i + len])` once
-/// per block (the blocks cover `src` in order); `w` are the vertex weights aligned with `src`.
+/// Deforms `src` (any length) through the lanes of `V`, calling `emit(i, block, len)` with
+/// `block[..len] = P'[i..i + len]` once per block (the blocks cover `src` in order); `w` are the
+/// vertex weights aligned with `src`.
 ///
 /// # Safety
 /// The CPU must have the features of `V` (AVX-512F for [`V8`], AVX2 + FMA for [`V4`]).
@@ -331,7 +342,7 @@ pub(super) unsafe fn local_lanes<V: Lanes>(
     ls: &LaneSetup<'_>,
     src: &[DVec3],
     w: Option<&[f64]>,
-    mut emit: impl FnMut(usize, &[DVec3]),
+    mut emit: impl FnMut(usize, &[DVec3; MAX_LANES], usize),
 ) {
     let n = V::N;
     assert!(n <= MAX_LANES && w.is_none_or(|w| w.len() == src.len()), "lanes");
@@ -342,13 +353,15 @@ pub(super) unsafe fn local_lanes<V: Lanes>(
         let inv = ls.inv.map(|r| r.map(|x| s(x)));
         let org = ls.origin.map(|x| s(x));
         let (lo, hi) = (-MEMBERSHIP_EPS, 1.0 + MEMBERSHIP_EPS);
+        let mut tail;
+        let mut res = [DVec3::ZERO; MAX_LANES];
         let mut b0 = 0;
         while b0 < src.len() {
             let len = n.min(src.len() - b0);
-            let mut tail = [src[src.len() - 1]; MAX_LANES];
             let pts: *const f64 = if len == n {
                 src.as_ptr().add(b0).cast()
             } else {
+                tail = [src[src.len() - 1]; MAX_LANES];
                 tail[..len].copy_from_slice(&src[b0..]);
                 tail.as_ptr().cast()
             };
@@ -386,10 +399,7 @@ pub(super) unsafe fn local_lanes<V: Lanes>(
             let mut bases = [0.0f64; MAX_LANES];
             base.store(bases.as_mut_ptr());
             let b = bases[0];
-            let mut same = 0u32;
-            for l in 0..n {
-                same |= ((bases[l] == b) as u32) << l;
-            }
+            let same = base.eq_mask(s(b));
             let acc: [V; 3] = if same == full && live == full {
                 contract(ls.d, b as usize, ls.su, ls.sw, &wts)
             } else {
@@ -424,7 +434,6 @@ pub(super) unsafe fn local_lanes<V: Lanes>(
                     std::array::from_fn(|a| xyz[a].add(acc[a].mul(wv)))
                 }
             };
-            let mut res = [DVec3::ZERO; MAX_LANES];
             V::store_xyz(o, res.as_mut_ptr().cast());
             if live != full {
                 for l in 0..len {
@@ -433,7 +442,7 @@ pub(super) unsafe fn local_lanes<V: Lanes>(
                     }
                 }
             }
-            emit(b0, &res[..len]);
+            emit(b0, &res, len);
             b0 += len;
         }
     }
@@ -449,7 +458,7 @@ pub(super) unsafe fn local_lanes_avx512(
     ls: &LaneSetup<'_>,
     src: &[DVec3],
     w: Option<&[f64]>,
-    emit: impl FnMut(usize, &[DVec3]),
+    emit: impl FnMut(usize, &[DVec3; MAX_LANES], usize),
 ) {
     // SAFETY: the features of `V8` are enabled here.
     unsafe { local_lanes::<V8>(ls, src, w, emit) }
@@ -465,7 +474,7 @@ pub(super) unsafe fn local_lanes_avx2(
     ls: &LaneSetup<'_>,
     src: &[DVec3],
     w: Option<&[f64]>,
-    emit: impl FnMut(usize, &[DVec3]),
+    emit: impl FnMut(usize, &[DVec3; MAX_LANES], usize),
 ) {
     // SAFETY: the features of `V4` are enabled here.
     unsafe { local_lanes::<V4>(ls, src, w, emit) }
