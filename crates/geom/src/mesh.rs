@@ -170,6 +170,22 @@ pub struct Mesh {
     offsets: Vec<u32>,
 }
 
+/// Newell's area vector of the polygon `face` (indices into `positions`).
+fn area_vector(positions: &[DVec3], face: &[u32]) -> DVec3 {
+    if let &[i0, i1, i2] = face {
+        // The loop below for a triangle, unrolled (same operations, same order).
+        let [a, b, c] = [i0, i1, i2].map(|i| positions[i as usize]);
+        return (DVec3::ZERO + a.cross(b) + b.cross(c) + c.cross(a)) * 0.5;
+    }
+    let mut n = DVec3::ZERO;
+    for i in 0..face.len() {
+        let a = positions[face[i] as usize];
+        let b = positions[face[(i + 1) % face.len()] as usize];
+        n += a.cross(b);
+    }
+    n * 0.5
+}
+
 impl Mesh {
     /// A mesh of triangles.
     pub fn from_triangles(
@@ -292,14 +308,7 @@ impl Mesh {
     /// Area vector of face `f` (Newell's method): its length is the polygon's area, its
     /// direction the right-hand-rule normal.
     pub fn face_area_vector(&self, f: usize) -> DVec3 {
-        let face = self.face(f);
-        let mut n = DVec3::ZERO;
-        for i in 0..face.len() {
-            let a = self.positions[face[i] as usize];
-            let b = self.positions[face[(i + 1) % face.len()] as usize];
-            n += a.cross(b);
-        }
-        n * 0.5
+        area_vector(&self.positions, self.face(f))
     }
 
     /// Unit normal of each face (zero for degenerate faces).
@@ -313,20 +322,7 @@ impl Mesh {
     pub fn face_area_vectors_into(&self, out: &mut Vec<DVec3>) {
         out.clear();
         out.reserve(self.face_count());
-        out.extend(self.faces().map(|face| {
-            if let &[i0, i1, i2] = face {
-                // The loop below for a triangle, unrolled (same operations, same order).
-                let [a, b, c] = [i0, i1, i2].map(|i| self.positions[i as usize]);
-                return (DVec3::ZERO + a.cross(b) + b.cross(c) + c.cross(a)) * 0.5;
-            }
-            let mut n = DVec3::ZERO;
-            for i in 0..face.len() {
-                let a = self.positions[face[i] as usize];
-                let b = self.positions[face[(i + 1) % face.len()] as usize];
-                n += a.cross(b);
-            }
-            n * 0.5
-        }));
+        out.extend(self.faces().map(|face| area_vector(&self.positions, face)));
     }
 
     /// Unit vertex normals (as [`Mesh::vertex_normals`]) from the face area vectors `areas`
