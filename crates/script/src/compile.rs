@@ -708,7 +708,10 @@ impl<'a> Compiler<'a> {
         };
         if let (Some(e), None) = (value, rest) {
             let oname = self.b.object_ref(id).map_or(String::new(), |o| o.name.clone());
-            let c = ChanRef { object: Ident { name: oname.into(), span: name.span }, attr: name.clone() };
+            let c = ChanRef {
+                object: Ident { name: oname.into(), span: name.span },
+                attr: name.clone(),
+            };
             self.binding(&c, e, *span);
         }
         if let Some((file, col, tcol)) = data {
