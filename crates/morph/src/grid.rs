@@ -28,6 +28,16 @@
 //!
 //! A pass collapses under about 90° of local rotation (Catmull & Smith's bottleneck);
 //! [`GridOptions::transposed`] runs the column pass first.
+//!
+//! # Implementation
+//! Pass 1 runs per scanline: its map (the inverted curves at the pixel edges, found by
+//! counting samples per edge instead of searching), then the taps and weights of all its
+//! pixels at once (`scan`), then the three-tap sums; it writes the intermediate image in
+//! tiles of 32 columns (non-temporal stores). Pass 2 runs per tile: the maps of its 32
+//! columns into an L2-sized buffer, then its rows in order, reading the tile contiguously.
+//! In a morph, B's pass 2 blends its rows straight into the warped A. Every value is the
+//! one of the per-pixel formulas (`resample_px`, `interp_sorted`, `blend_px`): the unit
+//! tests compare bits, for every instruction set of the CPU.
 
 use std::fmt;
 
@@ -672,7 +682,7 @@ impl Sink<'_> {
         match self {
             Sink::Store(out) => {
                 // SAFETY: forwarded from the caller.
-                unsafe { out.piece(k * w + x0, px.len()) }.copy_from_slice(px);
+                scan::stream_copy(unsafe { out.piece(k * w + x0, px.len()) }, px);
             }
             Sink::Blend { out, dissolve, t } => {
                 let alpha = &mut alpha[..px.len()];
@@ -727,6 +737,7 @@ fn pass2_tile_body(
         // SAFETY: this tile is the only one with columns x0 .. x0 + tw.
         unsafe { sink.put(k, x0, w, chunk, &mut sc.alpha) };
     }
+    scan::store_fence();
     bad
 }
 
@@ -1073,9 +1084,10 @@ impl GridWarp {
                             pass1_row(isa, ks, kd, &plan.basis_row, o.spline, wmin, src, row, sc);
                         for (t, px) in row.chunks(TILE).enumerate() {
                             // SAFETY: row y of tile t is written by this scanline only.
-                            unsafe { tiles.piece((t * h + y) * TILE, px.len()) }
-                                .copy_from_slice(px);
+                            let piece = unsafe { tiles.piece((t * h + y) * TILE, px.len()) };
+                            scan::stream_copy(piece, px);
                         }
+                        scan::store_fence();
                         bad
                     },
                 )

@@ -8,8 +8,10 @@
 //! - [`FeatureMorph`]: line interpolation (endpoints or centre/angle/length), two warps and a
 //!   cross-dissolve; `t = 0` is A and `t = 1` is B bit for bit.
 //! - [`GridWarp`], [`GridMorph`]: the Smythe/Wolberg two-pass mesh warp on Catmull-Rom
-//!   (or monotone) curvilinear grids with fractional-coverage resampling; [`GridKeys`] for
-//!   grids keyed over frames.
+//!   (or monotone) curvilinear grids with fractional-coverage resampling; per-scanline taps
+//!   and weights (f64, AVX-512 / AVX2 / portable builds of one code, bit-identical) and f32
+//!   three-tap sums; pass 2 by 32-column tiles, a morph's blend fused into B's pass 2;
+//!   [`GridKeys`] for grids keyed over frames.
 //! - [`Curve`], [`Dissolve`], [`DissolveMap`]: separate warp and dissolve curves, per-pixel
 //!   and per-feature dissolve delays, sRGB or linear-light, premultiplied alpha.
 //! - [`LineKeys`], [`Keys`]: animated sequences (Catmull-Rom through keys in time);

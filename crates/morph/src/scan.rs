@@ -1,7 +1,7 @@
-//! The vectorised 1D resampling kernel of the two-pass mesh warp (and of [`crate::fit_to`]'s
-//! stretch): per output pixel, the three source taps and their weights of a window at most
-//! 2 px wide, computed for a whole scanline (or a block of columns) at once in f64 and shared
-//! by the four channels, then one f32 weighted sum per pixel.
+//! The vectorised 1D resampling kernel of the two-pass mesh warp: per output pixel, the three
+//! source taps and their weights of a window at most 2 px wide, computed for a whole scanline
+//! (or a tile of columns) at once in f64 and shared by the four channels, then one f32
+//! weighted sum per pixel.
 //!
 //! # Determinism
 //! The same Rust code is compiled three times — portable, AVX2 and AVX-512 (`#[target_feature]`,
@@ -95,6 +95,39 @@ macro_rules! isa_dispatch {
     };
 }
 pub(crate) use isa_dispatch;
+
+/// Copies `src` into `dst` (same length) with non-temporal stores when `dst` is 16-byte
+/// aligned: for image buffers far larger than the caches that are read back only after the
+/// whole pass, this saves reading every line before writing it. The writer calls
+/// [`store_fence`] before its task ends.
+#[inline(always)]
+pub(crate) fn stream_copy(dst: &mut [[f32; 4]], src: &[[f32; 4]]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_loadu_ps, _mm_stream_ps};
+        if (dst.as_ptr() as usize).is_multiple_of(16) {
+            let src = &src[..dst.len()];
+            for (d, s) in dst.iter_mut().zip(src) {
+                // SAFETY: every `d` is 16-byte aligned (the first is, and they are 16 bytes
+                // each) and writable; `s` is 16 readable bytes; SSE is baseline on x86-64.
+                unsafe { _mm_stream_ps(d.as_mut_ptr(), _mm_loadu_ps(s.as_ptr())) };
+            }
+            return;
+        }
+    }
+    dst.copy_from_slice(src);
+}
+
+/// Orders the non-temporal stores of [`stream_copy`] before everything after (a no-op
+/// elsewhere than x86-64).
+#[inline(always)]
+pub(crate) fn store_fence() {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `sfence` has no preconditions (SSE is baseline on x86-64).
+    unsafe {
+        std::arch::x86_64::_mm_sfence()
+    };
+}
 
 /// Marks a pixel whose window is wider than 2 px, degenerate or not finite: it takes the
 /// scalar [`resample_px`].
