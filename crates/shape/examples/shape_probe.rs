@@ -78,6 +78,27 @@ fn main() {
         }
         return;
     }
+    if args.first().map(String::as_str) == Some("recursive") {
+        let (a, b) = (read_obj(&args[1]), read_obj(&args[2]));
+        let t = Instant::now();
+        let m = shape::recursive_subdivision(&a, &b, &[]).unwrap();
+        println!(
+            "recursive {:.3}s: V={} F={} bound={}",
+            t.elapsed().as_secs_f64(),
+            m.positions_a.len(),
+            m.triangles.len(),
+            2 * a.vertex_count().max(b.vertex_count())
+        );
+        if let Some(dir) = args.get(3) {
+            let frames: usize = args.get(4).map_or(3, |s| s.parse().unwrap());
+            std::fs::create_dir_all(dir).unwrap();
+            for i in 0..frames {
+                let t = i as f64 / (frames - 1) as f64;
+                write_obj(&format!("{dir}/frame_{:04}.obj", i + 1), &m.lerp(t), &m.triangles);
+            }
+        }
+        return;
+    }
     for path in args {
         let m = read_obj(&path);
         let t = Instant::now();

@@ -10,10 +10,14 @@
 //!    the closed path is the boundary of the face holding the topmost vertex (that face is
 //!    one disc, the rest the other).
 //! 2. **Boundary association** by normalized distance (Fig. 4.41): each section of a path is
-//!    measured along its own object; the section with fewer vertices gets new ones, one at a
-//!    time, at the middle of its largest gap in normalized distance, until both have the same
-//!    count; then vertices at the same index are associated. New vertices split an edge of
-//!    the object ("these vertices must be added to the original object definition").
+//!    measured along its own object; every vertex of the path with fewer vertices is matched,
+//!    in order, to one of the other path at the closest normalized distance (dynamic
+//!    programming), and each unmatched vertex gets a new partner on the edge between its
+//!    matched neighbours, at its fraction of normalized distance: new vertices are spread
+//!    along the whole path, not stacked onto one edge. New vertices split an edge of the
+//!    object ("these vertices must be added to the original object definition"). Interior
+//!    paths are made chordless (no edge of the piece joins two of their non-consecutive
+//!    vertices), since on the other object they may become one straight line.
 //! 3. **Recursive splitting.** A pair of associated discs is split along a path between two
 //!    boundary vertices: pairs halfway around are tried first, then one less than halfway,
 //!    and so on; a pair joined by existing interior edges on *both* objects is preferred
@@ -21,11 +25,22 @@
 //!    (the chapter's "trickiest part"): the interior edges crossed by a shortest walk of
 //!    faces from one end to the other are split at their midpoints, which joins the ends by
 //!    new edges; a single triangle gets a vertex at its centroid. The two paths are then
-//!    associated as in step 2 and both discs are divided along them. The recursion ends when
-//!    both discs are single triangles.
+//!    associated as in step 2 and both discs are divided along them. A disc without interior
+//!    vertices is split along its creases (edges between faces in different planes) first,
+//!    so that its pieces become flat. The recursion ends when both discs are single
+//!    triangles, or at a **flat piece**:
+//! 4. **Flat pieces.** When one disc is a flat, convex polygon without interior vertices (a
+//!    face of the coarser object, or coplanar faces of a CAD mesh), the other disc is mapped
+//!    into it by Tutte's barycentric embedding with the boundary fixed, and its own triangles
+//!    are the output: its vertices need no partners on the coarser object, which keeps the
+//!    result near `V_A + V_B` instead of growing with the overlay of fans. Where Tutte's map
+//!    would crowd triangles (long discs), the disc is first cut along a shortest interior
+//!    path placed on the straight chord between its ends, the chord chosen so both sides keep
+//!    the same density of vertices. Two discs without interior vertices and no flat one are
+//!    overlaid combinatorially.
 //!
-//! Every new vertex lies on an edge or inside a face of the object, and every new face inside
-//! an old one, so frame 0 is exactly A (original vertices bitwise, the surface unchanged up to
+//! Every new vertex lies on an edge or inside a face of the object (or inside a flat piece of
+//! it), and every new face inside an old one, so frame 0 is exactly A (original vertices bitwise, the surface unchanged up to
 //! the rounding of the split points) and the last frame exactly B, with no flipped triangle.
 //! No sphere map and no predicate is needed: the correspondence is combinatorial.
 
@@ -33,7 +48,7 @@ use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap, HashSet, VecDeque};
 use std::fmt;
 
-use geom::{DVec3, Mesh};
+use geom::{DVec2, DVec3, Mesh};
 
 use crate::input::{InputError, check_closed_genus0};
 use crate::merge::{MergedMesh, Provenance};
@@ -127,11 +142,17 @@ impl Work {
 
     /// Splits edge `u v` at its midpoint; both faces are split in two.
     fn split_edge(&mut self, u: u32, v: u32) -> Result<u32, RecursiveError> {
+        let mid = self.pos[u as usize].lerp(self.pos[v as usize], 0.5);
+        self.split_edge_at(u, v, mid)
+    }
+
+    /// Splits edge `u v` at `at` (a point of the segment); both faces are split in two.
+    fn split_edge_at(&mut self, u: u32, v: u32, at: DVec3) -> Result<u32, RecursiveError> {
         let (Some(&f), Some(&g)) = (self.he.get(&(u, v)), self.he.get(&(v, u))) else {
             return Err(internal(format!("edge ({u}, {v}) to split does not exist")));
         };
         let p = self.pos.len() as u32;
-        self.pos.push(self.pos[u as usize].lerp(self.pos[v as usize], 0.5));
+        self.pos.push(at);
         let w = third(self.tris[f as usize], u, v);
         let x = third(self.tris[g as usize], v, u);
         self.he.remove(&(u, v));
@@ -291,35 +312,104 @@ fn normalized(w: &Work, path: &[u32]) -> Vec<f64> {
     s
 }
 
-/// Fig. 4.41: adds vertices to the shorter of two paths (same ends' association) at the
-/// middle of its largest gap in normalized distance, one at a time, until both have the same
-/// number of vertices.
+/// Fig. 4.41: associates two paths with the same ends by normalized distance. Every interior
+/// vertex of the shorter path is matched to one of the longer path, in order, minimising the
+/// total difference of normalized distances (dynamic programming); each unmatched vertex of
+/// the longer path gets a new partner on the shorter path, on the edge between the two
+/// matched neighbours, at the same fraction of normalized distance between them. The new
+/// vertices are thus spread along the whole path in proportion to arc length, and every
+/// common vertex of the path keeps at least one vertex of an object.
 fn equalize(
     wa: &mut Work,
     pa: &mut Vec<u32>,
     wb: &mut Work,
     pb: &mut Vec<u32>,
 ) -> Result<(), RecursiveError> {
-    let (w, p, target) = match pa.len().cmp(&pb.len()) {
+    let (w, short, long) = match pa.len().cmp(&pb.len()) {
         Ordering::Equal => return Ok(()),
-        Ordering::Less => (wa, pa, pb.len()),
-        Ordering::Greater => (wb, pb, pa.len()),
+        Ordering::Less => (wa, pa, normalized(wb, pb)),
+        Ordering::Greater => (wb, pb, normalized(wa, pa)),
     };
-    let mut s = normalized(w, p);
-    while p.len() < target {
-        let mut best = (f64::NEG_INFINITY, 0usize);
-        for k in 0..s.len() - 1 {
-            let g = s[k + 1] - s[k];
-            if g > best.0 {
-                best = (g, k);
+    let s_short = normalized(w, short);
+    let (x, y) = (&long[1..long.len() - 1], &s_short[1..s_short.len() - 1]);
+    let (p, q) = (x.len(), y.len());
+    // cost[i][j]: best matching of the first j of y into the first i of x (q ≤ p).
+    let width = q + 1;
+    let mut cost = vec![f64::INFINITY; (p + 1) * width];
+    let mut take = vec![false; (p + 1) * width];
+    for i in 0..=p {
+        cost[i * width] = 0.0;
+    }
+    for i in 1..=p {
+        for j in 1..=q.min(i) {
+            let skip = cost[(i - 1) * width + j];
+            let matched = cost[(i - 1) * width + j - 1] + (x[i - 1] - y[j - 1]).abs();
+            if matched <= skip {
+                cost[i * width + j] = matched;
+                take[i * width + j] = true;
+            } else {
+                cost[i * width + j] = skip;
             }
         }
-        let k = best.1;
-        let v = w.split_edge(p[k], p[k + 1])?;
-        p.insert(k + 1, v);
-        s.insert(k + 1, 0.5 * (s[k] + s[k + 1]));
     }
+    // match_of[j] = index in `long` of the partner of short[j].
+    let mut match_of = vec![0usize; s_short.len()];
+    match_of[s_short.len() - 1] = long.len() - 1;
+    let (mut i, mut j) = (p, q);
+    while j > 0 {
+        if take[i * width + j] {
+            match_of[j] = i;
+            j -= 1;
+        }
+        i -= 1;
+    }
+    let old = std::mem::take(short);
+    let mut out = Vec::with_capacity(long.len());
+    out.push(old[0]);
+    for k in 0..old.len() - 1 {
+        let (u, v) = (old[k], old[k + 1]);
+        let (xa, xb) = (long[match_of[k]], long[match_of[k + 1]]);
+        let (pu, pv) = (w.pos[u as usize], w.pos[v as usize]);
+        let mut prev = u;
+        for &xm in &long[match_of[k] + 1..match_of[k + 1]] {
+            let t = if xb > xa { ((xm - xa) / (xb - xa)).clamp(0.0, 1.0) } else { 0.5 };
+            let at = pu.lerp(pv, t);
+            prev = w.split_edge_at(prev, v, at)?;
+            out.push(prev);
+        }
+        out.push(v);
+    }
+    *short = out;
     Ok(())
+}
+
+/// Removes shortcuts from a path inside a piece: from each vertex, jumps to the furthest
+/// later vertex of the path it has an edge to (never the direct edge between the two ends),
+/// so no edge of the piece joins two non-consecutive vertices of the result. On the other
+/// object the path becomes one straight line, where such an edge would be degenerate.
+fn chordless(adj: &HashMap<u32, Vec<u32>>, path: Vec<u32>) -> Vec<u32> {
+    let m = path.len();
+    if m <= 2 {
+        return path;
+    }
+    let mut out = vec![path[0]];
+    let mut cur = 0;
+    while cur + 1 < m {
+        let nb = adj.get(&path[cur]).map_or(&[][..], |x| x.as_slice());
+        let mut next = cur + 1;
+        for k in (cur + 2..m).rev() {
+            if cur == 0 && k == m - 1 {
+                continue;
+            }
+            if nb.binary_search(&path[k]).is_ok() {
+                next = k;
+                break;
+            }
+        }
+        out.push(path[next]);
+        cur = next;
+    }
+    out
 }
 
 /// Associates vertices of A and B into common vertices.
@@ -331,9 +421,78 @@ struct Assoc {
     pairs: Vec<(u32, u32)>,
     /// Positions of the overlay vertices (common id → positions on A and B).
     free: HashMap<u32, (DVec3, DVec3)>,
+    /// Positions on B of vertices of A placed inside a flat piece of B (and the converse).
+    placed_b: HashMap<u32, DVec3>,
+    placed_a: HashMap<u32, DVec3>,
+}
+
+/// One of the two objects.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Side {
+    A,
+    B,
+}
+
+impl Side {
+    fn name(self) -> &'static str {
+        match self {
+            Side::A => "A",
+            Side::B => "B",
+        }
+    }
 }
 
 impl Assoc {
+    /// A common vertex made of vertex `v` of the `fine` object, placed at `at` on the other.
+    fn add_placed(&mut self, fine: Side, v: u32, at: DVec3) -> Result<u32, RecursiveError> {
+        let c = self.pairs.len() as u32;
+        let list = match fine {
+            Side::A => &mut self.of_a,
+            Side::B => &mut self.of_b,
+        };
+        if list.len() <= v as usize {
+            list.resize(v as usize + 1, u32::MAX);
+        }
+        if list[v as usize] != u32::MAX {
+            return Err(internal(format!("vertex {v} of {} placed twice", fine.name())));
+        }
+        list[v as usize] = c;
+        match fine {
+            Side::A => {
+                self.pairs.push((v, u32::MAX));
+                self.placed_b.insert(c, at);
+            }
+            Side::B => {
+                self.pairs.push((u32::MAX, v));
+                self.placed_a.insert(c, at);
+            }
+        }
+        Ok(c)
+    }
+
+    /// The common id of vertex `v` of object `side`.
+    fn of(&self, side: Side, v: u32) -> u32 {
+        let list = match side {
+            Side::A => &self.of_a,
+            Side::B => &self.of_b,
+        };
+        list.get(v as usize).copied().unwrap_or(u32::MAX)
+    }
+
+    /// Position of common vertex `c` on object `side`.
+    fn position(&self, c: u32, side: Side, wa: &Work, wb: &Work) -> DVec3 {
+        let (va, vb) = self.pairs[c as usize];
+        if let Some(&(pa, pb)) = self.free.get(&c) {
+            return if side == Side::A { pa } else { pb };
+        }
+        match side {
+            Side::A if va != u32::MAX => wa.pos[va as usize],
+            Side::B if vb != u32::MAX => wb.pos[vb as usize],
+            Side::A => self.placed_a.get(&c).copied().unwrap_or(DVec3::NAN),
+            Side::B => self.placed_b.get(&c).copied().unwrap_or(DVec3::NAN),
+        }
+    }
+
     fn add_free(&mut self, pa: DVec3, pb: DVec3) -> u32 {
         let c = self.pairs.len() as u32;
         self.pairs.push((u32::MAX, u32::MAX));
@@ -420,6 +579,7 @@ impl Piece {
     /// Shortest path through interior vertices (`through_interior`) or any interior path.
     fn path(&self, w: &Work, u: u32, v: u32, through_interior: bool) -> Option<Vec<u32>> {
         dijkstra(w, &self.adj, u, v, through_interior, |x| !self.on_boundary.contains(&x))
+            .map(|p| if through_interior { chordless(&self.adj, p) } else { p })
     }
 }
 
@@ -493,6 +653,9 @@ fn make_path(w: &mut Work, piece: &Piece, u: u32, v: u32) -> Result<Vec<u32>, Re
     Ok(vec![u, c, v])
 }
 
+/// A split of a pair of discs: the two boundary indices and the route on A and on B.
+type Split = (usize, usize, Route, Route);
+
 /// How the path of a split is found on one object.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Route {
@@ -513,7 +676,9 @@ fn choose_split(
     cb: &[u32],
     pa: &Piece,
     pb: &Piece,
-) -> Result<(usize, usize, Route, Route), RecursiveError> {
+    wa: &Work,
+    wb: &Work,
+) -> Result<Split, RecursiveError> {
     let route = |(interior, diagonal): (bool, bool)| {
         if interior {
             Route::Interior
@@ -523,6 +688,44 @@ fn choose_split(
             Route::Make
         }
     };
+    // One disc without interior vertices: split along one of its diagonals, creases (between
+    // faces in different planes) first so that its pieces become flat, then the most balanced.
+    for (poly, pother, cpoly, cother, wpoly, on_a) in
+        [(pb, pa, cb, ca, wb, false), (pa, pb, ca, cb, wa, true)]
+    {
+        if !poly.comp.is_empty() || pother.comp.is_empty() {
+            continue;
+        }
+        let index: HashMap<u32, usize> = cpoly.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+        let mut best: Option<((bool, usize, usize), Split)> = None;
+        for &f in &poly.faces {
+            let t = wpoly.tris[f as usize];
+            for e in 0..3 {
+                let (x, y) = (t[e], t[(e + 1) % 3]);
+                let (Some(&i), Some(&j)) = (index.get(&x), index.get(&y)) else { continue };
+                let d = (j + n - i) % n;
+                if i > j || d == 1 || d == n - 1 {
+                    continue;
+                }
+                let ro = route(pother.joined(cother[i], cother[j], false));
+                if ro == Route::Make {
+                    continue;
+                }
+                let key = (!crease(wpoly, x, y), (2 * d).abs_diff(n), i);
+                if best.as_ref().is_none_or(|b| key < b.0) {
+                    let r = if on_a {
+                        (i, j, Route::Diagonal, ro)
+                    } else {
+                        (i, j, ro, Route::Diagonal)
+                    };
+                    best = Some((key, r));
+                }
+            }
+        }
+        if let Some((_, r)) = best {
+            return Ok(r);
+        }
+    }
     let mut offsets: Vec<usize> = (1..n).collect();
     let half = n as f64 / 2.0;
     offsets.sort_by(|x, y| {
@@ -550,6 +753,20 @@ fn choose_split(
         }
     }
     fallback.ok_or_else(|| internal("no boundary pair is joined through interior vertices"))
+}
+
+/// Whether edge `x y` joins faces in different planes.
+fn crease(w: &Work, x: u32, y: u32) -> bool {
+    let normal = |f: Option<&u32>| {
+        f.map(|&f| {
+            let [p, q, r] = w.tris[f as usize].map(|k| w.pos[k as usize]);
+            (q - p).cross(r - p).normalize_or_zero()
+        })
+    };
+    match (normal(w.he.get(&(x, y))), normal(w.he.get(&(y, x)))) {
+        (Some(m), Some(n)) => m.dot(n) < 1.0 - 1e-12,
+        _ => true,
+    }
 }
 
 /// The extreme vertices used for the first split: top (max y), right (max x), bottom (min y),
@@ -636,8 +853,14 @@ pub fn recursive_subdivision(
     } else {
         None
     };
-    let mut assoc =
-        Assoc { of_a: Vec::new(), of_b: Vec::new(), pairs: Vec::new(), free: HashMap::new() };
+    let mut assoc = Assoc {
+        of_a: Vec::new(),
+        of_b: Vec::new(),
+        pairs: Vec::new(),
+        free: HashMap::new(),
+        placed_b: HashMap::new(),
+        placed_a: HashMap::new(),
+    };
     let (cycle_a, cycle_b) = match loops {
         Some((sa, sb)) => {
             let (mut la, mut lb) = (Vec::new(), Vec::new());
@@ -666,6 +889,10 @@ pub fn recursive_subdivision(
         (cycle_a, cycle_b),
     ];
     let mut out_tris: Vec<[u32; 3]> = Vec::new();
+    // Twice the smallest area of a triangle placed in a flat piece: 1e-13 of the object's
+    // squared diagonal (ten times the degeneracy threshold of `check_interp.py`).
+    let (floor_a, floor_b) =
+        (2e-13 * a.aabb().diagonal().powi(2), 2e-13 * b.aabb().diagonal().powi(2));
     let limit = 64 * (a.face_count() + b.face_count()) + 1024;
     let mut steps = 0usize;
     while let Some((ca, cb)) = stack.pop() {
@@ -682,11 +909,16 @@ pub fn recursive_subdivision(
             out_tris.push([0, 1, 2].map(|k| assoc.of_a[ca[k] as usize]));
             continue;
         }
+        if let Some(task) = flat_task(&ca, &cb, &pa, &pb, &wa, &wb, (floor_a, floor_b)) {
+            let floor = if task.fine == Side::A { floor_b } else { floor_a };
+            run_flat(task, &wa, &wb, &mut assoc, &mut out_tris, floor)?;
+            continue;
+        }
         if pa.comp.is_empty() && pb.comp.is_empty() {
             overlay_polygons(&ca, &cb, &pa, &pb, &wa, &wb, &mut assoc, &mut out_tris)?;
             continue;
         }
-        let (i, j, ra, rb) = choose_split(n, &ca, &cb, &pa, &pb)?;
+        let (i, j, ra, rb) = choose_split(n, &ca, &cb, &pa, &pb, &wa, &wb)?;
 
         let mut path_a = match ra {
             Route::Make => None,
@@ -732,9 +964,9 @@ pub fn recursive_subdivision(
             provenance.push(Provenance::Inserted);
             continue;
         }
-        positions_a.push(wa.pos[va as usize]);
-        positions_b.push(wb.pos[vb as usize]);
-        provenance.push(match (va < na, vb < nb) {
+        positions_a.push(assoc.position(c as u32, Side::A, &wa, &wb));
+        positions_b.push(assoc.position(c as u32, Side::B, &wa, &wb));
+        provenance.push(match (va != u32::MAX && va < na, vb != u32::MAX && vb < nb) {
             (true, true) => Provenance::Both(va, vb),
             (true, false) => Provenance::A(va),
             (false, true) => Provenance::B(vb),
@@ -1054,4 +1286,394 @@ fn flat_normal(tris: &[[usize; 3]], q: &[DVec3]) -> Option<DVec3> {
     let origin = q[tris.first()?[0]];
     let size = tris.iter().flatten().map(|&k| q[k].distance(origin)).fold(0.0f64, f64::max);
     tris.iter().flatten().all(|&k| unit.dot(q[k] - origin).abs() <= 1e-13 * size).then_some(unit)
+}
+
+/// A pair of associated discs where the `coarse` object's disc is a flat convex polygon with
+/// no interior vertex: the other object's disc is mapped into it (§4.4.5's "these vertices
+/// must be added": here inside the flat polygon rather than on its edges).
+struct FlatTask {
+    /// The object whose disc is kept (its faces are the output triangles).
+    fine: Side,
+    /// The boundary of the disc, as vertices of the fine object's work mesh.
+    cycle: Vec<u32>,
+    /// The boundary on the coarse object.
+    poly: FlatPolygon,
+}
+
+/// A flat, weakly convex, counter-clockwise polygon in its plane.
+struct FlatPolygon {
+    origin: DVec3,
+    u: DVec3,
+    v: DVec3,
+    /// The corners in 3D (on the coarse object) and in the plane.
+    p: Vec<DVec3>,
+    q: Vec<DVec2>,
+    /// The straight sides each vertex lies on (two at a corner, more after cuts).
+    sides: Vec<Vec<usize>>,
+    /// A number for the next side made by a cut.
+    next_side: usize,
+}
+
+impl FlatPolygon {
+    /// The polygon through `p` (counter-clockwise seen from outside), or `None` when the
+    /// points are not in one plane (to `1e-14` of their size), not weakly convex or winding
+    /// more than once.
+    fn new(p: &[DVec3]) -> Option<FlatPolygon> {
+        let n = p.len();
+        if n < 3 {
+            return None;
+        }
+        let origin = p[0];
+        let normal =
+            (0..n).fold(DVec3::ZERO, |acc, k| acc + (p[k] - origin).cross(p[(k + 1) % n] - origin));
+        let w = normal.try_normalize()?;
+        let size = p.iter().map(|x| x.distance(origin)).fold(0.0f64, f64::max);
+        if p.iter().any(|x| w.dot(*x - origin).abs() > 1e-13 * size) {
+            return None;
+        }
+        let u = (p[1] - origin).reject_from(w).try_normalize()?;
+        let v = w.cross(u);
+        let q: Vec<DVec2> =
+            p.iter().map(|x| DVec2::new((*x - origin).dot(u), (*x - origin).dot(v))).collect();
+        let mut corner = vec![false; n];
+        let mut winding = 0.0;
+        for k in 0..n {
+            let e1 = q[k] - q[(k + n - 1) % n];
+            let e2 = q[(k + 1) % n] - q[k];
+            let (l1, l2) = (e1.length(), e2.length());
+            if l1 == 0.0 || l2 == 0.0 {
+                return None;
+            }
+            let cross = e1.perp_dot(e2);
+            // Points on one straight side are collinear up to the rounding of their
+            // coordinates (about 1e-16 of the polygon's size).
+            let tol = 1e-13 * size * (l1 + l2) + 1e-12 * l1 * l2;
+            if cross < -tol {
+                return None;
+            }
+            corner[k] = cross > tol;
+            if !corner[k] && e1.dot(e2) < 0.0 {
+                return None;
+            }
+            winding += cross.atan2(e1.dot(e2));
+        }
+        let area2 = (0..n).map(|k| q[k].perp_dot(q[(k + 1) % n])).sum::<f64>();
+        let corners = corner.iter().filter(|&&c| c).count();
+        if (winding - std::f64::consts::TAU).abs() > 1e-6
+            || corners < 3
+            || area2 <= 1e-9 * size * size
+        {
+            return None;
+        }
+        let first = corner.iter().position(|&c| c)?;
+        let mut sides = vec![Vec::new(); n];
+        let mut side = 0usize;
+        let count = corner.iter().filter(|&&c| c).count();
+        for s in 0..n {
+            let k = (first + s) % n;
+            if corner[k] {
+                sides[k] = vec![(side + count - 1) % count, side];
+                side += 1;
+            } else {
+                sides[k] = vec![side - 1];
+            }
+        }
+        Some(FlatPolygon { origin, u, v, p: p.to_vec(), q, sides, next_side: count })
+    }
+
+    fn share_side(&self, i: usize, j: usize) -> bool {
+        self.sides[i].iter().any(|s| self.sides[j].contains(s))
+    }
+
+    fn project(&self, x: DVec3) -> DVec2 {
+        DVec2::new((x - self.origin).dot(self.u), (x - self.origin).dot(self.v))
+    }
+}
+
+/// Whether a disc can be mapped into `poly` with straight edges: no edge between two
+/// non-consecutive boundary vertices on one straight side.
+fn no_side_chords(piece: &Piece, cycle: &[u32], poly: &FlatPolygon) -> bool {
+    let n = cycle.len();
+    let index: HashMap<u32, usize> = cycle.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+    for (&x, list) in &piece.adj {
+        let Some(&i) = index.get(&x) else { continue };
+        for y in list {
+            let Some(&j) = index.get(y) else { continue };
+            let consecutive = (i + 1) % n == j || (j + 1) % n == i;
+            if !consecutive && poly.share_side(i, j) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
+/// The flat task for a pair of discs, when one of them is a flat convex polygon without
+/// interior vertices (the other, if it has none either, must not be flat convex itself too;
+/// B is tried as the polygon first).
+fn flat_task(
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &Work,
+    wb: &Work,
+    floors: (f64, f64),
+) -> Option<FlatTask> {
+    for coarse in [Side::B, Side::A] {
+        let (fine, cf, pf, wf, cc, pc, wc) = match coarse {
+            Side::B => (Side::A, ca, pa, wa, cb, pb, wb),
+            Side::A => (Side::B, cb, pb, wb, ca, pa, wa),
+        };
+        if !pc.comp.is_empty() {
+            continue;
+        }
+        let pos: Vec<DVec3> = cc.iter().map(|&v| wc.pos[v as usize]).collect();
+        let Some(poly) = FlatPolygon::new(&pos) else { continue };
+        let normal = poly.u.cross(poly.v);
+        let facing = pc.faces.iter().all(|&f| {
+            let [x, y, z] = wc.tris[f as usize].map(|k| wc.pos[k as usize]);
+            (y - x).cross(z - x).dot(normal) > 0.0
+        });
+        // A disc without interior vertices keeps its triangles: only when none is too thin
+        // in the polygon (the overlay does better then).
+        let floor = if coarse == Side::A { floors.0 } else { floors.1 };
+        if facing
+            && no_side_chords(pf, cf, &poly)
+            && (!pf.comp.is_empty() || tutte(pf, cf, &poly, wf, false, floor).is_some())
+        {
+            return Some(FlatTask { fine, cycle: cf.to_vec(), poly });
+        }
+    }
+    None
+}
+
+/// Maps the fine disc of `task` into its flat polygon by Tutte's barycentric embedding
+/// (uniform weights: every triangle positive in a convex polygon when no edge joins two points
+/// of one straight side). Where that crowds triangles below the size floor (long or branched
+/// discs), the disc is first cut along a shortest interior path whose vertices go onto the
+/// straight chord between its ends at their normalized distance (Fig. 4.41), the chord chosen
+/// so that both sides keep the same density of vertices. Output triangles are the fine
+/// object's faces.
+fn run_flat(
+    task: FlatTask,
+    wa: &Work,
+    wb: &Work,
+    assoc: &mut Assoc,
+    out: &mut Vec<[u32; 3]>,
+    floor: f64,
+) -> Result<(), RecursiveError> {
+    let mut stack = vec![task];
+    while let Some(FlatTask { fine, cycle, poly }) = stack.pop() {
+        let w = if fine == Side::A { wa } else { wb };
+        let piece = Piece::new(w, &cycle)?;
+        let n = cycle.len();
+        if let Some(placed) = tutte(&piece, &cycle, &poly, w, false, floor) {
+            for (v, at) in placed {
+                assoc.add_placed(fine, v, at)?;
+            }
+            out.extend(piece.faces.iter().map(|&f| w.tris[f as usize].map(|v| assoc.of(fine, v))));
+            continue;
+        }
+        if piece.comp.is_empty() {
+            // Without interior vertices nothing can move: the triangles stay if they are
+            // positive at all.
+            if tutte(&piece, &cycle, &poly, w, true, floor).is_some() {
+                out.extend(
+                    piece.faces.iter().map(|&f| w.tris[f as usize].map(|v| assoc.of(fine, v))),
+                );
+                continue;
+            }
+            return Err(internal("a polygon does not fit its flat partner"));
+        }
+        // A chord between two boundary vertices on different sides, joined inside, cutting
+        // the polygon's area most evenly.
+        let cross: Vec<f64> = (0..n).map(|k| poly.q[k].perp_dot(poly.q[(k + 1) % n])).collect();
+        let total: f64 = cross.iter().sum();
+        let step = n.div_ceil(160).max(1);
+        let mut candidates = Vec::new();
+        for i in (0..n).step_by(step) {
+            let mut acc = 0.0;
+            for d in 1..n - 1 {
+                acc += cross[(i + d - 1) % n];
+                let j = (i + d) % n;
+                if d < 2 || j < i || poly.share_side(i, j) {
+                    continue;
+                }
+                let part = acc + poly.q[j].perp_dot(poly.q[i]);
+                let ratio = part / total;
+                if ratio <= 0.0 || ratio >= 1.0 {
+                    continue;
+                }
+                candidates.push(((ratio - 0.5).abs(), i, j, ratio));
+            }
+        }
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        // Of the most balanced chords with a path, the one whose path divides the faces in
+        // the same ratio as the chord divides the area (so the density of the fine vertices
+        // stays even and no part gets crowded), then the most balanced.
+        let mut cut: Option<(f64, Vec<u32>, Halves)> = None;
+        let mut found = 0;
+        for &(_, i, j, ratio) in &candidates {
+            let (u, v) = (cycle[i], cycle[j]);
+            let path = if piece.adj[&u].binary_search(&v).is_ok() {
+                vec![u, v]
+            } else if piece.joined(u, v, false).0
+                && let Some(p) = piece.path(w, u, v, true)
+            {
+                p
+            } else {
+                continue;
+            };
+            let halves = cut_flat(&poly, &cycle, i, j, &path, w);
+            let mut faces = [0usize; 2];
+            // A side without interior vertices keeps its triangles as they are: it must fit
+            // its polygon (else last resort); a direct diagonal makes one (avoided).
+            let mut penalty = if path.len() == 2 { 10.0 } else { 0.0 };
+            for (k, (c, q)) in halves.iter().enumerate() {
+                faces[k] = w.disc(c)?.len();
+                if faces[k] + 2 == c.len() {
+                    let sub = Piece::new(w, c)?;
+                    if tutte(&sub, c, q, w, false, floor).is_none() {
+                        penalty += 100.0;
+                    }
+                }
+            }
+            let f1 = faces[0] as f64 / (faces[0] + faces[1]) as f64;
+            let mismatch = (f1 / ratio).ln().abs() + ((1.0 - f1) / (1.0 - ratio)).ln().abs();
+            let score = mismatch + 0.25 * (f1 - 0.5).abs() + penalty;
+            if cut.as_ref().is_none_or(|c| score < c.0) {
+                cut = Some((score, path, halves));
+            }
+            found += 1;
+            if found >= 24 && cut.as_ref().is_some_and(|c| c.0 < 10.0) || found >= 64 {
+                break;
+            }
+        }
+        let Some((_, path, halves)) = cut else {
+            if let Some(placed) = tutte(&piece, &cycle, &poly, w, true, floor) {
+                for (v, at) in placed {
+                    assoc.add_placed(fine, v, at)?;
+                }
+                for &f in &piece.faces {
+                    out.push(w.tris[f as usize].map(|v| assoc.of(fine, v)));
+                }
+                continue;
+            }
+            return Err(internal("a flat piece has no chord and no valid map"));
+        };
+        // The path's inner vertices are the last ones of the second half.
+        let [(c1, q1), (c2, q2)] = halves;
+        let inner = path.len() - 2;
+        for k in 0..inner {
+            let at = q2.p[q2.p.len() - inner + k];
+            assoc.add_placed(fine, c2[c2.len() - inner + k], at)?;
+        }
+        stack.push(FlatTask { fine, cycle: c2, poly: q2 });
+        stack.push(FlatTask { fine, cycle: c1, poly: q1 });
+    }
+    Ok(())
+}
+
+/// The two halves of a flat piece cut along a chord: boundary and polygon of each.
+type Halves = [(Vec<u32>, FlatPolygon); 2];
+
+/// The two halves of a flat piece cut along `path` (of the fine disc) from boundary vertex
+/// `i` to `j`, whose inner vertices go onto the straight chord at their normalized distance
+/// (Fig. 4.41): the half from `i` forward to `j` and back along the path, then the half from
+/// `j` forward to `i` and along the path (its inner vertices last, in path order).
+fn cut_flat(
+    poly: &FlatPolygon,
+    cycle: &[u32],
+    i: usize,
+    j: usize,
+    path: &[u32],
+    w: &Work,
+) -> Halves {
+    let n = cycle.len();
+    let m = path.len();
+    let s = normalized(w, path);
+    let on_chord: Vec<DVec3> = (0..m)
+        .map(|k| match k {
+            0 => poly.p[i],
+            k if k == m - 1 => poly.p[j],
+            k => poly.p[i].lerp(poly.p[j], s[k]),
+        })
+        .collect();
+    let span = |from: usize, to: usize| (0..=((to + n - from) % n)).map(move |t| (from + t) % n);
+    let chord = poly.next_side;
+    let half = |from: usize, to: usize, forward: bool| -> (Vec<u32>, FlatPolygon) {
+        let mut c: Vec<u32> = span(from, to).map(|k| cycle[k]).collect();
+        let mut p: Vec<DVec3> = span(from, to).map(|k| poly.p[k]).collect();
+        let mut sides: Vec<Vec<usize>> = span(from, to).map(|k| poly.sides[k].clone()).collect();
+        sides[0].push(chord);
+        if let Some(last) = sides.last_mut() {
+            last.push(chord);
+        }
+        let inner = 1..m - 1;
+        if forward {
+            c.extend(&path[inner.clone()]);
+            p.extend(&on_chord[inner.clone()]);
+        } else {
+            c.extend(path[inner.clone()].iter().rev());
+            p.extend(on_chord[inner.clone()].iter().rev());
+        }
+        sides.extend(inner.map(|_| vec![chord]));
+        let q = p.iter().map(|x| poly.project(*x)).collect();
+        let next_side = chord + 1;
+        (c, FlatPolygon { origin: poly.origin, u: poly.u, v: poly.v, p, q, sides, next_side })
+    };
+    [half(i, j, false), half(j, i, true)]
+}
+
+/// Tutte's embedding of `piece` with its boundary fixed at `coarse`: the positions of the
+/// interior vertices, when every face comes out positively oriented in the polygon's plane
+/// (twice its area above `1e-12` of the polygon's squared size and above `floor`, unless
+/// `lenient`), else `None`.
+fn tutte(
+    piece: &Piece,
+    cycle: &[u32],
+    poly: &FlatPolygon,
+    w: &Work,
+    lenient: bool,
+    floor: f64,
+) -> Option<Vec<(u32, DVec3)>> {
+    let mut inner: Vec<u32> = piece.comp.keys().copied().collect();
+    inner.sort_unstable();
+    let index: HashMap<u32, usize> = inner.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+    let coarse = &poly.p;
+    let fixed: HashMap<u32, DVec3> = cycle.iter().copied().zip(coarse.iter().copied()).collect();
+    let mut pos: HashMap<u32, DVec3> = fixed.clone();
+    if !inner.is_empty() {
+        let mut trip = Vec::new();
+        let mut rhs = vec![DVec3::ZERO; inner.len()];
+        for (k, v) in inner.iter().enumerate() {
+            let nb = &piece.adj[v];
+            trip.push((k as u32, k as u32, nb.len() as f64));
+            for u in nb {
+                if let Some(&l) = index.get(u) {
+                    trip.push((k as u32, l as u32, -1.0));
+                } else {
+                    rhs[k] += *fixed.get(u)?;
+                }
+            }
+        }
+        let m = crate::sparse::SymCsr::from_triplets(inner.len(), trip);
+        let centre = coarse.iter().sum::<DVec3>() / coarse.len() as f64;
+        let mut x = vec![centre; inner.len()];
+        m.solve_cg(&rhs, &mut x, 1e-15, 20 * inner.len() + 200);
+        for (v, p) in inner.iter().zip(&x) {
+            pos.insert(*v, *p);
+        }
+    }
+    let size = poly.q.iter().map(|p| p.distance(poly.q[0])).fold(0.0f64, f64::max);
+    let tiny = if lenient { 0.0 } else { (1e-12 * size * size).max(floor) };
+    for &f in &piece.faces {
+        let [x, y, z] = w.tris[f as usize].map(|v| poly.project(pos[&v]));
+        let o = geom::predicates::orient2d(x, y, z);
+        if o <= tiny {
+            return None;
+        }
+    }
+    Some(inner.iter().map(|v| (*v, pos[v])).collect())
 }

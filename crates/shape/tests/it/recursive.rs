@@ -1,6 +1,8 @@
 //! Recursive subdivision (§4.4.5): compatible meshes with exact ends.
 
-use geom::{DQuat, Mesh};
+use std::collections::HashMap;
+
+use geom::{DQuat, DVec3, Mesh};
 use shape::{RecursiveError, recursive_subdivision};
 
 use crate::data::load;
@@ -71,4 +73,68 @@ fn recursive_subdivision_refuses_a_torus() {
     let e = recursive_subdivision(&t, &c, &[]).unwrap_err();
     assert!(matches!(e, RecursiveError::Input { object: "A", .. }), "{e}");
     assert!(e.to_string().contains("genus"), "{e}");
+}
+
+/// A unit icosphere with every vertex moved radially by up to `±amp` (a fixed LCG from
+/// `seed`): random but reproducible genus-0 meshes.
+fn perturbed_icosphere(level: u32, amp: f64, seed: u64) -> Mesh {
+    let s = Mesh::icosphere(1.0, level);
+    let mut state = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    let mut next = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let p = s.positions.iter().map(|p| *p * (1.0 + amp * (2.0 * next() - 1.0))).collect();
+    Mesh::from_triangles(p, &s.triangles()).unwrap()
+}
+
+/// A box `sx × sy × sz` whose faces are split 1 → 4 at edge midpoints `levels` times: flat
+/// faces made of many coplanar triangles (a CAD-like mesh).
+fn subdivided_box(size: DVec3, levels: u32) -> Mesh {
+    let cube = Mesh::unit_cube().triangulated();
+    let mut p: Vec<DVec3> = cube.positions.iter().map(|x| *x * size).collect();
+    let mut t = cube.triangles();
+    for _ in 0..levels {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut next = Vec::with_capacity(4 * t.len());
+        for [a, b, c] in t {
+            let mut m = |x: u32, y: u32| {
+                *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
+                    p.push(p[x as usize].lerp(p[y as usize], 0.5));
+                    p.len() as u32 - 1
+                })
+            };
+            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
+            next.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        t = next;
+    }
+    Mesh::from_triangles(p, &t).unwrap()
+}
+
+/// The size bound of the issue, `2 × max(V_A, V_B)`, with valid ends (one closed genus-0
+/// topology, both inputs reproduced exactly, no degenerate triangle at either end) on the
+/// suggested pairs and on random pairs of a curved and a CAD-like mesh, both ways round.
+#[test]
+fn recursive_subdivision_meets_the_size_bound() {
+    let mut pairs: Vec<(String, Mesh, Mesh)> = vec![
+        ("icosphere_l3 × cube".into(), load("icosphere_l3"), load("cube")),
+        ("u_tube_small × l_block".into(), load("u_tube_small"), load("l_block")),
+        ("hand_small × l_block".into(), load("hand_small"), load("l_block")),
+    ];
+    for level in 2..4 {
+        for boxes in 0..2 {
+            let a = perturbed_icosphere(level, 0.15, u64::from(7 * level + boxes));
+            let b = subdivided_box(DVec3::new(1.0, 0.7, 2.0), boxes);
+            let name = format!("perturbed icosphere l{level} × box l{boxes}");
+            pairs.push((name.clone(), a.clone(), b.clone()));
+            pairs.push((format!("{name}, swapped"), b, a));
+        }
+    }
+    for (name, a, b) in &pairs {
+        let m = recursive_subdivision(a, b, &[]).unwrap();
+        assert_eq!(check_ends(&m, a, b), (0, 0), "{name}: degenerate triangles at the ends");
+        let bound = 2 * a.vertex_count().max(b.vertex_count());
+        assert!(m.positions_a.len() <= bound, "{name}: {} vertices > {bound}", m.positions_a.len());
+    }
 }
