@@ -265,7 +265,9 @@ fn dijkstra(
             if (u != to && !ok(u)) || (forbid_direct && v == from && u == to) {
                 continue;
             }
-            let nd = d + w.length(v, u);
+            // Edges inside flat regions cost double: paths keep to creases where they can,
+            // so that flat faces stay whole and convex (flat pieces, see the module docs).
+            let nd = d + w.length(v, u) * if crease(w, v, u) { 1.0 } else { 2.0 };
             if dist.get(&u).is_none_or(|x| nd < x.0) {
                 dist.insert(u, (nd, v));
                 heap.push(Item(nd, u));
@@ -907,6 +909,19 @@ pub fn recursive_subdivision(
                 return Err(internal("a single face with a boundary of more than 3 vertices"));
             }
             out_tris.push([0, 1, 2].map(|k| assoc.of_a[ca[k] as usize]));
+            continue;
+        }
+        if flat_with_inner(
+            &ca,
+            &cb,
+            &pa,
+            &pb,
+            &wa,
+            &wb,
+            (floor_a, floor_b),
+            &mut assoc,
+            &mut out_tris,
+        )? {
             continue;
         }
         if let Some(task) = flat_task(&ca, &cb, &pa, &pb, &wa, &wb, (floor_a, floor_b)) {
@@ -1676,4 +1691,128 @@ fn tutte(
         }
     }
     Some(inner.iter().map(|v| (*v, pos[v])).collect())
+}
+
+/// A flat task whose coarse disc has interior vertices (a face of a CAD mesh with vertices
+/// inside it): the fine disc is mapped into the polygon by Tutte's embedding as in
+/// [`run_flat`], then each interior vertex of the coarse disc splits the mapped triangle it
+/// falls in (on the fine object at the same barycentric coordinates). Emits and returns
+/// `true` when everything comes out positive above the size floors; `false` (nothing
+/// emitted) otherwise.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the two objects' pieces, work meshes and the outputs"
+)]
+fn flat_with_inner(
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &Work,
+    wb: &Work,
+    floors: (f64, f64),
+    assoc: &mut Assoc,
+    out: &mut Vec<[u32; 3]>,
+) -> Result<bool, RecursiveError> {
+    for coarse in [Side::B, Side::A] {
+        let (fine, cf, pf, wf, cc, pc, wc) = match coarse {
+            Side::B => (Side::A, ca, pa, wa, cb, pb, wb),
+            Side::A => (Side::B, cb, pb, wb, ca, pa, wa),
+        };
+        if pc.comp.is_empty() {
+            continue;
+        }
+        let pos: Vec<DVec3> = cc.iter().map(|&v| wc.pos[v as usize]).collect();
+        let Some(poly) = FlatPolygon::new(&pos) else { continue };
+        let normal = poly.u.cross(poly.v);
+        let size = poly.q.iter().map(|p| p.distance(poly.q[0])).fold(0.0f64, f64::max);
+        let mut inner: Vec<u32> = pc.comp.keys().copied().collect();
+        inner.sort_unstable();
+        let planar = inner
+            .iter()
+            .all(|&x| normal.dot(wc.pos[x as usize] - poly.origin).abs() <= 1e-13 * size);
+        let facing = pc.faces.iter().all(|&f| {
+            let [x, y, z] = wc.tris[f as usize].map(|k| wc.pos[k as usize]);
+            (y - x).cross(z - x).dot(normal) > 0.0
+        });
+        if !planar || !facing || !no_side_chords(pf, cf, &poly) {
+            continue;
+        }
+        let (floor_coarse, floor_fine) =
+            if coarse == Side::A { floors } else { (floors.1, floors.0) };
+        let Some(placed) = tutte(pf, cf, &poly, wf, false, floor_coarse) else { continue };
+        // Local vertices: fine vertices of the disc (boundary and interior), then the coarse
+        // interior vertices; positions on the fine object (`pf_`) and in the polygon (`q`).
+        let mut local: HashMap<u32, usize> = HashMap::new();
+        let mut on_fine: Vec<DVec3> = Vec::new();
+        let mut on_coarse: Vec<DVec3> = Vec::new();
+        for (k, &v) in cf.iter().enumerate() {
+            local.insert(v, on_fine.len());
+            on_fine.push(wf.pos[v as usize]);
+            on_coarse.push(pos[k]);
+        }
+        for &(v, at) in &placed {
+            local.insert(v, on_fine.len());
+            on_fine.push(wf.pos[v as usize]);
+            on_coarse.push(at);
+        }
+        let mut tris: Vec<[usize; 3]> =
+            pf.faces.iter().map(|&f| wf.tris[f as usize].map(|v| local[&v])).collect();
+        let first_inner = on_fine.len();
+        let mut ok = true;
+        for &x in &inner {
+            let px = poly.project(wc.pos[x as usize]);
+            let hit = tris.iter().position(|t| {
+                let [a, b, c] = t.map(|k| poly.project(on_coarse[k]));
+                let area = geom::predicates::orient2d(a, b, c);
+                let l = [
+                    geom::predicates::orient2d(b, c, px) / area,
+                    geom::predicates::orient2d(c, a, px) / area,
+                    geom::predicates::orient2d(a, b, px) / area,
+                ];
+                l.iter().all(|&s| s > 1e-6)
+            });
+            let Some(h) = hit else {
+                ok = false;
+                break;
+            };
+            let t = tris[h];
+            let [a, b, c] = t.map(|k| poly.project(on_coarse[k]));
+            let area = geom::predicates::orient2d(a, b, c);
+            let l0 = geom::predicates::orient2d(b, c, px) / area;
+            let l1 = geom::predicates::orient2d(c, a, px) / area;
+            let l2 = 1.0 - l0 - l1;
+            let k = on_fine.len();
+            on_fine.push(on_fine[t[0]] * l0 + on_fine[t[1]] * l1 + on_fine[t[2]] * l2);
+            on_coarse.push(wc.pos[x as usize]);
+            tris[h] = [t[0], t[1], k];
+            tris.push([t[1], t[2], k]);
+            tris.push([t[2], t[0], k]);
+        }
+        if !ok {
+            continue;
+        }
+        let positive = |q: &[DVec3], t: &[usize; 3], floor: f64| {
+            let (a, b, c) = (q[t[0]], q[t[1]], q[t[2]]);
+            (b - a).cross(c - a).length() > floor
+        };
+        if !tris.iter().all(|t| {
+            let [a, b, c] = t.map(|k| poly.project(on_coarse[k]));
+            geom::predicates::orient2d(a, b, c) > floor_coarse
+                && positive(&on_fine, t, floor_fine)
+                && positive(&on_coarse, t, floor_coarse)
+        }) {
+            continue;
+        }
+        let mut ids: Vec<u32> = cf.iter().map(|&v| assoc.of(fine, v)).collect();
+        for &(v, at) in &placed {
+            ids.push(assoc.add_placed(fine, v, at)?);
+        }
+        for (k, &x) in inner.iter().enumerate() {
+            ids.push(assoc.add_placed(coarse, x, on_fine[first_inner + k])?);
+        }
+        out.extend(tris.iter().map(|t| t.map(|k| ids[k])));
+        return Ok(true);
+    }
+    Ok(false)
 }

@@ -123,7 +123,7 @@ fn recursive_subdivision_meets_the_size_bound() {
         ("hand_small × l_block".into(), load("hand_small"), load("l_block")),
     ];
     for level in 2..4 {
-        for boxes in 0..2 {
+        for boxes in 0..3 {
             let a = perturbed_icosphere(level, 0.15, u64::from(7 * level + boxes));
             let b = subdivided_box(DVec3::new(1.0, 0.7, 2.0), boxes);
             let name = format!("perturbed icosphere l{level} × box l{boxes}");
