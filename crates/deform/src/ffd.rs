@@ -271,10 +271,16 @@ impl FfdBinding {
     /// Writes the deformed positions for the posed lattice into `out` (one per bound vertex, in
     /// the bound order). Runs in parallel; the bytes do not depend on the thread count.
     pub fn apply(&self, posed: &Lattice, out: &mut [DVec3]) -> Result<(), FfdError> {
+        self.apply_simd(posed, out, detect_simd())
+    }
+
+    /// [`apply`](FfdBinding::apply) with the given vector extension (tests compare them).
+    fn apply_simd(&self, posed: &Lattice, out: &mut [DVec3], simd: Simd) -> Result<(), FfdError> {
         if out.len() != self.rest.len() {
             return Err(FfdError::OutputLength { expected: self.rest.len(), got: out.len() });
         }
-        let kernel = Kernel::new(&self.lattice, &self.rest_points, posed, &self.options)?;
+        let mut kernel = Kernel::new(&self.lattice, &self.rest_points, posed, &self.options)?;
+        kernel.simd = simd;
         let weights = self.weights.as_deref();
         const CHUNK: usize = 4096;
         #[cfg(target_arch = "x86_64")]
@@ -565,6 +571,79 @@ struct Kernel<'a> {
     data: KernelData,
     /// The vector extension of the explicit SIMD inner loops (bit-identical to the scalar ones).
     simd: Simd,
+    /// Bernstein lattices of at most [`HORNER_MAX`] points per axis: the displacement field in
+    /// the power basis, `C[(r·m + q)·l + p]` the coefficient of `s^p t^q u^r` (x, y, z).
+    horner: Option<[Vec<f64>; 3]>,
+}
+
+/// Largest Bernstein axis evaluated in the power basis (Horner): degree 3, where the change
+/// of basis loses a few ulp at most (its integer weights are ≤ 8 per axis).
+const HORNER_MAX: usize = 4;
+
+/// The power-basis coefficients of the Bernstein displacement field `d` (`i` fastest, then
+/// `j`, `k`) of a lattice of `res` points: `C_pqr = Σ_ijk M_pi M_qj M_rk ΔP_ijk` with
+/// `M_pi = C(N, i) C(N − i, p − i) (−1)^(p−i)` the power coefficients of `B_i^N`.
+fn power_basis(d: &[f64], [l, m, n]: [usize; 3]) -> Vec<f64> {
+    let mat = |pts: usize| -> Vec<f64> {
+        let deg = pts - 1;
+        let c = binomials(deg);
+        let mut out = vec![0.0; pts * pts];
+        for i in 0..pts {
+            let ci = binomials(deg - i);
+            for p in i..pts {
+                let sign = if (p - i) % 2 == 0 { 1.0 } else { -1.0 };
+                out[p * pts + i] = c[i] * ci[p - i] * sign;
+            }
+        }
+        out
+    };
+    let (ml, mm, mn) = (mat(l), mat(m), mat(n));
+    // along s, then t, then u (each a small exact-integer matrix product)
+    let mut a = vec![0.0; l * m * n];
+    for r in 0..m * n {
+        for p in 0..l {
+            a[r * l + p] = (0..l).map(|i| ml[p * l + i] * d[r * l + i]).sum();
+        }
+    }
+    let mut b = vec![0.0; l * m * n];
+    for k in 0..n {
+        for q in 0..m {
+            for p in 0..l {
+                b[(k * m + q) * l + p] =
+                    (0..m).map(|j| mm[q * m + j] * a[(k * m + j) * l + p]).sum();
+            }
+        }
+    }
+    let mut c = vec![0.0; l * m * n];
+    for r in 0..n {
+        for q in 0..m {
+            for p in 0..l {
+                c[(r * m + q) * l + p] =
+                    (0..n).map(|k| mn[r * n + k] * b[(k * m + q) * l + p]).sum();
+            }
+        }
+    }
+    c
+}
+
+/// The power-basis field at `(s, t, u)` by Horner's rule: `Σ_r u^r Σ_q t^q Σ_p s^p C_pqr`
+/// (the order of operations of the vector kernels).
+#[inline(always)]
+fn horner3(c: &[f64], [l, m, n]: [usize; 3], s: f64, t: f64, u: f64) -> f64 {
+    let mut acc = 0.0f64;
+    for r in (0..n).rev() {
+        let mut tq = 0.0f64;
+        for q in (0..m).rev() {
+            let row = &c[(r * m + q) * l..(r * m + q + 1) * l];
+            let mut sp = row[l - 1];
+            for p in (0..l - 1).rev() {
+                sp = sp.mul_add(s, row[p]);
+            }
+            tq = tq.mul_add(t, sp);
+        }
+        acc = acc.mul_add(u, tq);
+    }
+    acc
 }
 
 /// Which explicit SIMD inner loops the CPU can run.
@@ -608,7 +687,12 @@ impl<'a> Kernel<'a> {
             .zip(rest_points)
             .map(|(p, r)| (*p - *r) * opts.strength)
             .collect();
+        let mut horner = None;
         let data = if opts.basis.iter().all(|b| *b == Basis::Bernstein) {
+            if res.iter().all(|n| *n <= HORNER_MAX) {
+                let soa = |c: usize| disp.iter().map(|d| d[c]).collect::<Vec<f64>>();
+                horner = Some([0, 1, 2].map(|c| power_basis(&soa(c), res)));
+            }
             let soa = |c: usize| disp.iter().map(|d| d[c]).collect::<Vec<f64>>();
             KernelData::Bernstein {
                 binom: [binomials(res[0] - 1), binomials(res[1] - 1), binomials(res[2] - 1)],
@@ -638,7 +722,7 @@ impl<'a> Kernel<'a> {
         } else {
             KernelData::Mixed { d: disp }
         };
-        Ok(Kernel { lattice: rest, opts: *opts, data, simd: detect_simd() })
+        Ok(Kernel { lattice: rest, opts: *opts, data, simd: detect_simd(), horner })
     }
 }
 
@@ -1037,6 +1121,18 @@ fn bern_sub<const L: usize>(
             sc.q[a][v] = 0.5;
         }
     }
+    if let Some(c) = &k.horner {
+        // 2'. Low degrees: the power basis by Horner's rule.
+        let res = k.lattice.resolution();
+        for v in 0..nv {
+            let (s, t, u) = (sc.q[0][v], sc.q[1][v], sc.q[2][v]);
+            for a in 0..3 {
+                sc.acc[a][v] = horner3(&c[a], res, s, t, u);
+            }
+        }
+        finish_sub(rest, w, out, sc);
+        return;
+    }
     // 2. Per-axis Bernstein values.
     for a in 0..3 {
         bernstein_soa(&binom[a], &sc.q[a], padded, &mut sc.b[a]);
@@ -1059,7 +1155,14 @@ fn bern_sub<const L: usize>(
             sc.acc[a][b0..b0 + LANES].copy_from_slice(&acc[a]);
         }
     }
-    // 4. P + scale · w · Σ (x · 1 = x exactly, so no special case for unit scales).
+    finish_sub(rest, w, out, sc);
+}
+
+/// Step 4 of a sub-block: `P + scale · w · Σ` (`x · 1 = x` exactly, so no special case for
+/// unit scales).
+#[inline(always)]
+fn finish_sub(rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3], sc: &BernScratch) {
+    let nv = rest.len();
     for v in 0..nv {
         let p = rest[v];
         let s = match w {
@@ -1176,6 +1279,8 @@ unsafe fn bern_fused_avx512<const L: usize>(
     let frame = *k.lattice.frame();
     let (inv, origin) = (frame.inverse_axes(), frame.origin());
     let policy = k.opts.outside;
+    let horner = k.horner.as_ref();
+    assert!(horner.is_none_or(|h| h.iter().all(|c| c.len() >= L * m * n)), "coefficients");
     // SAFETY (whole body): 8-lane loads and stores of `rest`/`out`/`w` at `b0 .. b0 + 8` with
     // `b0 + 8 ≤ len` (full blocks) or on 8-element local arrays (the tail); displacement reads
     // at `row + i < m · n · L` (asserted); CPU features guaranteed by the caller.
@@ -1223,25 +1328,49 @@ unsafe fn bern_fused_avx512<const L: usize>(
                 }
                 _ => {}
             }
-            let mut bs = [zero; L];
-            bernstein8(&binom[0], q[0], &mut bs);
-            bernstein8(&binom[1], q[1], bt);
-            bernstein8(&binom[2], q[2], bu);
             let (mut ax, mut ay, mut az) = (zero, zero, zero);
-            let mut row = 0;
-            for wk in bu.iter() {
-                for wj in bt.iter() {
-                    let (mut qx, mut qy, mut qz) = (zero, zero, zero);
-                    for i in 0..L {
-                        qx = _mm512_fmadd_pd(bs[i], s(*px.add(row + i)), qx);
-                        qy = _mm512_fmadd_pd(bs[i], s(*py.add(row + i)), qy);
-                        qz = _mm512_fmadd_pd(bs[i], s(*pz.add(row + i)), qz);
+            if let Some([cx, cy, cz]) = horner {
+                // the power basis by Horner's rule (`horner3`'s order)
+                let (hx, hy, hz) = (cx.as_ptr(), cy.as_ptr(), cz.as_ptr());
+                for r in (0..n).rev() {
+                    let (mut tx, mut ty, mut tz) = (zero, zero, zero);
+                    for qq in (0..m).rev() {
+                        let o = (r * m + qq) * L;
+                        let (mut sx, mut sy, mut sz) =
+                            (s(*hx.add(o + L - 1)), s(*hy.add(o + L - 1)), s(*hz.add(o + L - 1)));
+                        for p in (0..L - 1).rev() {
+                            sx = _mm512_fmadd_pd(sx, q[0], s(*hx.add(o + p)));
+                            sy = _mm512_fmadd_pd(sy, q[0], s(*hy.add(o + p)));
+                            sz = _mm512_fmadd_pd(sz, q[0], s(*hz.add(o + p)));
+                        }
+                        tx = _mm512_fmadd_pd(tx, q[1], sx);
+                        ty = _mm512_fmadd_pd(ty, q[1], sy);
+                        tz = _mm512_fmadd_pd(tz, q[1], sz);
                     }
-                    let wjk = _mm512_mul_pd(*wj, *wk);
-                    ax = _mm512_fmadd_pd(qx, wjk, ax);
-                    ay = _mm512_fmadd_pd(qy, wjk, ay);
-                    az = _mm512_fmadd_pd(qz, wjk, az);
-                    row += L;
+                    ax = _mm512_fmadd_pd(ax, q[2], tx);
+                    ay = _mm512_fmadd_pd(ay, q[2], ty);
+                    az = _mm512_fmadd_pd(az, q[2], tz);
+                }
+            } else {
+                let mut bs = [zero; L];
+                bernstein8(&binom[0], q[0], &mut bs);
+                bernstein8(&binom[1], q[1], bt);
+                bernstein8(&binom[2], q[2], bu);
+                let mut row = 0;
+                for wk in bu.iter() {
+                    for wj in bt.iter() {
+                        let (mut qx, mut qy, mut qz) = (zero, zero, zero);
+                        for i in 0..L {
+                            qx = _mm512_fmadd_pd(bs[i], s(*px.add(row + i)), qx);
+                            qy = _mm512_fmadd_pd(bs[i], s(*py.add(row + i)), qy);
+                            qz = _mm512_fmadd_pd(bs[i], s(*pz.add(row + i)), qz);
+                        }
+                        let wjk = _mm512_mul_pd(*wj, *wk);
+                        ax = _mm512_fmadd_pd(qx, wjk, ax);
+                        ay = _mm512_fmadd_pd(qy, wjk, ay);
+                        az = _mm512_fmadd_pd(qz, wjk, az);
+                        row += L;
+                    }
                 }
             }
             if let Some(wp) = wts {
@@ -1429,6 +1558,10 @@ mod tests {
     use test_support::assert_close;
 
     fn sheared() -> Lattice {
+        sheared_with([4, 3, 5])
+    }
+
+    fn sheared_with(res: [usize; 3]) -> Lattice {
         let f = Parallelepiped::new(
             DVec3::new(-1.0, -0.5, -0.2),
             DVec3::new(2.0, 0.2, 0.0),
@@ -1436,7 +1569,7 @@ mod tests {
             DVec3::new(-0.2, 0.1, 1.2),
         )
         .unwrap();
-        Lattice::new(f, [4, 3, 5]).unwrap()
+        Lattice::new(f, res).unwrap()
     }
 
     fn cloud(n: usize) -> Vec<DVec3> {
@@ -1495,7 +1628,14 @@ mod tests {
 
     #[test]
     fn ffd_fast_kernels_match_reference() {
-        let rest = sheared();
+        // [3, 4, 2]: the Bernstein kernels evaluate it in the power basis (Horner).
+        for res in [[4, 3, 5], [3, 4, 2], [2, 1, 4]] {
+            fast_kernels_match_reference(res);
+        }
+    }
+
+    fn fast_kernels_match_reference(res: [usize; 3]) {
+        let rest = sheared_with(res);
         let pts = cloud(800);
         let pz = posed(&rest, 0.3);
         let mixes = [
@@ -1524,8 +1664,15 @@ mod tests {
 
     #[test]
     fn ffd_simd_paths_are_bit_identical() {
+        // [3, 4, 2]: the Bernstein power basis (Horner) on every path.
+        for res in [[4, 3, 5], [3, 4, 2]] {
+            simd_paths_are_bit_identical(res);
+        }
+    }
+
+    fn simd_paths_are_bit_identical(res: [usize; 3]) {
         // The AVX-512, AVX2 and scalar kernels do the same operations in the same order.
-        let rest = sheared();
+        let rest = sheared_with(res);
         let pts = cloud(803);
         let pz = posed(&rest, 0.3);
         let rp = rest.rest_points();
@@ -1570,6 +1717,66 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn ffd_cell_order_gives_the_same_bits() {
+        // Points in a scattered order: the binding groups them by lattice cell and writes each
+        // result at its own index. Every vector path and thread count gives the bits of the
+        // per-vertex scalar kernel in the input order.
+        let rest = sheared();
+        let pts = cloud(3001);
+        let pz = posed(&rest, 0.3);
+        let rp = rest.rest_points();
+        let weights: Vec<f64> = (0..pts.len()).map(|i| (i % 5) as f64 / 4.0).collect();
+        let available: Vec<Simd> = [Simd::Avx512, Simd::Avx2, Simd::None]
+            .into_iter()
+            .filter(|s| match (s, detect_simd()) {
+                (Simd::Avx512, d) => d == Simd::Avx512,
+                (Simd::Avx2, d) => d != Simd::None,
+                _ => true,
+            })
+            .collect();
+        let pools: Vec<rayon::ThreadPool> = [1, 2, 3]
+            .map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap())
+            .into();
+        for bases in [[Basis::BSpline; 3], [Basis::Linear, Basis::Cardinal, Basis::CatmullRom]] {
+            for outside in
+                [OutsidePolicy::Untouched, OutsidePolicy::Extend, OutsidePolicy::Extrapolate]
+            {
+                for w in [None, Some(&weights)] {
+                    let o = FfdOptions::DEFAULT.with_bases(bases).with_outside(outside);
+                    let mut b = FfdBinding::with_options(&pts, &rest, o).unwrap();
+                    if let Some(w) = w {
+                        b = b.with_weights(w.clone()).unwrap();
+                    }
+                    assert!(b.cells.is_some(), "a scattered order is regrouped by cell");
+                    let mut k = Kernel::new(&rest, &rp, &pz, &o).unwrap();
+                    k.simd = Simd::None;
+                    let mut expected = vec![DVec3::ZERO; pts.len()];
+                    run_chunk(&k, &pts, w.map(|w| &w[..]), &mut expected);
+                    for &simd in &available {
+                        for pool in &pools {
+                            let mut out = vec![DVec3::splat(f64::NAN); pts.len()];
+                            pool.install(|| b.apply_simd(&pz, &mut out, simd)).unwrap();
+                            for (a, e) in out.iter().zip(&expected) {
+                                assert_eq!(
+                                    a.to_array().map(f64::to_bits),
+                                    e.to_array().map(f64::to_bits),
+                                    "{bases:?} {outside:?} {}",
+                                    pool.current_num_threads()
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        // A mesh-like order (runs of neighbouring points) is kept as is.
+        let f = Parallelepiped::axis_aligned(DVec3::ZERO, DVec3::ONE).unwrap();
+        let coarse = Lattice::new(f, [3, 3, 3]).unwrap();
+        let line: Vec<DVec3> = (0..4000).map(|i| DVec3::new(i as f64 / 4000.0, 0.3, 0.6)).collect();
+        assert!(FfdBinding::new(&line, &coarse).unwrap().cells.is_none());
     }
 
     #[test]
