@@ -438,6 +438,11 @@ fn eval_curve(k: &[f64], m: &[f64], s: &[f64], out: &mut Vec<f64>) {
 /// Running maximum; returns how many samples went backwards.
 #[inline(always)]
 fn force_monotone(v: &mut [f64]) -> usize {
+    // The usual case, already monotone, with a vectorisable test instead of the loop's serial
+    // dependency (if no sample is below its predecessor the loop changes nothing).
+    if !v.windows(2).fold(false, |any, p| any | (p[1] < p[0])) {
+        return 0;
+    }
     let mut bad = 0;
     for i in 1..v.len() {
         if v[i] < v[i - 1] {
