@@ -287,6 +287,12 @@ impl SimpleDeform {
             axis,
             limit_is_z: lm == 2,
             fast_trig,
+            perm: match (self.origin, bend, axis) {
+                (Some(_), _, _) => PERM_AFFINE,
+                (None, false, 0) => PERM_X,
+                (None, false, 1) => PERM_Y,
+                _ => PERM_ID,
+            },
         })
     }
 }
@@ -411,6 +417,38 @@ struct Prepared {
     axis: usize,
     limit_is_z: bool,
     fast_trig: bool,
+    /// Without an origin the frames are coordinate permutations: [`PERM_ID`], [`PERM_X`] or
+    /// [`PERM_Y`] (else [`PERM_AFFINE`]).
+    perm: u8,
+}
+
+/// `Prepared::perm`: the identity map (bend, or deform axis z).
+const PERM_ID: u8 = 0;
+/// Deform axis x: `(y, z, x)`.
+const PERM_X: u8 = 1;
+/// Deform axis y: `(z, x, y)`.
+const PERM_Y: u8 = 2;
+/// An origin frame: full affine maps.
+const PERM_AFFINE: u8 = 3;
+
+/// Into the computation's coordinates, for a [`Prepared::perm`] other than [`PERM_AFFINE`].
+#[inline(always)]
+fn permute<const PERM: u8>(p: DVec3) -> DVec3 {
+    match PERM {
+        PERM_X => DVec3::new(p.y, p.z, p.x),
+        PERM_Y => DVec3::new(p.z, p.x, p.y),
+        _ => p,
+    }
+}
+
+/// The inverse of [`permute`].
+#[inline(always)]
+fn unpermute<const PERM: u8>(r: DVec3) -> DVec3 {
+    match PERM {
+        PERM_X => DVec3::new(r.z, r.x, r.y),
+        PERM_Y => DVec3::new(r.y, r.z, r.x),
+        _ => r,
+    }
 }
 
 #[inline(always)]
@@ -427,38 +465,53 @@ fn affine(m: &DAffine3, p: DVec3) -> DVec3 {
 impl Prepared {
     /// Deforms `input` into `out` (same length), vectorised over vertices.
     fn run(&self, input: &[DVec3], out: &mut [DVec3]) {
-        use SimpleDeformMode::*;
-        match (self.mode, self.fast_trig) {
-            (Twist, true) => dispatch(
-                #[inline(always)]
-                || self.run_mode::<0, true>(input, out),
-            ),
-            (Twist, false) => self.run_mode::<0, false>(input, out),
-            (Taper, _) => dispatch(
-                #[inline(always)]
-                || self.run_mode::<1, true>(input, out),
-            ),
-            (Stretch, _) => dispatch(
-                #[inline(always)]
-                || self.run_mode::<2, true>(input, out),
-            ),
-            (Bend, true) => dispatch(
-                #[inline(always)]
-                || self.run_mode::<3, true>(input, out),
-            ),
-            (Bend, false) => self.run_mode::<3, false>(input, out),
+        match self.perm {
+            PERM_ID => self.run_perm::<PERM_ID>(input, out),
+            PERM_X => self.run_perm::<PERM_X>(input, out),
+            PERM_Y => self.run_perm::<PERM_Y>(input, out),
+            _ => self.run_perm::<PERM_AFFINE>(input, out),
         }
     }
 
     #[inline(always)]
-    fn run_mode<const MODE: u8, const FAST: bool>(&self, input: &[DVec3], out: &mut [DVec3]) {
+    fn run_perm<const PERM: u8>(&self, input: &[DVec3], out: &mut [DVec3]) {
+        use SimpleDeformMode::*;
+        match (self.mode, self.fast_trig) {
+            (Twist, true) => dispatch(
+                #[inline(always)]
+                || self.run_mode::<0, true, PERM>(input, out),
+            ),
+            (Twist, false) => self.run_mode::<0, false, PERM>(input, out),
+            (Taper, _) => dispatch(
+                #[inline(always)]
+                || self.run_mode::<1, true, PERM>(input, out),
+            ),
+            (Stretch, _) => dispatch(
+                #[inline(always)]
+                || self.run_mode::<2, true, PERM>(input, out),
+            ),
+            (Bend, true) => dispatch(
+                #[inline(always)]
+                || self.run_mode::<3, true, PERM>(input, out),
+            ),
+            (Bend, false) => self.run_mode::<3, false, PERM>(input, out),
+        }
+    }
+
+    #[inline(always)]
+    fn run_mode<const MODE: u8, const FAST: bool, const PERM: u8>(
+        &self,
+        input: &[DVec3],
+        out: &mut [DVec3],
+    ) {
         let trig = |th: f64| if FAST { sin_cos_reduced(th) } else { th.sin_cos() };
         let [l0, l1] = self.lim;
         let k = self.k;
         let inv_k = 1.0 / k;
         let lock = self.lock;
         for (p, o) in input.iter().zip(out.iter_mut()) {
-            let c = affine(&self.to_m, *p);
+            // (no origin: the permutation itself, which keeps signed zeros as Blender does)
+            let c = if PERM == PERM_AFFINE { affine(&self.to_m, *p) } else { permute::<PERM>(*p) };
             let (mut x, mut y, mut z) = (c.x, c.y, c.z);
             let dx0 = if lock[0] { x } else { 0.0 };
             let dy = if lock[1] { y } else { 0.0 };
@@ -512,7 +565,7 @@ impl Prepared {
                     }
                 }
             };
-            *o = affine(&self.from_m, r);
+            *o = if PERM == PERM_AFFINE { affine(&self.from_m, r) } else { unpermute::<PERM>(r) };
         }
     }
 }
