@@ -576,8 +576,10 @@ struct Kernel<'a> {
     horner: Option<[Vec<f64>; 3]>,
 }
 
-/// Largest Bernstein axis evaluated in the power basis (Horner): degree 3, where the change
-/// of basis loses a few ulp at most (its integer weights are ≤ 8 per axis).
+/// Largest Bernstein axis evaluated in the power basis by Horner's rule,
+/// `Σ_r u^r Σ_q t^q Σ_p s^p C_pqr` with the inner sums from the highest power down (one FMA per
+/// step, in this order on every path): degree 3, where the change of basis loses a few ulp
+/// at most (its integer weights are ≤ 8 per axis).
 const HORNER_MAX: usize = 4;
 
 /// The power-basis coefficients of the Bernstein displacement field `d` (`i` fastest, then
@@ -624,26 +626,6 @@ fn power_basis(d: &[f64], [l, m, n]: [usize; 3]) -> Vec<f64> {
         }
     }
     c
-}
-
-/// The power-basis field at `(s, t, u)` by Horner's rule: `Σ_r u^r Σ_q t^q Σ_p s^p C_pqr`
-/// (the order of operations of the vector kernels).
-#[inline(always)]
-fn horner3(c: &[f64], [l, m, n]: [usize; 3], s: f64, t: f64, u: f64) -> f64 {
-    let mut acc = 0.0f64;
-    for r in (0..n).rev() {
-        let mut tq = 0.0f64;
-        for q in (0..m).rev() {
-            let row = &c[(r * m + q) * l..(r * m + q + 1) * l];
-            let mut sp = row[l - 1];
-            for p in (0..l - 1).rev() {
-                sp = sp.mul_add(s, row[p]);
-            }
-            tq = tq.mul_add(t, sp);
-        }
-        acc = acc.mul_add(u, tq);
-    }
-    acc
 }
 
 /// Which explicit SIMD inner loops the CPU can run.
@@ -1123,11 +1105,31 @@ fn bern_sub<const L: usize>(
     }
     if let Some(c) = &k.horner {
         // 2'. Low degrees: the power basis by Horner's rule.
-        let res = k.lattice.resolution();
-        for v in 0..nv {
-            let (s, t, u) = (sc.q[0][v], sc.q[1][v], sc.q[2][v]);
-            for a in 0..3 {
-                sc.acc[a][v] = horner3(&c[a], res, s, t, u);
+        // Vertices innermost, so the loops vectorise; per vertex the order of `HORNER_MAX`.
+        let [l, m, n] = k.lattice.resolution();
+        let (s, t, u) = (&sc.q[0][..nv], &sc.q[1][..nv], &sc.q[2][..nv]);
+        let (mut sp, mut tq) = ([0.0f64; SUB], [0.0f64; SUB]);
+        let (sp, tq) = (&mut sp[..nv], &mut tq[..nv]);
+        for a in 0..3 {
+            let acc = &mut sc.acc[a][..nv];
+            acc.fill(0.0);
+            for r in (0..n).rev() {
+                tq.fill(0.0);
+                for q in (0..m).rev() {
+                    let row = &c[a][(r * m + q) * l..(r * m + q + 1) * l];
+                    sp.fill(row[l - 1]);
+                    for p in (0..l - 1).rev() {
+                        for (x, s) in sp.iter_mut().zip(s) {
+                            *x = x.mul_add(*s, row[p]);
+                        }
+                    }
+                    for ((y, t), x) in tq.iter_mut().zip(t).zip(sp.iter()) {
+                        *y = y.mul_add(*t, *x);
+                    }
+                }
+                for ((z, u), y) in acc.iter_mut().zip(u).zip(tq.iter()) {
+                    *z = z.mul_add(*u, *y);
+                }
             }
         }
         finish_sub(rest, w, out, sc);
@@ -1330,7 +1332,7 @@ unsafe fn bern_fused_avx512<const L: usize>(
             }
             let (mut ax, mut ay, mut az) = (zero, zero, zero);
             if let Some([cx, cy, cz]) = horner {
-                // the power basis by Horner's rule (`horner3`'s order)
+                // the power basis by Horner's rule (the order of `HORNER_MAX`)
                 let (hx, hy, hz) = (cx.as_ptr(), cy.as_ptr(), cz.as_ptr());
                 for r in (0..n).rev() {
                     let (mut tx, mut ty, mut tz) = (zero, zero, zero);
