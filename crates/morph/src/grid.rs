@@ -410,9 +410,13 @@ impl Basis {
     /// Samples the cubic through knots `k` with tangents `m` into `out`.
     #[inline(always)]
     fn eval(&self, k: &[f64], m: &[f64], out: &mut Vec<f64>) {
+        // The runs tile `0..len`, so every sample is written below: a buffer of the right
+        // length (the scratch of the previous line) is not filled first.
         let len = self.w[0].len();
-        out.clear();
-        out.resize(len, 0.0);
+        if out.len() != len {
+            out.clear();
+            out.resize(len, 0.0);
+        }
         for &(sg, start, end) in &self.runs {
             let (k0, m0, k1, m1) = (k[sg], m[sg], k[sg + 1], m[sg + 1]);
             let (w0, w1, w2, w3) = (
@@ -796,8 +800,11 @@ fn interp_edges(
     segs.clear();
     // Flat segments (0/0) are never used: a segment j is used only when xp[j] ≤ x < xp[j+1].
     segs.extend((0..n - 1).map(|j| [xp[j], fp[j], (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])]));
-    counts.clear();
-    counts.resize(npix + 3, 0);
+    // `counts` is all zeros between calls (every entry counted below is reset below), so it
+    // only grows, without a fill per line.
+    if counts.len() < npix + 3 {
+        counts.resize(npix + 3, 0);
+    }
     let top = npix as f64 + 1.0;
     let (mut kfirst, mut klast) = (0, 0);
     for (j, &x) in xp.iter().enumerate() {
@@ -822,14 +829,17 @@ fn interp_edges(
     out.resize(npix + 1, fp[n - 1]);
     out[..k_first].fill(fp[0]);
     let mut c = counts[..k_first].iter().sum::<u32>() as usize;
+    counts[..k_first].fill(0);
     let mut x = k_first as f64 - 0.5;
-    for (o, &ck) in out[k_first..k_last].iter_mut().zip(&counts[k_first..k_last]) {
+    for (o, ck) in out[k_first..k_last].iter_mut().zip(&mut counts[k_first..k_last]) {
         // k_first ≤ k < k_last: 1 ≤ c ≤ n − 1 (sample 0 counted, sample n − 1 not yet).
-        c += ck as usize;
+        c += *ck as usize;
+        *ck = 0;
         let [xj, fj, sj] = segs[c - 1];
         *o = if xj == x { fj } else { sj * (x - xj) + fj };
         x += 1.0;
     }
+    counts[k_last..npix + 3].fill(0);
 }
 
 /// Pixel `j` of a line stored with a stride.

@@ -136,10 +136,15 @@ const SPECIAL: i32 = i32::MIN;
 /// Lines longer than this take the scalar path (the tap index is an `i32`).
 const MAX_VECTOR_LINE: usize = 1 << 30;
 
-/// Taps of a batch of output pixels: first source tap (or [`SPECIAL`]) and three weights.
+/// Taps of a batch of output pixels: first source tap (or [`SPECIAL`]), the three taps
+/// `j, j + 1, j + 2` clamped to the line (computed in the vector loop, so that the sums need
+/// no branch at the line's ends) and three weights.
 #[derive(Default)]
 pub(crate) struct Taps {
     j: Vec<i32>,
+    t0: Vec<i32>,
+    t1: Vec<i32>,
+    t2: Vec<i32>,
     w0: Vec<f32>,
     w1: Vec<f32>,
     w2: Vec<f32>,
@@ -149,6 +154,9 @@ impl Taps {
     fn resize(&mut self, len: usize) {
         if self.j.len() < len {
             self.j.resize(len, 0);
+            self.t0.resize(len, 0);
+            self.t1.resize(len, 0);
+            self.t2.resize(len, 0);
             self.w0.resize(len, 0.0);
             self.w1.resize(len, 0.0);
             self.w2.resize(len, 0.0);
@@ -159,6 +167,7 @@ impl Taps {
 /// Computes the taps of output pixels `i = 0..lo.len()` whose mapped intervals are
 /// `[lo[i], hi[i]]` on a source line of `1 ≤ n ≤ MAX_VECTOR_LINE` pixels: exactly the arithmetic
 /// of [`resample_px`] and its three-tap case, for a whole batch (vectorisable, no branches).
+/// The clamped taps lie in `0..n` whatever the input (also for [`SPECIAL`] pixels).
 #[inline(always)]
 pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) {
     const BIG: f64 = crate::grid::BIG;
@@ -168,6 +177,8 @@ pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) {
     t.resize(len);
     let (hi, j, w0, w1, w2) =
         (&hi[..len], &mut t.j[..len], &mut t.w0[..len], &mut t.w1[..len], &mut t.w2[..len]);
+    let (t0, t1, t2) = (&mut t.t0[..len], &mut t.t1[..len], &mut t.t2[..len]);
+    let last = n as i32 - 1;
     let nf = n as f64;
     let (lim_lo, lim_hi) = (-0.5 - BIG, nf - 0.5 + BIG);
     for i in 0..len {
@@ -189,19 +200,9 @@ pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) {
         w1[i] = ((b.min(e1 + 1.0) - a.max(e1)).max(0.0) * inv) as f32;
         w2[i] = ((b.min(e2 + 1.0) - a.max(e2)).max(0.0) * inv) as f32;
         j[i] = if ok { ja } else { SPECIAL };
-    }
-}
-
-/// The taps `j, j + 1, j + 2` clamped to `0..=last` (`last ≥ 0`); inside the line (the
-/// common case) without clamping.
-#[inline(always)]
-fn taps3(j: i32, last: i32) -> (usize, usize, usize) {
-    if j >= 0 && j <= last - 2 {
-        let j = j as usize;
-        (j, j + 1, j + 2)
-    } else {
-        let c = |j: i32| j.max(0).min(last) as usize;
-        (c(j), c(j + 1), c(j + 2))
+        t0[i] = ja.max(0).min(last);
+        t1[i] = (ja + 1).max(0).min(last);
+        t2[i] = (ja + 2).max(0).min(last);
     }
 }
 
@@ -235,8 +236,8 @@ pub(crate) fn resample_line(
         return;
     }
     taps(&bounds[..len], &bounds[1..=len], n, wmin, t);
-    let last = n as i32 - 1;
     let (j, w0, w1, w2) = (&t.j[..len], &t.w0[..len], &t.w1[..len], &t.w2[..len]);
+    let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
     for i in 0..len {
         let ja = j[i];
         if ja == SPECIAL {
@@ -244,10 +245,10 @@ pub(crate) fn resample_line(
             out[i] = resample_px(line, bounds[i], bounds[i + 1], wmin);
             continue;
         }
-        let (t0, t1, t2) = taps3(ja, last);
-        // SAFETY: the taps are clamped to 0..n.
+        let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
+        // SAFETY: `taps` clamped the taps to 0..n.
         let (p0, p1, p2) =
-            unsafe { (src.get_unchecked(t0), src.get_unchecked(t1), src.get_unchecked(t2)) };
+            unsafe { (src.get_unchecked(i0), src.get_unchecked(i1), src.get_unchecked(i2)) };
         out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
     }
 }
@@ -281,8 +282,8 @@ pub(crate) fn resample_columns(
         return;
     }
     taps(&lo[..len], &hi[..len], n, wmin, t);
-    let last = n as i32 - 1;
     let (j, w0, w1, w2) = (&t.j[..len], &t.w0[..len], &t.w1[..len], &t.w2[..len]);
+    let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
     for i in 0..len {
         let x = x0 + i;
         let ja = j[i];
@@ -291,13 +292,14 @@ pub(crate) fn resample_columns(
             out[i] = resample_px(col, lo[i], hi[i], wmin);
             continue;
         }
-        let (t0, t1, t2) = taps3(ja, last);
-        // SAFETY: rows clamped to 0..n and x < stride, with img.len() ≥ stride · n (asserted).
+        let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
+        // SAFETY: rows clamped to 0..n by `taps` and x < stride, with img.len() ≥ stride · n
+        // (asserted).
         let (p0, p1, p2) = unsafe {
             (
-                img.get_unchecked(t0 * stride + x),
-                img.get_unchecked(t1 * stride + x),
-                img.get_unchecked(t2 * stride + x),
+                img.get_unchecked(i0 * stride + x),
+                img.get_unchecked(i1 * stride + x),
+                img.get_unchecked(i2 * stride + x),
             )
         };
         out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
