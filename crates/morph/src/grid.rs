@@ -551,6 +551,7 @@ struct LineScratch {
     bounds: Vec<f64>,
     segs: Vec<[f64; 3]>,
     counts: Vec<u32>,
+    qs: Vec<u32>,
     tile: Vec<f64>,
     chunk: Vec<[f32; 4]>,
     alpha: Vec<f32>,
@@ -574,7 +575,7 @@ fn line_map(
     basis.eval(ks, &sc.ms, &mut sc.xs);
     basis.eval(kd, &sc.md, &mut sc.xd);
     let bad = force_monotone(&mut sc.xd);
-    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.segs, &mut sc.counts, &mut sc.bounds);
+    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.segs, &mut sc.counts, &mut sc.qs, &mut sc.bounds);
     bad
 }
 
@@ -794,6 +795,7 @@ fn interp_edges(
     fp: &[f64],
     segs: &mut Vec<[f64; 3]>,
     counts: &mut Vec<u32>,
+    qs: &mut Vec<u32>,
     out: &mut Vec<f64>,
 ) {
     let n = xp.len();
@@ -807,20 +809,40 @@ fn interp_edges(
     }
     let top = npix as f64 + 1.0;
     let (mut kfirst, mut klast) = (0, 0);
-    for (j, &x) in xp.iter().enumerate() {
-        // K = the smallest integer k with k − ½ ≥ x. With x clamped to [−1, npix + 1] (a NaN
-        // to −1), q = ⌊fl(x + 2½)⌋ − 2 is K or K − 1 (the sum rounds by less than 1, never
-        // past the integer K + 2 ≥ x + 2½); one comparison fixes it. K ∈ [0, npix + 2].
-        let xc = x.max(-1.0).min(top);
-        // SAFETY: 1.5 ≤ xc + 2.5 ≤ npix + 3.5, far inside i64.
-        let mut q = unsafe { (xc + 2.5).to_int_unchecked::<i64>() } - 2;
-        q += i64::from((q as f64 - 0.5) < xc);
-        let q = q.max(0).min(npix as i64 + 2) as usize;
-        counts[q] += 1;
-        if j == 0 {
-            kfirst = q;
+    if npix <= 1 << 30 {
+        // The K of the `else` branch in i32 (1.5 ≤ xc + 2.5 ≤ npix + 3.5 < 2³¹), which
+        // vectorises (there is no vector f64 → i64 conversion before AVX-512), then the count.
+        if qs.len() != n {
+            qs.clear();
+            qs.resize(n, 0);
         }
-        klast = q;
+        let hi = npix as i32 + 2;
+        for (q, &x) in qs.iter_mut().zip(xp) {
+            let xc = x.max(-1.0).min(top);
+            // SAFETY: 1.5 ≤ xc + 2.5 ≤ npix + 3.5 < 2³¹.
+            let q0 = unsafe { (xc + 2.5).to_int_unchecked::<i32>() } - 2;
+            *q = (q0 + i32::from((q0 as f64 - 0.5) < xc)).max(0).min(hi) as u32;
+        }
+        for &q in qs.iter() {
+            counts[q as usize] += 1;
+        }
+        (kfirst, klast) = (qs[0] as usize, qs[n - 1] as usize);
+    } else {
+        for (j, &x) in xp.iter().enumerate() {
+            // K = the smallest integer k with k − ½ ≥ x. With x clamped to [−1, npix + 1] (a NaN
+            // to −1), q = ⌊fl(x + 2½)⌋ − 2 is K or K − 1 (the sum rounds by less than 1, never
+            // past the integer K + 2 ≥ x + 2½); one comparison fixes it. K ∈ [0, npix + 2].
+            let xc = x.max(-1.0).min(top);
+            // SAFETY: 1.5 ≤ xc + 2.5 ≤ npix + 3.5, far inside i64.
+            let mut q = unsafe { (xc + 2.5).to_int_unchecked::<i64>() } - 2;
+            q += i64::from((q as f64 - 0.5) < xc);
+            let q = q.max(0).min(npix as i64 + 2) as usize;
+            counts[q] += 1;
+            if j == 0 {
+                kfirst = q;
+            }
+            klast = q;
+        }
     }
     // c(k) = 0 before the first sample's edge and n from the last one's on (c is monotone).
     let k_first = kfirst.min(npix + 1);
@@ -1325,6 +1347,10 @@ mod tests {
         };
         let cases: [(usize, f64, f64); 4] =
             [(40, -3.0, 50.0), (40, 5.5, 20.0), (17, -80.0, 30.0), (9, 2.0, 1e-9)];
+        // One scratch for all the cases, as a warp reuses it line after line (the counts must
+        // come back all zero).
+        let (mut segs, mut counts, mut qs, mut got) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (npix, start, span) in cases {
             let n = 61;
             let mut xp: Vec<f64> = Vec::with_capacity(n);
@@ -1340,10 +1366,10 @@ mod tests {
             let fp: Vec<f64> = (0..n).map(|i| i as f64 * 0.7 - 3.0 + r()).collect();
             let mut want = Vec::new();
             interp_sorted((0..=npix).map(|k| k as f64 - 0.5), &xp, &fp, &mut want);
-            let (mut segs, mut counts, mut got) = (Vec::new(), Vec::new(), Vec::new());
-            interp_edges(npix, &xp, &fp, &mut segs, &mut counts, &mut got);
+            interp_edges(npix, &xp, &fp, &mut segs, &mut counts, &mut qs, &mut got);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&got), bits(&want), "npix {npix} start {start}");
+            assert!(counts.iter().all(|&c| c == 0), "counts reset, npix {npix}");
         }
     }
 
