@@ -549,7 +549,7 @@ struct LineScratch {
     ms: Vec<f64>,
     md: Vec<f64>,
     bounds: Vec<f64>,
-    segs: Vec<[f64; 3]>,
+    slopes: Vec<f64>,
     counts: Vec<u32>,
     qs: Vec<u32>,
     tile: Vec<f64>,
@@ -575,7 +575,7 @@ fn line_map(
     basis.eval(ks, &sc.ms, &mut sc.xs);
     basis.eval(kd, &sc.md, &mut sc.xd);
     let bad = force_monotone(&mut sc.xd);
-    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.segs, &mut sc.counts, &mut sc.qs, &mut sc.bounds);
+    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.slopes, &mut sc.counts, &mut sc.qs, &mut sc.bounds);
     bad
 }
 
@@ -793,15 +793,23 @@ fn interp_edges(
     npix: usize,
     xp: &[f64],
     fp: &[f64],
-    segs: &mut Vec<[f64; 3]>,
+    slopes: &mut Vec<f64>,
     counts: &mut Vec<u32>,
     qs: &mut Vec<u32>,
     out: &mut Vec<f64>,
 ) {
     let n = xp.len();
-    segs.clear();
     // Flat segments (0/0) are never used: a segment j is used only when xp[j] ≤ x < xp[j+1].
-    segs.extend((0..n - 1).map(|j| [xp[j], fp[j], (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])]));
+    // (A buffer of the right length is overwritten in place, in a vector loop.)
+    if slopes.len() != n - 1 {
+        slopes.clear();
+        slopes.resize(n - 1, 0.0);
+    }
+    let (x0, x1, f0, f1) = (&xp[..n - 1], &xp[1..], &fp[..n - 1], &fp[1..n]);
+    for (j, sj) in slopes.iter_mut().enumerate() {
+        *sj = (f1[j] - f0[j]) / (x1[j] - x0[j]);
+    }
+    let slopes = &slopes[..n - 1];
     // `counts` is all zeros between calls (every entry counted below is reset below), so it
     // only grows, without a fill per line.
     if counts.len() < npix + 3 {
@@ -857,7 +865,9 @@ fn interp_edges(
         // k_first ≤ k < k_last: 1 ≤ c ≤ n − 1 (sample 0 counted, sample n − 1 not yet).
         c += *ck as usize;
         *ck = 0;
-        let [xj, fj, sj] = segs[c - 1];
+        // (`min` only tells the compiler the index is in bounds: c − 1 ≤ n − 2.)
+        let j = (c - 1).min(n - 2);
+        let (xj, fj, sj) = (x0[j], f0[j], slopes[j]);
         *o = if xj == x { fj } else { sj * (x - xj) + fj };
         x += 1.0;
     }
@@ -1349,7 +1359,7 @@ mod tests {
             [(40, -3.0, 50.0), (40, 5.5, 20.0), (17, -80.0, 30.0), (9, 2.0, 1e-9)];
         // One scratch for all the cases, as a warp reuses it line after line (the counts must
         // come back all zero).
-        let (mut segs, mut counts, mut qs, mut got) =
+        let (mut slopes, mut counts, mut qs, mut got) =
             (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for (npix, start, span) in cases {
             let n = 61;
@@ -1366,7 +1376,7 @@ mod tests {
             let fp: Vec<f64> = (0..n).map(|i| i as f64 * 0.7 - 3.0 + r()).collect();
             let mut want = Vec::new();
             interp_sorted((0..=npix).map(|k| k as f64 - 0.5), &xp, &fp, &mut want);
-            interp_edges(npix, &xp, &fp, &mut segs, &mut counts, &mut qs, &mut got);
+            interp_edges(npix, &xp, &fp, &mut slopes, &mut counts, &mut qs, &mut got);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&got), bits(&want), "npix {npix} start {start}");
             assert!(counts.iter().all(|&c| c == 0), "counts reset, npix {npix}");
