@@ -281,6 +281,32 @@ pub struct KeyHandles {
     pub span: Span,
 }
 
+/// The `ease` clause of one key: `ease FAMILY [in|out|inout]`, a Penner easing of the segment
+/// that starts at the key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyEase {
+    /// The Penner family (`sine`, `quad`, … `elastic`).
+    pub family: Ident,
+    /// The mode word (`in`, `out`, `inout` or `in_out`), when written.
+    pub mode: Option<Ident>,
+    /// The whole clause, `ease` included.
+    pub span: Span,
+}
+
+/// The `extrapolate` clause of a key list: `extrapolate MODE` (both sides) or `extrapolate
+/// [pre MODE] [post MODE]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeyExtrapolate {
+    /// The mode for both sides, when written without `pre`/`post`.
+    pub both: Option<Ident>,
+    /// The mode before the first key.
+    pub pre: Option<Ident>,
+    /// The mode after the last key.
+    pub post: Option<Ident>,
+    /// The whole clause, `extrapolate` included.
+    pub span: Span,
+}
+
 /// An item inside `object`, `camera` or `actor` braces.
 #[derive(Clone, Debug, PartialEq)]
 #[expect(clippy::large_enum_variant, reason = "syntax trees are built once and walked once")]
@@ -376,7 +402,7 @@ pub enum Item {
         /// Where.
         span: Span,
     },
-    /// `key target v at f [handles …], v at f … [interp i]`
+    /// `key target v at f [handles …] [ease …], v at f … [interp i] [extrapolate …]`
     Key {
         /// What.
         target: Target,
@@ -385,8 +411,12 @@ pub enum Item {
         /// The `handles` clause of each key (parallel to `keys`; `None` where none is
         /// written).
         handles: Vec<Option<KeyHandles>>,
+        /// The `ease` clause of each key (parallel to `keys`).
+        eases: Vec<Option<KeyEase>>,
         /// Interpolation name.
         interp: Option<Ident>,
+        /// The `extrapolate` clause.
+        extrapolate: Option<KeyExtrapolate>,
         /// Where.
         span: Span,
     },

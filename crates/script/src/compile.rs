@@ -26,8 +26,8 @@ enum Const {
     Vec(Vec<f64>),
 }
 
-/// A key of a key list: frame, value, interpolation, statement, handles.
-type KeyEntry = (f64, f64, curves::Interpolation, Span, KeyShape);
+/// A key of a key list: frame, value, interpolation and easing mode, statement, handles.
+type KeyEntry = (f64, f64, (curves::Interpolation, curves::EaseMode), Span, KeyShape);
 
 /// The handles of a key as its `handles` clause gives them (left and right type, offsets from
 /// the key); without a clause, auto-clamped at the default offsets.
@@ -45,10 +45,16 @@ impl KeyShape {
         offsets: None,
     };
 
-    fn key(&self, frame: f64, value: f64, ip: curves::Interpolation) -> curves::Key {
-        let k = curves::Key::new(frame, value)
+    fn key(
+        &self,
+        frame: f64,
+        value: f64,
+        (ip, mode): (curves::Interpolation, curves::EaseMode),
+    ) -> curves::Key {
+        let mut k = curves::Key::new(frame, value)
             .with_interpolation(ip)
             .with_handle_types(self.left, self.right);
+        k.easing = mode;
         match self.offsets {
             Some([l, r]) => {
                 let p = geom::DVec2::new(frame, value);
@@ -81,6 +87,44 @@ pub fn handle_type(name: &str) -> Option<curves::HandleType> {
         return None;
     }
     curves::HandleType::from_name(&name.to_ascii_uppercase())
+}
+
+/// The Penner families of a key's `ease` clause (and of `change … ease`), in Blender's menu
+/// order.
+pub const EASE_FAMILIES: [&str; 10] =
+    ["sine", "quad", "cubic", "quart", "quint", "expo", "circ", "back", "bounce", "elastic"];
+
+/// The Penner family of a name of [`EASE_FAMILIES`].
+pub fn ease_family(name: &str) -> Option<curves::PennerFamily> {
+    let i = EASE_FAMILIES.iter().position(|f| *f == name)?;
+    curves::PennerFamily::ALL.get(i).copied()
+}
+
+/// The easing mode of a key's `ease` clause: `in`, `out`, `inout` (also `in_out`); without a
+/// mode word, in-out (as `change … ease`).
+pub fn ease_mode(word: Option<&str>) -> Option<curves::EaseMode> {
+    Some(match word {
+        Some("in") => curves::EaseMode::In,
+        Some("out") => curves::EaseMode::Out,
+        None | Some("inout" | "in_out") => curves::EaseMode::InOut,
+        Some(_) => return None,
+    })
+}
+
+/// The modes of a key list's `extrapolate` clause.
+pub const EXTRAPOLATIONS: [&str; 5] = ["constant", "linear", "cycle", "cycle_offset", "oscillate"];
+
+/// The extrapolation of a name of [`EXTRAPOLATIONS`] (cycles repeat forever).
+pub fn extrapolation(name: &str) -> Option<curves::Extrapolation> {
+    use curves::Extrapolation as E;
+    Some(match name {
+        "constant" => E::Constant,
+        "linear" => E::Linear,
+        "cycle" => E::Cycle { count: 0 },
+        "cycle_offset" => E::CycleOffset { count: 0 },
+        "oscillate" => E::Oscillate { count: 0 },
+        _ => return None,
+    })
 }
 
 /// Built-in names usable in expressions (besides locals and constants).
@@ -121,6 +165,8 @@ pub(crate) struct Compiler<'a> {
     lets: HashMap<String, Const>,
     tracks: IdMap<TrackBuilder>,
     keys: IdMap<Vec<KeyEntry>>,
+    /// The `extrapolate` clause of each keyed channel that has one: before, after, where.
+    extrap: IdMap<(curves::Extrapolation, curves::Extrapolation, Span)>,
     actors: HashMap<String, (ObjectId, u32)>,
     /// Message name → (receiver program, arity).
     handlers: HashMap<(u32, String), u32>,
@@ -151,6 +197,7 @@ impl<'a> Compiler<'a> {
             lets: HashMap::new(),
             tracks: IdMap::default(),
             keys: IdMap::default(),
+            extrap: IdMap::default(),
             actors: HashMap::new(),
             handlers: HashMap::new(),
             node_index: HashMap::new(),
@@ -879,12 +926,37 @@ impl<'a> Compiler<'a> {
                     }
                 }
             }
-            Item::Key { target, keys, handles, interp, span } => {
+            Item::Key { target, keys, handles, eases, interp, extrapolate, span } => {
                 let chans = self.target_channels(target)?;
                 let ip = match interp {
                     None => curves::Interpolation::Linear,
                     Some(i) => interpolation(i)?,
                 };
+                if let Some(x) = extrapolate {
+                    let (pre, post) = key_extrapolation(x)?;
+                    for c in &chans {
+                        match self.extrap.get(c) {
+                            Some(&(p0, q0, first)) if (p0, q0) != (pre, post) => {
+                                let name = self
+                                    .b
+                                    .channel_ref(*c)
+                                    .map_or(String::new(), |c| c.name.clone());
+                                return Err(err(
+                                    "E0201",
+                                    format!("two different extrapolations of `{name}`"),
+                                    x.span,
+                                    "this one",
+                                )
+                                .with_label(first, "conflicts with this one")
+                                .with_help("the key lists of one channel form one curve: give its extrapolation once"));
+                            }
+                            Some(_) => {}
+                            None => {
+                                self.extrap.insert(*c, (pre, post, x.span));
+                            }
+                        }
+                    }
+                }
                 for (i, (vals, f)) in keys.iter().enumerate() {
                     let vs = self.values(vals, chans.len(), *span)?;
                     let f = self.const_num(f)? + shift;
@@ -892,8 +964,12 @@ impl<'a> Compiler<'a> {
                         Some(Some(h)) => self.key_shape(h)?,
                         _ => KeyShape::DEFAULT,
                     };
+                    let seg = match eases.get(i) {
+                        Some(Some(e)) => key_ease(e)?,
+                        _ => (ip, curves::EaseMode::Auto),
+                    };
                     for (c, v) in chans.iter().zip(vs) {
-                        self.keys.entry(*c).or_default().push((f, v, ip, *span, shape));
+                        self.keys.entry(*c).or_default().push((f, v, seg, *span, shape));
                     }
                 }
             }
@@ -1111,7 +1187,11 @@ impl<'a> Compiler<'a> {
             }
             let span = ks[0].3.to(ks[ks.len() - 1].3);
             let keys: Vec<curves::Key> = ks.iter().map(|k| k.4.key(k.0, k.1, k.2)).collect();
-            match curves::Channel::from_keys(keys) {
+            let mut options = curves::ChannelOptions::DEFAULT;
+            if let Some(&(pre, post, _)) = self.extrap.get(&c) {
+                options = options.with_pre(pre).with_post(post);
+            }
+            match curves::Channel::new(keys, options) {
                 Ok(ch) => {
                     self.tracks.entry(c).or_default().absolute(Absolute::Keys(Arc::new(ch)), span)
                 }
@@ -1602,6 +1682,58 @@ fn stmt_span(s: &Stmt) -> Span {
         Stmt::Assign(_, _, _, s) | Stmt::Init(_, s) | Stmt::Send { span: s, .. } => *s,
         Stmt::If(c, _, _) => c.span,
     }
+}
+
+/// The interpolation and mode of a key's `ease` clause.
+fn key_ease(e: &KeyEase) -> Result<(curves::Interpolation, curves::EaseMode), Diagnostic> {
+    let Some(family) = ease_family(&e.family.name) else {
+        let mut d = err(
+            "E0106",
+            format!("unknown easing `{}` for a key", e.family.name),
+            e.family.span,
+            "not a Penner family",
+        )
+        .with_help(format!(
+            "a key's easing is a Penner family with an optional mode: {} (then in, out or inout)",
+            EASE_FAMILIES.join(", ")
+        ));
+        if let Some(c) = closest(&e.family.name, &EASE_FAMILIES) {
+            d = d.with_help(format!("did you mean `{c}`?"));
+        }
+        return Err(d);
+    };
+    // The parser only takes the mode words `ease_mode` knows.
+    let mode = ease_mode(e.mode.as_ref().map(|m| m.name.as_str())).unwrap_or_default();
+    Ok((curves::Interpolation::Ease(family), mode))
+}
+
+/// The before and after extrapolations of an `extrapolate` clause (constant where not given).
+fn key_extrapolation(
+    x: &KeyExtrapolate,
+) -> Result<(curves::Extrapolation, curves::Extrapolation), Diagnostic> {
+    let one = |i: &Option<Ident>| -> Result<Option<curves::Extrapolation>, Diagnostic> {
+        let Some(i) = i else { return Ok(None) };
+        match extrapolation(&i.name) {
+            Some(e) => Ok(Some(e)),
+            None => {
+                let mut d = err(
+                    "E0106",
+                    format!("unknown extrapolation `{}`", i.name),
+                    i.span,
+                    "not an extrapolation",
+                )
+                .with_help(format!("extrapolations: {}", EXTRAPOLATIONS.join(", ")));
+                if let Some(c) = closest(&i.name, &EXTRAPOLATIONS) {
+                    d = d.with_help(format!("did you mean `{c}`?"));
+                }
+                Err(d)
+            }
+        }
+    };
+    let both = one(&x.both)?;
+    let pre = one(&x.pre)?.or(both).unwrap_or_default();
+    let post = one(&x.post)?.or(both).unwrap_or_default();
+    Ok((pre, post))
 }
 
 fn interpolation(i: &Ident) -> Result<curves::Interpolation, Diagnostic> {

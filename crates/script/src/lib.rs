@@ -33,7 +33,9 @@ pub mod rhai_tier;
 
 use scene::{AssetLoader, EvalError, NodeRegistry, Scene, Span};
 
-pub use compile::{HANDLE_TYPES, handle_type};
+pub use compile::{
+    EASE_FAMILIES, EXTRAPOLATIONS, HANDLE_TYPES, ease_family, ease_mode, extrapolation, handle_type,
+};
 pub use compiled::{CompiledExpr, compile_expression, render_expression_errors};
 pub use diag::{Diagnostic, Severity, Sources, render};
 

@@ -852,18 +852,91 @@ impl<'a> Parser<'a> {
         let target = self.target()?;
         let mut keys = Vec::new();
         let mut handles = Vec::new();
+        let mut eases = Vec::new();
         loop {
             let v = self.values_for(&target)?;
             let f = self.at_frame()?;
             keys.push((v, f));
-            handles.push(if self.is_word("handles") { Some(self.key_handles()?) } else { None });
+            let (mut h, mut e) = (None, None);
+            // `handles …` and `ease …`, each at most once, in either order.
+            loop {
+                if h.is_none() && self.is_word("handles") {
+                    h = Some(self.key_handles()?);
+                } else if e.is_none() && self.is_word("ease") {
+                    e = Some(self.key_ease()?);
+                } else {
+                    break;
+                }
+            }
+            handles.push(h);
+            eases.push(e);
             if !self.eat(Tok::Comma) {
                 break;
             }
         }
-        let interp =
-            if self.eat_word("interp") { Some(self.ident("an interpolation name")?) } else { None };
-        Some(Item::Key { target, keys, handles, interp, span: start.to(self.prev_span()) })
+        let (mut interp, mut extrapolate) = (None, None);
+        loop {
+            if interp.is_none() && self.eat_word("interp") {
+                interp = Some(self.ident("an interpolation name")?);
+            } else if extrapolate.is_none() && self.is_word("extrapolate") {
+                extrapolate = Some(self.key_extrapolate()?);
+            } else {
+                break;
+            }
+        }
+        Some(Item::Key {
+            target,
+            keys,
+            handles,
+            eases,
+            interp,
+            extrapolate,
+            span: start.to(self.prev_span()),
+        })
+    }
+
+    /// `ease FAMILY [in|out|inout|in_out]` after a key.
+    fn key_ease(&mut self) -> R<KeyEase> {
+        let start = self.span();
+        self.bump();
+        let family = self.ident("a Penner family (sine, quad, cubic, …)")?;
+        let mode = if matches!(self.text_at(0), "in" | "out" | "inout" | "in_out") {
+            Some(self.ident("a mode")?)
+        } else {
+            None
+        };
+        Some(KeyEase { family, mode, span: start.to(self.prev_span()) })
+    }
+
+    /// `extrapolate MODE` or `extrapolate [pre MODE] [post MODE]` after a key list.
+    fn key_extrapolate(&mut self) -> R<KeyExtrapolate> {
+        let start = self.span();
+        self.bump();
+        let (mut both, mut pre, mut post) = (None, None, None);
+        if self.eat_word("pre") {
+            pre = Some(self.ident("an extrapolation mode")?);
+            if self.eat_word("post") {
+                post = Some(self.ident("an extrapolation mode")?);
+            }
+        } else if self.eat_word("post") {
+            post = Some(self.ident("an extrapolation mode")?);
+        } else if self.peek() == Tok::Ident {
+            both = Some(self.ident("an extrapolation mode")?);
+        } else {
+            let msg = format!(
+                "expected an extrapolation mode, `pre` or `post`, found {}",
+                self.describe()
+            );
+            let sp = self.span();
+            self.err_help(
+                &msg,
+                sp,
+                "expected a mode",
+                "write `extrapolate cycle` or `extrapolate pre constant post linear`",
+            );
+            return None;
+        }
+        Some(KeyExtrapolate { both, pre, post, span: start.to(self.prev_span()) })
     }
 
     /// `handles TYPE [TYPE] [(dt, dv) (dt, dv)]` or `handles (dt, dv) (dt, dv)`.
@@ -871,7 +944,10 @@ impl<'a> Parser<'a> {
         let start = self.span();
         self.bump();
         let mut types = Vec::new();
-        while types.len() < 2 && self.peek() == Tok::Ident && self.text() != "interp" {
+        while types.len() < 2
+            && self.peek() == Tok::Ident
+            && !matches!(self.text(), "interp" | "ease" | "extrapolate")
+        {
             types.push(self.ident("a handle type")?);
         }
         let offsets = if self.peek() == Tok::LParen {

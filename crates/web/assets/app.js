@@ -19,6 +19,9 @@ const EASINGS = ['AUTO', 'EASE_IN', 'EASE_OUT', 'EASE_IN_OUT'];
 const HANDLES = ['FREE', 'ALIGNED', 'VECTOR', 'AUTO', 'AUTO_CLAMPED'];
 const INB_HANDLES = ['free', 'aligned', 'vector', 'auto', 'auto_clamped'];
 const EXTRAPS = ['CONSTANT', 'LINEAR', 'CYCLE', 'CYCLE_OFFSET', 'OSCILLATE'];
+const INB_EASES = ['sine', 'quad', 'cubic', 'quart', 'quint', 'expo', 'circ', 'back', 'bounce', 'elastic'];
+const INB_EASE_MODES = ['in', 'out', 'inout'];
+const INB_EXTRAPS = ['constant', 'linear', 'cycle', 'cycle_offset', 'oscillate'];
 
 const doc = { path: '', kind: '', text: '', etag: '', saved: '' };
 const undo = [], redo = [];
@@ -67,7 +70,8 @@ function sceneModel(r) {
         keys.push({ t: k.frame, v: k.values[comp], hl: smooth ? h.handle_left : null, hr: smooth ? h.handle_right : null,
           editable: st.editable, handles: smooth && st.editable && st.channels.length === 1,
           types: h ? [h.handle_left_type, h.handle_right_type] : null,
-          ref: `${st.index}:${ki}:${comp}`, stmt: st.index, key: ki, comp, interp: st.interp, nkeys: st.keys.length, channel: name });
+          ref: `${st.index}:${ki}:${comp}`, stmt: st.index, key: ki, comp, interp: st.interp, nkeys: st.keys.length, channel: name,
+          ease: k.ease, extrapolate: st.extrapolate });
       });
     }
     curves.push({ name, color: color(ci), samples, keys, addable: true });
@@ -193,6 +197,8 @@ async function sceneEdit(edit) {
     const r = await post('/api/scene/edit', { path: doc.path, text: doc.text, edit, channels: [...visible] });
     pushUndo(prev);
     applySceneResult(r);
+    // The key panel shows the edited clauses.
+    if (r.ok) sceneProps(sceneCurves.selectedKeys());
     scheduleGltf();
   } catch (e) { status(e.message, 'error'); }
 }
@@ -214,6 +220,20 @@ function sceneProps(keys) {
   all.textContent = 'for the whole statement';
   all.addEventListener('click', () => sceneEdit({ op: 'interp', stmt: k.stmt, name: sel.value }));
   p.append(lab, all);
+  // Per-key Penner easing (the key's `ease` clause) and the statement's extrapolation.
+  const ease = k.ease || { family: '(none)', mode: 'inout' };
+  const setEase = (family, mode) => sceneEdit(family === '(none)'
+    ? { op: 'ease', stmt: k.stmt, key: k.key }
+    : { op: 'ease', stmt: k.stmt, key: k.key, family, mode });
+  p.append(
+    selectBox('key-ease', ' ease ', ['(none)', ...INB_EASES], ease.family, (v) => setEase(v, ease.mode)),
+    selectBox('key-ease-mode', ' ', INB_EASE_MODES, ease.mode, (v) => { if (ease.family !== '(none)') setEase(ease.family, v); }),
+  );
+  const ex = k.extrapolate || { pre: 'constant', post: 'constant' };
+  p.append(
+    selectBox('key-extrap-pre', ' extrapolate before ', INB_EXTRAPS, ex.pre, (v) => sceneEdit({ op: 'extrapolate', stmt: k.stmt, pre: v, post: ex.post })),
+    selectBox('key-extrap-post', ' after ', INB_EXTRAPS, ex.post, (v) => sceneEdit({ op: 'extrapolate', stmt: k.stmt, pre: ex.pre, post: v })),
+  );
   if (k.handles && k.types) {
     const cur = k.types[0] === k.types[1] ? k.types[0].toLowerCase() : '';
     const opts = cur && !INB_HANDLES.includes(cur) ? [cur, ...INB_HANDLES] : INB_HANDLES;

@@ -2,7 +2,8 @@
 // End-to-end tests of `inbetween serve` in headless Debian chromium (playwright-core).
 //
 // On a temporary copy of the fixtures: open the editor, drag a key and a key's handle of a
-// scene and check what `inbetween eval` reports after saving; drag a handle of a curve file and check `inbetween
+// scene and check what `inbetween eval` reports after saving; set an .inb key's easing and extrapolation from the panel
+// and check `inbetween eval` against the closed forms; drag a handle of a curve file and check `inbetween
 // curve eval`; see a lattice's cage in the 3D preview move; type a script error and see it inline; draw a feature line in the morph
 // panel and see the preview; drag a grid point and add and remove grid columns and rows; compare a screenshot with a committed reference (tolerance);
 // assert zero console errors; measure first paint and the drag round trips.
@@ -221,6 +222,33 @@ try {
   const span1 = await page.evaluate(() => { const v = window.__editor.sceneCurves().view; return v.t1 - v.t0; });
   check(span1 < span0 * 0.8, `wheel zooms in (${span0.toFixed(1)} → ${span1.toFixed(1)} frames visible)`);
   await page.keyboard.press('f');
+
+  // ---------------------------------------------------------------- easing and extrapolation of an .inb key
+  // The key at frame 1 gets quad-in easing from the panel; the statement cycles after its last key.
+  const V = moved.value;
+  const before = await page.evaluate(() => window.__editor.doc.text);
+  const k1at = await at('scene', 1, 0);
+  await page.mouse.click(k1at[0], k1at[1]);
+  await page.selectOption('#key-ease', 'quad');
+  await idle();
+  await page.selectOption('#key-ease-mode', 'in');
+  await idle();
+  await page.selectOption('#key-extrap-post', 'cycle');
+  await idle();
+  const ez = await page.evaluate(() => ({ text: window.__editor.doc.text,
+    shown: window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples }));
+  check(ez.text === before.replace('0 at 1,', '0 at 1 ease quad in,').replace('0 at 21 interp smooth\n', '0 at 21 interp smooth extrapolate post cycle\n'),
+    `the panel writes only the ease and extrapolate clauses: "${ez.text.split('\n')[3]}"`);
+  await save();
+  // Penner quad-in from 0 at frame 1 to V at frame 9: V·u²; the cycle repeats frames 1..21 after 21.
+  const e5 = evalAt(5), e24 = evalAt(24);
+  check(Math.abs(e5 - V * 0.25) < 1e-9, `inbetween eval: ball.ty(5) = ${e5} = ¼·${V} (quad in at the middle)`);
+  check(Math.abs(e24 - V * 9 / 64) < 1e-9, `inbetween eval: ball.ty(24) = ${e24} = ball.ty(4) = (3/8)²·${V} (cycle)`);
+  check(ez.shown[4] === e5 && ez.shown[23] === e24, 'the curve view shows the eased and cycled values');
+  // Back to the previous text (the later checks expect it).
+  for (let i = 0; i < 3; i++) { await page.click('#undo'); await idle(); }
+  check(await page.evaluate(() => window.__editor.doc.text) === before, 'undo removes the clauses');
+  await save();
 
   // ---------------------------------------------------------------- live script error
   await page.click('#script');

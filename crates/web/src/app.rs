@@ -339,7 +339,14 @@ fn scene_result(loaded: script::Loaded, text: &str, only: Option<&[String]>) -> 
         .map(|s| {
             json!({
                 "index": s.index, "editable": s.editable, "channels": s.channels, "interp": s.interp,
-                "keys": s.keys.iter().map(|k| json!({"frame": k.frame, "values": k.values})).collect::<Vec<_>>(),
+                "extrapolate": s.extrapolate.as_ref().map_or_else(
+                    || json!({"pre": "constant", "post": "constant"}),
+                    |x| json!({"pre": x.pre, "post": x.post}),
+                ),
+                "keys": s.keys.iter().map(|k| json!({
+                    "frame": k.frame, "values": k.values,
+                    "ease": k.ease.as_ref().map(|e| json!({"family": e.family, "mode": e.mode})),
+                })).collect::<Vec<_>>(),
             })
         })
         .collect();
@@ -377,6 +384,22 @@ fn key_edit(v: &Value) -> Result<KeyEdit, Response> {
             },
             t: num_field(v, "t")?,
             v: num_field(v, "v")?,
+        },
+        "ease" => KeyEdit::Ease {
+            stmt: idx_field(v, "stmt")?,
+            key: idx_field(v, "key")?,
+            ease: match v.get("family").and_then(Value::as_str) {
+                None | Some("") => None,
+                Some(f) => Some((
+                    f.to_string(),
+                    v.get("mode").and_then(Value::as_str).unwrap_or("inout").to_string(),
+                )),
+            },
+        },
+        "extrapolate" => KeyEdit::Extrapolate {
+            stmt: idx_field(v, "stmt")?,
+            pre: str_field(v, "pre")?.to_string(),
+            post: str_field(v, "post")?.to_string(),
         },
         "handle_type" => KeyEdit::HandleType {
             stmt: idx_field(v, "stmt")?,

@@ -31,6 +31,12 @@
 //!   a vector key (several channels) are not editable: the clause applies to every channel.
 //! - **handle type**: sets both types of a key; `free` and `aligned` take the current
 //!   (computed) handles as their offsets.
+//! - **easing**: writes the key's `ease FAMILY MODE` clause (its terms replaced when one is
+//!   written, otherwise inserted after the key's other clauses), or removes it.
+//! - **extrapolation**: writes the statement's `extrapolate …` clause (replaced when written,
+//!   otherwise appended to the statement), or removes it for constant on both sides; other
+//!   statements keying the same channels that already have a clause get the same one (the
+//!   key lists of a channel form one curve with one extrapolation).
 
 use std::collections::HashMap;
 use std::fmt;
@@ -39,7 +45,7 @@ use curves::HandleType;
 use geom::DVec2;
 use scene::Scene;
 use scene::expr::BinOp;
-use script::ast::{Expr, ExprKind, Item, KeyHandles, What};
+use script::ast::{Expr, ExprKind, Item, KeyExtrapolate, KeyHandles, What};
 
 use crate::curvedoc::Side;
 
@@ -72,6 +78,10 @@ pub enum EditError {
     BadInterpolation(String),
     /// The handle type name is not one of the language's.
     BadHandleType(String),
+    /// The easing is not a Penner family with `in`, `out` or `inout`.
+    BadEasing(String),
+    /// The extrapolation name is not one of the language's.
+    BadExtrapolation(String),
     /// Handles of a key of several channels (the clause would shape them all).
     VectorHandles(usize),
     /// The key's handles cannot be edited (not constant, or not a Bézier key).
@@ -95,6 +105,16 @@ impl fmt::Display for EditError {
             EditError::NoChannel(c) => write!(f, "no channel `{c}`"),
             EditError::NotFinite(w) => write!(f, "the {w} must be a finite number"),
             EditError::BadInterpolation(i) => write!(f, "unknown interpolation `{i}`"),
+            EditError::BadEasing(e) => write!(
+                f,
+                "unknown easing `{e}` (a Penner family: {}, then in, out or inout)",
+                script::EASE_FAMILIES.join(", ")
+            ),
+            EditError::BadExtrapolation(e) => write!(
+                f,
+                "unknown extrapolation `{e}` (expected {})",
+                script::EXTRAPOLATIONS.join(", ")
+            ),
             EditError::BadHandleType(h) => write!(f, "unknown handle type `{h}`"),
             EditError::VectorHandles(s) => write!(
                 f,
@@ -122,6 +142,45 @@ pub struct StmtKey {
     pub value_spans: Vec<(usize, usize)>,
     /// The key's `handles` clause, when written.
     pub handles: Option<HandleClause>,
+    /// The key's `ease` clause, when written.
+    pub ease: Option<EaseClause>,
+    /// Byte offset of the end of the key (after its clauses).
+    pub end: usize,
+}
+
+/// The `ease` clause of a key as written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EaseClause {
+    /// The family name.
+    pub family: String,
+    /// The mode word (`in`, `out`, `inout`), `inout` when none is written.
+    pub mode: String,
+    /// Byte range of the whole clause.
+    pub span: (usize, usize),
+}
+
+/// The `extrapolate` clause of a statement as written: the modes before and after.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExtrapolateClause {
+    /// Before the first key (a name of [`script::EXTRAPOLATIONS`]).
+    pub pre: String,
+    /// After the last key.
+    pub post: String,
+    /// Byte range of the whole clause.
+    pub span: (usize, usize),
+}
+
+impl ExtrapolateClause {
+    fn read(x: &KeyExtrapolate) -> ExtrapolateClause {
+        let name = |i: &Option<script::ast::Ident>| i.as_ref().map(|i| i.name.to_string());
+        let both = name(&x.both);
+        let side = |i| name(i).or_else(|| both.clone()).unwrap_or_else(|| "constant".into());
+        ExtrapolateClause {
+            pre: side(&x.pre),
+            post: side(&x.post),
+            span: (x.span.start as usize, x.span.end as usize),
+        }
+    }
 }
 
 /// The `handles` clause of a key as written.
@@ -205,7 +264,13 @@ impl StmtKey {
     fn curve_key(&self, comp: usize, ip: curves::Interpolation) -> Option<curves::Key> {
         let (f, v) = (self.frame?, (*self.values.get(comp)?)?);
         let sh = self.shape();
-        let k = curves::Key::new(f, v).with_interpolation(ip).with_handle_types(sh.left, sh.right);
+        let mut k =
+            curves::Key::new(f, v).with_interpolation(ip).with_handle_types(sh.left, sh.right);
+        if let Some(e) = &self.ease
+            && let Some(family) = script::ease_family(&e.family)
+        {
+            k = k.with_ease(family, script::ease_mode(Some(&e.mode)).unwrap_or_default());
+        }
         Some(match sh.offsets {
             Some([l, r]) => k.with_handles(DVec2::new(f, v) + l, DVec2::new(f, v) + r),
             None => k,
@@ -229,16 +294,21 @@ pub fn interpolation(name: &str) -> curves::Interpolation {
 /// recalculated; `None` when it has no such keys.
 pub fn channel_curve(stmts: &[KeyStatement], channel: &str) -> Option<curves::Channel> {
     let mut keys: Vec<curves::Key> = Vec::new();
+    let mut options = curves::ChannelOptions::DEFAULT;
     for st in stmts {
         let Some(comp) = st.channels.iter().position(|c| c == channel) else { continue };
         let ip = interpolation(&st.interp);
         keys.extend(st.keys.iter().filter_map(|k| k.curve_key(comp, ip)));
+        if let Some(x) = &st.extrapolate {
+            let e = |n: &str| script::extrapolation(n).unwrap_or_default();
+            options = options.with_pre(e(&x.pre)).with_post(e(&x.post));
+        }
     }
     if keys.is_empty() {
         return None;
     }
     keys.sort_by(|a, b| a.time.total_cmp(&b.time));
-    curves::Channel::from_keys(keys).ok()
+    curves::Channel::new(keys, options).ok()
 }
 
 /// A `key` statement of the file.
@@ -256,6 +326,8 @@ pub struct KeyStatement {
     pub interp: String,
     /// Byte range of the `interp NAME` name, when written.
     pub interp_span: Option<(usize, usize)>,
+    /// The `extrapolate` clause, when written.
+    pub extrapolate: Option<ExtrapolateClause>,
     /// Byte range of the target text.
     pub target_span: (usize, usize),
     /// Byte range of the whole statement.
@@ -306,6 +378,26 @@ pub enum KeyEdit {
         t: f64,
         /// The value of the handle.
         v: f64,
+    },
+    /// Set (`Some`) or remove the `ease` clause of a key.
+    Ease {
+        /// The statement.
+        stmt: usize,
+        /// The key.
+        key: usize,
+        /// A family of [`script::EASE_FAMILIES`] and a mode (`in`, `out`, `inout`), or
+        /// `None` to remove the clause.
+        ease: Option<(String, String)>,
+    },
+    /// Set the extrapolation of a statement's channels before and after its keys (names of
+    /// [`script::EXTRAPOLATIONS`]).
+    Extrapolate {
+        /// The statement.
+        stmt: usize,
+        /// Before the first key.
+        pre: String,
+        /// After the last key.
+        post: String,
     },
     /// Set both handle types of a key.
     HandleType {
@@ -408,7 +500,7 @@ fn collect(
 ) {
     for it in items {
         match it {
-            Item::Key { target, keys, handles, interp, span } => {
+            Item::Key { target, keys, handles, eases, interp, extrapolate, span } => {
                 let channels =
                     target_channels(scene, &target.object.name, &target.what).unwrap_or_default();
                 let n = channels.len();
@@ -423,6 +515,22 @@ fn collect(
                     if handles.as_ref().is_some_and(|h| !h.constant()) {
                         editable = false;
                     }
+                    let ease = eases.get(i).and_then(Option::as_ref).map(|e| EaseClause {
+                        family: e.family.name.to_string(),
+                        mode: e
+                            .mode
+                            .as_ref()
+                            .map_or("inout", |m| match m.name.as_str() {
+                                "in_out" => "inout",
+                                m => m,
+                            })
+                            .to_string(),
+                        span: (e.span.start as usize, e.span.end as usize),
+                    });
+                    let end = [handles.as_ref().map(|h| h.span.1), ease.as_ref().map(|e| e.span.1)]
+                        .into_iter()
+                        .flatten()
+                        .fold(sp(f).1, usize::max);
                     let values: Vec<Option<f64>> = if vals.len() == n {
                         vals.iter().map(|v| const_eval(v, lets)).collect()
                     } else if vals.len() == 1 {
@@ -439,6 +547,8 @@ fn collect(
                         frame_span: sp(f),
                         value_spans: vals.iter().map(sp).collect(),
                         handles,
+                        ease,
+                        end,
                     });
                 }
                 out.push(KeyStatement {
@@ -452,6 +562,7 @@ fn collect(
                     interp_span: interp
                         .as_ref()
                         .map(|i| (i.span.start as usize, i.span.end as usize)),
+                    extrapolate: extrapolate.as_ref().map(ExtrapolateClause::read),
                     target_span: (target.span.start as usize, target.span.end as usize),
                     span: (span.start as usize, span.end as usize),
                 });
@@ -481,11 +592,7 @@ fn finite(v: f64, what: &'static str) -> Result<f64, EditError> {
 fn key_removal(st: &KeyStatement, k: usize) -> (usize, usize) {
     let start_of =
         |i: usize| st.keys[i].value_spans.first().map_or(st.keys[i].frame_span.0, |s| s.0);
-    if k > 0 {
-        (st.keys[k - 1].frame_span.1, st.keys[k].frame_span.1)
-    } else {
-        (start_of(0), start_of(1))
-    }
+    if k > 0 { (st.keys[k - 1].end, st.keys[k].end) } else { (start_of(0), start_of(1)) }
 }
 
 /// The range of a whole statement, with its line when nothing else is on it.
@@ -573,7 +680,7 @@ pub fn apply(
                 let e = match st.interp_span {
                     Some((a, b)) => (a, b, name.clone()),
                     None => {
-                        let end = st.keys.last().map_or(st.span.1, |k| k.frame_span.1);
+                        let end = st.keys.last().map_or(st.span.1, |k| k.end);
                         (end, end, format!(" interp {name}"))
                     }
                 };
@@ -589,7 +696,8 @@ pub fn apply(
                 "\nkey {} {} at {} interp {name}",
                 &text[st.target_span.0..st.target_span.1],
                 vals,
-                &text[kk.frame_span.0..kk.frame_span.1]
+                // The frame with the key's own clauses (handles, ease).
+                &text[kk.frame_span.0..kk.end]
             );
             let (a, b) = key_removal(st, k);
             Ok(splice(text, vec![(a, b, String::new()), (st.span.1, st.span.1, line)]))
@@ -650,6 +758,62 @@ pub fn apply(
             };
             Ok(splice(text, edits))
         }
+        KeyEdit::Ease { stmt, key, ease } => {
+            let st = get(*stmt)?;
+            let k = key_of(st, *key)?;
+            if !st.editable {
+                return Err(EditError::NotEditable { stmt: *stmt, key: *key });
+            }
+            let edit = match (ease, &k.ease) {
+                (Some((family, mode)), old) => {
+                    if script::ease_family(family).is_none()
+                        || !matches!(mode.as_str(), "in" | "out" | "inout")
+                    {
+                        return Err(EditError::BadEasing(format!("{family} {mode}")));
+                    }
+                    let clause = format!("ease {family} {mode}");
+                    match old {
+                        Some(c) => (c.span.0, c.span.1, clause),
+                        None => (k.end, k.end, format!(" {clause}")),
+                    }
+                }
+                (None, Some(c)) => (clause_removal(text, c.span), c.span.1, String::new()),
+                (None, None) => return Ok(text.to_string()),
+            };
+            Ok(splice(text, vec![edit]))
+        }
+        KeyEdit::Extrapolate { stmt, pre, post } => {
+            let st = get(*stmt)?;
+            for n in [pre, post] {
+                if script::extrapolation(n).is_none() {
+                    return Err(EditError::BadExtrapolation(n.clone()));
+                }
+            }
+            let clause = match (pre.as_str(), post.as_str()) {
+                ("constant", "constant") => None,
+                (a, b) if a == b => Some(format!("extrapolate {a}")),
+                ("constant", b) => Some(format!("extrapolate post {b}")),
+                (a, "constant") => Some(format!("extrapolate pre {a}")),
+                (a, b) => Some(format!("extrapolate pre {a} post {b}")),
+            };
+            let edit_of = |s: &KeyStatement| match (&clause, &s.extrapolate) {
+                (Some(c), Some(x)) => Some((x.span.0, x.span.1, c.clone())),
+                (Some(c), None) => Some((s.span.1, s.span.1, format!(" {c}"))),
+                (None, Some(x)) => Some((clause_removal(text, x.span), x.span.1, String::new())),
+                (None, None) => None,
+            };
+            let mut edits: Vec<_> = edit_of(st).into_iter().collect();
+            // The other statements of these channels that give an extrapolation.
+            for o in &stmts {
+                if o.index != st.index
+                    && o.extrapolate.is_some()
+                    && o.channels.iter().any(|c| st.channels.contains(c))
+                {
+                    edits.extend(edit_of(o));
+                }
+            }
+            Ok(splice(text, edits))
+        }
         KeyEdit::Add { channel, frame, value } => {
             let f = finite(*frame, "frame")?;
             let v = finite(*value, "value")?;
@@ -665,7 +829,7 @@ pub fn apply(
                         .iter()
                         .map(|c| if c == cname { v } else { value_at(c, f) })
                         .collect();
-                    let end = st.keys.last().map_or(st.span.1, |k| k.frame_span.1);
+                    let end = st.keys.last().map_or(st.span.1, |k| k.end);
                     Ok(splice(
                         text,
                         vec![(end, end, format!(", {} at {}", values_text(&vals), number(f)))],
@@ -678,6 +842,11 @@ pub fn apply(
             }
         }
     }
+}
+
+/// The start of the range removing a clause at `span`: the clause and the blanks before it.
+fn clause_removal(text: &str, span: (usize, usize)) -> usize {
+    span.0 - (text[..span.0].len() - text[..span.0].trim_end_matches([' ', '\t']).len())
 }
 
 /// `x` to 12 significant digits (the offsets written for a drag stay short).
@@ -829,6 +998,108 @@ mod tests {
         assert!(out.ends_with("4 at 9 interp smooth\n"));
         let bad = KeyEdit::Interp { stmt: 1, key: None, name: "wobble".into() };
         assert!(matches!(apply(SRC, &s, &bad, &|_, _| 0.0), Err(EditError::BadInterpolation(_))));
+    }
+
+    /// Setting, changing and removing a key's easing writes only its `ease` clause; the
+    /// evaluator then gives Penner's closed form.
+    #[test]
+    fn easing_edits_are_lossless_and_take_effect() {
+        let src = "# eased\nobject a  # note\nlet w = 10\n\nkey a.tx 0 at 0 handles auto,   w at 10 ,  0 at 20   # keys\nkey a.ty 0 at 0, 1 at 4\n";
+        let set = |text: &str, key, ease: Option<(&str, &str)>| {
+            let e = KeyEdit::Ease {
+                stmt: 0,
+                key,
+                ease: ease.map(|(f, m)| (f.to_string(), m.to_string())),
+            };
+            apply(text, &scene(text), &e, &|_, _| 0.0).unwrap()
+        };
+        // Inserted after the key's other clauses.
+        let out = set(src, 0, Some(("quad", "in")));
+        assert_eq!(out, src.replace("0 at 0 handles auto,", "0 at 0 handles auto ease quad in,"));
+        assert_eq!(eval(&out, "a.tx", 5.0), 2.5);
+        let out = set(&out, 1, Some(("cubic", "out")));
+        assert_eq!(
+            out,
+            src.replace("0 at 0 handles auto,", "0 at 0 handles auto ease quad in,")
+                .replace("w at 10 ,", "w at 10 ease cubic out ,")
+        );
+        assert!((eval(&out, "a.tx", 15.0) - 10.0 * 0.125).abs() < 1e-12);
+        // Rewritten in place, then removed with its blank.
+        let out = set(&out, 0, Some(("sine", "inout")));
+        assert!(out.contains("0 at 0 handles auto ease sine inout,"), "{out}");
+        let u: f64 = 0.3;
+        let want = 10.0 * (1.0 - (std::f64::consts::PI * u).cos()) / 2.0;
+        assert!((eval(&out, "a.tx", 3.0) - want).abs() < 1e-12);
+        let out = set(&set(&out, 0, None), 1, None);
+        assert_eq!(out, src);
+        // A written mode-less clause is rewritten whole.
+        let t = "object a\nkey a.tx 0 at 0 ease back, 1 at 4\n";
+        assert_eq!(set(t, 0, Some(("back", "out"))), t.replace("ease back", "ease back out"));
+        let bad = KeyEdit::Ease { stmt: 0, key: 0, ease: Some(("linear".into(), "in".into())) };
+        assert!(matches!(apply(t, &scene(t), &bad, &|_, _| 0.0), Err(EditError::BadEasing(_))));
+        // The editor's curve of the channel is the compiler's.
+        let out = set(src, 0, Some(("bounce", "out")));
+        let st = key_statements(&out, &scene(&out)).unwrap();
+        let ch = channel_curve(&st, "a.tx").unwrap();
+        for i in 0..=80 {
+            let f = i as f64 * 0.25;
+            assert_eq!(ch.eval(f), eval(&out, "a.tx", f), "frame {f}");
+        }
+    }
+
+    /// Setting a statement's extrapolation writes only its `extrapolate` clause (and the
+    /// clauses of the channel's other statements that have one).
+    #[test]
+    fn extrapolation_edits_are_lossless_and_take_effect() {
+        let src = "object a # x\nkey a.tx 0 at 0, 10 at 10 interp linear  # ramp\nkey a.tx 20 at 30 extrapolate post linear\nkey a.ty 0 at 0, 4 at 4\n";
+        let set = |text: &str, stmt, pre: &str, post: &str| {
+            let e = KeyEdit::Extrapolate { stmt, pre: pre.into(), post: post.into() };
+            apply(text, &scene(text), &e, &|_, _| 0.0).unwrap()
+        };
+        let out = set(src, 2, "constant", "cycle");
+        assert_eq!(out, src.replace("4 at 4\n", "4 at 4 extrapolate post cycle\n"));
+        assert_eq!(eval(&out, "a.ty", 9.0), 1.0);
+        let out = set(&out, 2, "oscillate", "oscillate");
+        assert_eq!(out, src.replace("4 at 4\n", "4 at 4 extrapolate oscillate\n"));
+        assert_eq!(eval(&out, "a.ty", 5.0), 3.0);
+        assert_eq!(set(&out, 2, "constant", "constant"), src);
+        // a.tx: the clause of the other statement is rewritten too (one curve).
+        let out = set(src, 0, "constant", "cycle_offset");
+        assert_eq!(
+            out,
+            src.replace("interp linear  #", "interp linear extrapolate post cycle_offset  #")
+                .replace("extrapolate post linear", "extrapolate post cycle_offset")
+        );
+        assert_eq!(eval(&out, "a.tx", 35.0), 25.0);
+        let out = set(src, 1, "linear", "constant");
+        assert_eq!(out, src.replace("extrapolate post linear", "extrapolate pre linear"));
+        let bad = KeyEdit::Extrapolate { stmt: 0, pre: "cyclic".into(), post: "constant".into() };
+        assert!(matches!(
+            apply(src, &scene(src), &bad, &|_, _| 0.0),
+            Err(EditError::BadExtrapolation(_))
+        ));
+    }
+
+    /// Edits at the end of a key list go after the last key's clauses.
+    #[test]
+    fn list_edits_keep_clauses_with_their_keys() {
+        let src = "object a\nkey a.tx 0 at 0 ease quad in, 1 at 4 handles vector ease sine out, 3 at 9 ease cubic\n";
+        let s = scene(src);
+        let e = KeyEdit::Interp { stmt: 0, key: None, name: "smooth".into() };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        assert_eq!(out, src.replace("ease cubic\n", "ease cubic interp smooth\n"));
+        let e = KeyEdit::Add { channel: "a.tx".into(), frame: 12.0, value: 2.0 };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        assert_eq!(out, src.replace("ease cubic\n", "ease cubic, 2 at 12\n"));
+        let out = apply(src, &s, &KeyEdit::Delete { stmt: 0, key: 1 }, &|_, _| 0.0).unwrap();
+        assert_eq!(out, src.replace(", 1 at 4 handles vector ease sine out", ""));
+        let e = KeyEdit::Interp { stmt: 0, key: Some(1), name: "linear".into() };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        assert!(
+            out.ends_with("\nkey a.tx 1 at 4 handles vector ease sine out interp linear\n"),
+            "{out}"
+        );
+        let _ = scene(&out);
     }
 
     /// Every key of a scene with comments, `let`s, vector and ANIMA forms moved to a new

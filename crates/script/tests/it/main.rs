@@ -4,6 +4,7 @@
 
 use inbetween_script as script;
 
+mod easing;
 mod errors;
 mod handles;
 mod rhai;
