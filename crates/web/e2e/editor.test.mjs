@@ -226,7 +226,7 @@ try {
   // ---------------------------------------------------------------- easing and extrapolation of an .inb key
   // The key at frame 1 gets quad-in easing from the panel; the statement cycles after its last key.
   const V = moved.value;
-  const before = await page.evaluate(() => window.__editor.doc.text);
+  const beforeEase = await page.evaluate(() => window.__editor.doc.text);
   const k1at = await at('scene', 1, 0);
   await page.mouse.click(k1at[0], k1at[1]);
   await page.selectOption('#key-ease', 'quad');
@@ -237,7 +237,7 @@ try {
   await idle();
   const ez = await page.evaluate(() => ({ text: window.__editor.doc.text,
     shown: window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples }));
-  check(ez.text === before.replace('0 at 1,', '0 at 1 ease quad in,').replace('0 at 21 interp smooth\n', '0 at 21 interp smooth extrapolate post cycle\n'),
+  check(ez.text === beforeEase.replace('0 at 1,', '0 at 1 ease quad in,').replace('0 at 21 interp smooth\n', '0 at 21 interp smooth extrapolate post cycle\n'),
     `the panel writes only the ease and extrapolate clauses: "${ez.text.split('\n')[3]}"`);
   await save();
   // Penner quad-in from 0 at frame 1 to V at frame 9: V·u²; the cycle repeats frames 1..21 after 21.
@@ -247,7 +247,7 @@ try {
   check(ez.shown[4] === e5 && ez.shown[23] === e24, 'the curve view shows the eased and cycled values');
   // Back to the previous text (the later checks expect it).
   for (let i = 0; i < 3; i++) { await page.click('#undo'); await idle(); }
-  check(await page.evaluate(() => window.__editor.doc.text) === before, 'undo removes the clauses');
+  check(await page.evaluate(() => window.__editor.doc.text) === beforeEase, 'undo removes the clauses');
   await save();
 
   // ---------------------------------------------------------------- live script error
