@@ -732,8 +732,8 @@ fn pass2_tile_body(
     }
     for dx in 0..tw {
         bad += line_map(&ya[x0 + dx], &yd[x0 + dx], h, basis, spline, sc);
-        for (k, v) in sc.bounds.iter().enumerate() {
-            sc.tile[k * TILE + dx] = *v;
+        for (row, v) in sc.tile.chunks_exact_mut(TILE).zip(&sc.bounds) {
+            row[dx] = *v;
         }
     }
     sc.chunk.resize(TILE, [0.0; 4]);
