@@ -33,6 +33,12 @@ pub trait KeyCurve: Send + Sync + fmt::Debug {
     fn eval(&self, frame: f64) -> f64;
     /// The first and last frame at which the curve has a key.
     fn domain(&self) -> (f64, f64);
+    /// True when the curve gives its own values before its first key (an extrapolation other
+    /// than holding the first value). A track whose first statement is such a curve follows
+    /// it before that statement too; otherwise the channel has its rest value there.
+    fn extends_before(&self) -> bool {
+        false
+    }
 }
 
 impl KeyCurve for curves::Channel {
@@ -41,6 +47,9 @@ impl KeyCurve for curves::Channel {
     }
     fn domain(&self) -> (f64, f64) {
         self.range().unwrap_or((f64::NAN, f64::NAN))
+    }
+    fn extends_before(&self) -> bool {
+        self.options().pre != curves::Extrapolation::Constant
     }
 }
 
@@ -357,7 +366,12 @@ impl Track {
     pub fn base(&self, frame: f64) -> f64 {
         let i = self.segments.partition_point(|s| s.start <= frame);
         if i == 0 {
-            return self.rest;
+            return match self.segments.first().map(|s| &s.stmt) {
+                // A first key list that extrapolates before its first key (`extrapolate pre
+                // cycle`, …) reaches back to the start of time.
+                Some(Absolute::Keys(c)) if c.extends_before() => c.eval(frame),
+                _ => self.rest,
+            };
         }
         let s = &self.segments[i - 1];
         match &s.stmt {

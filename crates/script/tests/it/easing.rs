@@ -73,11 +73,20 @@ fn extrapolation_modes_match_closed_forms() {
         test_support::assert_close!(value(&mut ev, "a.sx", f), f, 1e-9);
         test_support::assert_close!(value(&mut ev, "a.sy", f), 10.0, 1e-12);
     }
-    // Before the first key the channel has its rest value (the scene's track semantics, see
-    // language.md); after the last one the cycle.
+    // A first key list that extrapolates reaches back before its first key (frame 5 is
+    // frame 15 of the cycle); one that holds leaves the rest value there; a later key list's
+    // pre-extrapolation stops at the statement before it.
     let v =
         eval_at("object a\nkey a.tx 5 at 10, 10 at 20 extrapolate cycle\n", "a.tx", &[5.0, 25.0]);
-    assert_eq!(v, [0.0, 7.5]);
+    assert_eq!(v, [7.5, 7.5]);
+    let v = eval_at("object a\nkey a.tx 5 at 10, 10 at 20\n", "a.tx", &[5.0, 25.0]);
+    assert_eq!(v, [0.0, 10.0]);
+    let v = eval_at(
+        "object a\nset a.tx to 3 at frame 2\nkey a.tx 5 at 10, 10 at 20 extrapolate pre linear\n",
+        "a.tx",
+        &[1.0, 5.0],
+    );
+    assert_eq!(v, [0.0, 3.0]);
     // Periodic with the keyed range's length, also for a smooth curve (inside the range; at
     // the period boundaries the cycle jumps from the last key's value to the first's).
     let src = "object a\nkey a.tx 0 at 2, 3 at 5, -1 at 9 interp smooth extrapolate cycle\n";
