@@ -281,6 +281,7 @@ impl FfdBinding {
         }
         let mut kernel = Kernel::new(&self.lattice, &self.rest_points, posed, &self.options)?;
         kernel.simd = simd;
+        kernel.stream = size_of_val(out) >= STREAM_MIN_BYTES;
         let weights = self.weights.as_deref();
         const CHUNK: usize = 4096;
         #[cfg(target_arch = "x86_64")]
@@ -574,6 +575,9 @@ struct Kernel<'a> {
     /// Bernstein lattices of at most [`HORNER_MAX`] points per axis: the displacement field in
     /// the power basis, `C[(r·m + q)·l + p]` the coefficient of `s^p t^q u^r` (x, y, z).
     horner: Option<[Vec<f64>; 3]>,
+    /// Write the output with non-temporal stores where a kernel can (a large output that
+    /// would only push the input out of the cache).
+    stream: bool,
 }
 
 /// Largest Bernstein axis evaluated in the power basis by Horner's rule,
@@ -704,7 +708,7 @@ impl<'a> Kernel<'a> {
         } else {
             KernelData::Mixed { d: disp }
         };
-        Ok(Kernel { lattice: rest, opts: *opts, data, simd: detect_simd(), horner })
+        Ok(Kernel { lattice: rest, opts: *opts, data, simd: detect_simd(), horner, stream: false })
     }
 }
 
@@ -1204,7 +1208,8 @@ unsafe fn load_xyz8(
     }
 }
 
-/// Stores x, y, z registers as 8 consecutive `DVec3` (24 `f64`).
+/// Stores x, y, z registers as 8 consecutive `DVec3` (24 `f64`); with `stream`, by
+/// non-temporal stores (then `dst` must be 64-byte aligned, and the caller fences).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 #[inline]
@@ -1213,6 +1218,7 @@ unsafe fn store_xyz8(
     x: std::arch::x86_64::__m512d,
     y: std::arch::x86_64::__m512d,
     z: std::arch::x86_64::__m512d,
+    stream: bool,
 ) {
     use std::arch::x86_64::*;
     const IX: [[i64; 8]; 6] = [
@@ -1223,15 +1229,21 @@ unsafe fn store_xyz8(
         [13, 0, 6, 14, 0, 7, 15, 0],
         [0, 13, 2, 3, 14, 5, 6, 15],
     ];
-    // SAFETY: the caller guarantees 24 writable f64 at `dst`.
+    // SAFETY: the caller guarantees 24 writable f64 at `dst` (64-byte aligned with `stream`).
     unsafe {
         let ix = |i: usize| _mm512_loadu_si512(IX[i].as_ptr().cast());
         let a = _mm512_permutex2var_pd(_mm512_permutex2var_pd(x, ix(0), y), ix(1), z);
         let b = _mm512_permutex2var_pd(_mm512_permutex2var_pd(x, ix(2), y), ix(3), z);
         let c = _mm512_permutex2var_pd(_mm512_permutex2var_pd(x, ix(4), y), ix(5), z);
-        _mm512_storeu_pd(dst, a);
-        _mm512_storeu_pd(dst.add(8), b);
-        _mm512_storeu_pd(dst.add(16), c);
+        if stream {
+            _mm512_stream_pd(dst, a);
+            _mm512_stream_pd(dst.add(8), b);
+            _mm512_stream_pd(dst.add(16), c);
+        } else {
+            _mm512_storeu_pd(dst, a);
+            _mm512_storeu_pd(dst.add(8), b);
+            _mm512_storeu_pd(dst.add(16), c);
+        }
     }
 }
 
@@ -1300,7 +1312,8 @@ unsafe fn bern_fused_avx512<const L: usize>(
                      wts: Option<*const f64>,
                      dst: *mut f64,
                      bt: &mut [__m512d],
-                     bu: &mut [__m512d]| {
+                     bu: &mut [__m512d],
+                     stream: bool| {
             let (x, y, z) = load_xyz8(src);
             let dv = [_mm512_sub_pd(x, org[0]), _mm512_sub_pd(y, org[1]), _mm512_sub_pd(z, org[2])];
             let mut q: [__m512d; 3] = std::array::from_fn(|a| {
@@ -1384,29 +1397,57 @@ unsafe fn bern_fused_avx512<const L: usize>(
             let ox = _mm512_mask_blend_pd(live, x, _mm512_add_pd(x, ax));
             let oy = _mm512_mask_blend_pd(live, y, _mm512_add_pd(y, ay));
             let oz = _mm512_mask_blend_pd(live, z, _mm512_add_pd(z, az));
-            store_xyz8(dst, ox, oy, oz);
+            store_xyz8(dst, ox, oy, oz, stream);
         };
-        let full = rest.len() / LANES * LANES;
+        // Fewer than `LANES` vertices `a..b` through local arrays (a block's arithmetic does
+        // not depend on its neighbours, so padding lanes change nothing).
+        let partial =
+            |a: usize, b: usize, bt: &mut [__m512d], bu: &mut [__m512d], out: &mut [DVec3]| {
+                let len = b - a;
+                if len == 0 {
+                    return;
+                }
+                let mut r = [rest[b - 1]; LANES];
+                r[..len].copy_from_slice(&rest[a..b]);
+                let mut ww = [1.0; LANES];
+                if let Some(w) = w {
+                    ww[..len].copy_from_slice(&w[a..b]);
+                }
+                let mut o = [DVec3::ZERO; LANES];
+                let wp = w.map(|_| ww.as_ptr());
+                block(r.as_ptr().cast(), wp, o.as_mut_ptr().cast(), bt, bu, false);
+                out[a..b].copy_from_slice(&o[..len]);
+            };
+        // Large outputs are written with non-temporal stores (no read-for-ownership of lines
+        // that are overwritten whole): 8 vertices are 192 bytes, three cache lines, so once
+        // the first block starts on a line boundary every block does. The few vertices before
+        // it go through `partial`. Small outputs stay in cache with plain stores.
+        let base = out.as_ptr() as usize;
+        let stream = k.stream;
+        let head = if stream {
+            (0..LANES).find(|&h| (base + h * 24).is_multiple_of(64)).unwrap_or(0).min(rest.len())
+        } else {
+            0
+        };
+        let aligned = stream && (base + head * 24).is_multiple_of(64);
+        partial(0, head, &mut bt, &mut bu, out);
+        let full = head + (rest.len() - head) / LANES * LANES;
         let (src, dst) = (rest.as_ptr().cast::<f64>(), out.as_mut_ptr().cast::<f64>());
-        for b0 in (0..full).step_by(LANES) {
+        for b0 in (head..full).step_by(LANES) {
             let wp = w.map(|w| w.as_ptr().add(b0));
-            block(src.add(3 * b0), wp, dst.add(3 * b0), &mut bt, &mut bu);
+            block(src.add(3 * b0), wp, dst.add(3 * b0), &mut bt, &mut bu, aligned);
         }
-        let tail = rest.len() - full;
-        if tail > 0 {
-            let mut r = [rest[rest.len() - 1]; LANES];
-            r[..tail].copy_from_slice(&rest[full..]);
-            let mut ww = [1.0; LANES];
-            if let Some(w) = w {
-                ww[..tail].copy_from_slice(&w[full..]);
-            }
-            let mut o = [DVec3::ZERO; LANES];
-            let wp = w.map(|_| ww.as_ptr());
-            block(r.as_ptr().cast(), wp, o.as_mut_ptr().cast(), &mut bt, &mut bu);
-            out[full..].copy_from_slice(&o[..tail]);
+        if aligned {
+            // Order the non-temporal stores before anything that follows.
+            _mm_sfence();
         }
+        partial(full, rest.len(), &mut bt, &mut bu, out);
     }
 }
+
+/// Outputs of at least this many bytes are written with non-temporal stores (where the kernel
+/// has them: the AVX-512 Bernstein kernel).
+const STREAM_MIN_BYTES: usize = 4 << 20;
 
 #[inline(always)]
 fn bern_chunk_dyn(
@@ -1702,11 +1743,19 @@ mod tests {
                     let o = FfdOptions::DEFAULT.with_bases(bases).with_outside(outside);
                     let mut results = Vec::new();
                     for &simd in &available {
-                        let mut k = Kernel::new(&rest, &rp, &pz, &o).unwrap();
-                        k.simd = simd;
-                        let mut out = vec![DVec3::ZERO; pts.len()];
-                        run_chunk(&k, &pts, w, &mut out);
-                        results.push(out);
+                        // With and without non-temporal stores (the AVX-512 Bernstein kernel
+                        // streams large outputs, after a head that reaches a cache line).
+                        for stream in [false, true] {
+                            let mut k = Kernel::new(&rest, &rp, &pz, &o).unwrap();
+                            k.simd = simd;
+                            k.stream = stream;
+                            for skip in [0, 1, 3] {
+                                // Outputs starting at every 8-byte offset of a line.
+                                let mut out = vec![DVec3::ZERO; pts.len() + skip];
+                                run_chunk(&k, &pts, w, &mut out[skip..]);
+                                results.push(out[skip..].to_vec());
+                            }
+                        }
                     }
                     for r in &results[1..] {
                         for (a, b) in r.iter().zip(&results[0]) {

@@ -113,7 +113,7 @@ mod x86 {
         }
         #[inline(always)]
         unsafe fn store_xyz(v: [Self; 3], p: *mut f64) {
-            unsafe { crate::ffd::store_xyz8(p, v[0].0, v[1].0, v[2].0) }
+            unsafe { crate::ffd::store_xyz8(p, v[0].0, v[1].0, v[2].0, false) }
         }
     }
 
