@@ -1713,6 +1713,18 @@ mod tests {
         }
     }
 
+    /// The vector extensions this CPU can run, the widest first, scalar last.
+    fn available_simd() -> Vec<Simd> {
+        [Simd::Avx512, Simd::Avx2, Simd::None]
+            .into_iter()
+            .filter(|s| match (s, detect_simd()) {
+                (Simd::Avx512, d) => d == Simd::Avx512,
+                (Simd::Avx2, d) => d != Simd::None,
+                _ => true,
+            })
+            .collect()
+    }
+
     fn simd_paths_are_bit_identical(res: [usize; 3]) {
         // The AVX-512, AVX2 and scalar kernels do the same operations in the same order.
         let rest = sheared_with(res);
@@ -1720,14 +1732,7 @@ mod tests {
         let pz = posed(&rest, 0.3);
         let rp = rest.rest_points();
         let weights: Vec<f64> = (0..pts.len()).map(|i| (i % 7) as f64 / 6.0).collect();
-        let available: Vec<Simd> = [Simd::Avx512, Simd::Avx2, Simd::None]
-            .into_iter()
-            .filter(|s| match (s, detect_simd()) {
-                (Simd::Avx512, d) => d == Simd::Avx512,
-                (Simd::Avx2, d) => d != Simd::None,
-                _ => true,
-            })
-            .collect();
+        let available = available_simd();
         for bases in [
             [Basis::Bernstein; 3],
             [Basis::BSpline; 3],
@@ -1780,14 +1785,7 @@ mod tests {
         let pz = posed(&rest, 0.3);
         let rp = rest.rest_points();
         let weights: Vec<f64> = (0..pts.len()).map(|i| (i % 5) as f64 / 4.0).collect();
-        let available: Vec<Simd> = [Simd::Avx512, Simd::Avx2, Simd::None]
-            .into_iter()
-            .filter(|s| match (s, detect_simd()) {
-                (Simd::Avx512, d) => d == Simd::Avx512,
-                (Simd::Avx2, d) => d != Simd::None,
-                _ => true,
-            })
-            .collect();
+        let available = available_simd();
         let pools: Vec<rayon::ThreadPool> = [1, 2, 3]
             .map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap())
             .into();

@@ -144,6 +144,15 @@ fn num_field(v: &Value, k: &str) -> Result<f64, Response> {
     v.get(k).and_then(Value::as_f64).ok_or_else(|| bad(format!("`{k}`: expected a number")))
 }
 
+/// The `side` field of a handle edit: `left` or `right`.
+fn side_field(v: &Value) -> Result<Side, Response> {
+    match str_field(v, "side")? {
+        "left" => Ok(Side::Left),
+        "right" => Ok(Side::Right),
+        s => Err(bad(format!("`side`: expected left or right, found `{s}`"))),
+    }
+}
+
 fn idx_field(v: &Value, k: &str) -> Result<usize, Response> {
     v.get(k)
         .and_then(Value::as_u64)
@@ -377,11 +386,7 @@ fn key_edit(v: &Value) -> Result<KeyEdit, Response> {
         "handle" => KeyEdit::Handle {
             stmt: idx_field(v, "stmt")?,
             key: idx_field(v, "key")?,
-            side: match str_field(v, "side")? {
-                "left" => Side::Left,
-                "right" => Side::Right,
-                other => return Err(bad(format!("`side`: `left` or `right`, not `{other}`"))),
-            },
+            side: side_field(v)?,
             t: num_field(v, "t")?,
             v: num_field(v, "v")?,
         },
@@ -425,11 +430,7 @@ fn curve_edit(v: &Value) -> Result<CurveEdit, Response> {
         },
         "move_handle" => CurveEdit::MoveHandle {
             index: idx_field(v, "index")?,
-            side: match str_field(v, "side")? {
-                "left" => Side::Left,
-                "right" => Side::Right,
-                s => return Err(bad(format!("`side`: expected left or right, found `{s}`"))),
-            },
+            side: side_field(v)?,
             t: num_field(v, "t")?,
             v: num_field(v, "v")?,
         },
