@@ -511,6 +511,11 @@ pub struct Scene {
     objects_by_name: NameMap<ObjectId>,
 }
 
+/// The index in [`TRANSFORM_CHANNELS`] of the canonical attribute name `attr`, if it is one.
+fn transform_index(attr: &str) -> Option<usize> {
+    TRANSFORM_CHANNELS.iter().position(|(a, _)| *a == attr)
+}
+
 /// The transform channel `attr` (canonical name) of the object `obj`, if `attr` names one.
 fn transform_channel(
     objects: &[Object],
@@ -518,7 +523,7 @@ fn transform_channel(
     obj: &str,
     attr: &str,
 ) -> Option<ChannelId> {
-    let k = TRANSFORM_CHANNELS.iter().position(|(a, _)| *a == attr)?;
+    let k = transform_index(attr)?;
     let id = by_name.get(obj)?;
     objects.get(id.index()).map(|o| o.transform[k])
 }
@@ -633,7 +638,7 @@ impl SceneBuilder {
     ) -> Option<ChannelId> {
         let obj_name = self.objects.get(object.index())?.name.clone();
         let canon = canonical_attr(attr);
-        if TRANSFORM_CHANNELS.iter().any(|(a, _)| *a == canon)
+        if transform_index(canon).is_some()
             || get_joined(&self.avar_lookup, &obj_name, canon).is_some()
         {
             return None;
@@ -663,7 +668,7 @@ impl SceneBuilder {
     pub fn channel(&self, object: ObjectId, attr: &str) -> Option<ChannelId> {
         let obj = self.objects.get(object.index())?;
         let canon = canonical_attr(attr);
-        if let Some(k) = TRANSFORM_CHANNELS.iter().position(|(a, _)| *a == canon) {
+        if let Some(k) = transform_index(canon) {
             return Some(obj.transform[k]);
         }
         get_joined(&self.avar_lookup, &obj.name, canon)

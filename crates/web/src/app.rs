@@ -740,6 +740,24 @@ impl App {
         let rel = str_field(b, "path")?;
         self.jail.lexical_ok(rel).map_err(|r| Response::refused(&r))?;
         let text = str_field(b, "text")?;
+        let (ev, evaluated) = self.evaluate_scene(rel, text)?;
+        let glb = export::scene_document(ev.scene(), &evaluated)
+            .and_then(|d| d.to_glb())
+            .map_err(|e| Response::error(422, &e.to_string()))?;
+        let cages = cages_json(ev.scene(), &evaluated).to_string().into_bytes();
+        if let Ok(mut c) = self.cages.lock() {
+            *c = Some((doc_hash(rel, text), Arc::new(cages)));
+        }
+        Ok(Response { status: 200, content_type: "model/gltf-binary", body: glb })
+    }
+
+    /// Loads the scene text `text` (at `rel`) with the node registry and evaluates every
+    /// frame of its range.
+    fn evaluate_scene(
+        &self,
+        rel: &str,
+        text: &str,
+    ) -> Result<(scene::Evaluator, Vec<scene::Frame>), Response> {
         let loaded = load_scene(&self.jail, &self.registry, rel, text).map_err(|d| {
             Response::json(422, &json!({"error": "the scene has errors", "diagnostics": d}))
         })?;
@@ -749,14 +767,7 @@ impl App {
         for f in frames {
             evaluated.push(ev.evaluate(f).map_err(|e| Response::error(422, &e.to_string()))?);
         }
-        let glb = export::scene_document(ev.scene(), &evaluated)
-            .and_then(|d| d.to_glb())
-            .map_err(|e| Response::error(422, &e.to_string()))?;
-        let cages = cages_json(ev.scene(), &evaluated).to_string().into_bytes();
-        if let Ok(mut c) = self.cages.lock() {
-            *c = Some((doc_hash(rel, text), Arc::new(cages)));
-        }
-        Ok(Response { status: 200, content_type: "model/gltf-binary", body: glb })
+        Ok((ev, evaluated))
     }
 
     /// The lattice cages of the scene at every frame (from the last glTF request's
@@ -776,15 +787,7 @@ impl App {
                 body: body.as_ref().clone(),
             });
         }
-        let loaded = load_scene(&self.jail, &self.registry, rel, text).map_err(|d| {
-            Response::json(422, &json!({"error": "the scene has errors", "diagnostics": d}))
-        })?;
-        let frames = scene_frames(&loaded.scene.settings);
-        let mut ev = scene::Evaluator::new(loaded.scene);
-        let mut evaluated = Vec::with_capacity(frames.len());
-        for f in frames {
-            evaluated.push(ev.evaluate(f).map_err(|e| Response::error(422, &e.to_string()))?);
-        }
+        let (ev, evaluated) = self.evaluate_scene(rel, text)?;
         Ok(Response::json(200, &cages_json(ev.scene(), &evaluated)))
     }
 
