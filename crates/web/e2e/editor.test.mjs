@@ -234,10 +234,16 @@ try {
   await page.selectOption('#key-ease-mode', 'in');
   await idle();
   await page.selectOption('#key-extrap-post', 'cycle');
+  // The panel's edit may start after `idle()` first looks: wait for its text, then for the
+  // evaluation that follows it.
+  const expectedEase = beforeEase.replace('0 at 1,', '0 at 1 ease quad in,').replace('0 at 21 interp smooth\n', '0 at 21 interp smooth extrapolate post cycle\n');
+  await page.waitForFunction((t) => window.__editor.doc.text === t, expectedEase, { timeout: 5000 }).catch(() => {});
+  // Frame 24 holds 0 without the cycle and is positive with it.
+  await page.waitForFunction(() => window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples[23] > 0, null, { timeout: 5000 }).catch(() => {});
   await idle();
   const ez = await page.evaluate(() => ({ text: window.__editor.doc.text,
     shown: window.__lastEval.channels.find((c) => c.name === 'ball.ty').samples }));
-  check(ez.text === beforeEase.replace('0 at 1,', '0 at 1 ease quad in,').replace('0 at 21 interp smooth\n', '0 at 21 interp smooth extrapolate post cycle\n'),
+  check(ez.text === expectedEase,
     `the panel writes only the ease and extrapolate clauses: "${ez.text.split('\n')[3]}"`);
   await save();
   // Penner quad-in from 0 at frame 1 to V at frame 9: V·u²; the cycle repeats frames 1..21 after 21.
