@@ -1114,11 +1114,10 @@ fn bern_sub<const L: usize>(
         let (s, t, u) = (&sc.q[0][..nv], &sc.q[1][..nv], &sc.q[2][..nv]);
         let (mut sp, mut tq) = ([0.0f64; SUB], [0.0f64; SUB]);
         let (sp, tq) = (&mut sp[..nv], &mut tq[..nv]);
+        // Each Horner sum starts from its highest coefficient (no `0 · x + c` step).
         for a in 0..3 {
             let acc = &mut sc.acc[a][..nv];
-            acc.fill(0.0);
             for r in (0..n).rev() {
-                tq.fill(0.0);
                 for q in (0..m).rev() {
                     let row = &c[a][(r * m + q) * l..(r * m + q + 1) * l];
                     sp.fill(row[l - 1]);
@@ -1127,12 +1126,20 @@ fn bern_sub<const L: usize>(
                             *x = x.mul_add(*s, row[p]);
                         }
                     }
-                    for ((y, t), x) in tq.iter_mut().zip(t).zip(sp.iter()) {
-                        *y = y.mul_add(*t, *x);
+                    if q == m - 1 {
+                        tq.copy_from_slice(sp);
+                    } else {
+                        for ((y, t), x) in tq.iter_mut().zip(t).zip(sp.iter()) {
+                            *y = y.mul_add(*t, *x);
+                        }
                     }
                 }
-                for ((z, u), y) in acc.iter_mut().zip(u).zip(tq.iter()) {
-                    *z = z.mul_add(*u, *y);
+                if r == n - 1 {
+                    acc.copy_from_slice(tq);
+                } else {
+                    for ((z, u), y) in acc.iter_mut().zip(u).zip(tq.iter()) {
+                        *z = z.mul_add(*u, *y);
+                    }
                 }
             }
         }
@@ -1308,97 +1315,125 @@ unsafe fn bern_fused_avx512<const L: usize>(
         let (px, py, pz) = (d[0].as_ptr(), d[1].as_ptr(), d[2].as_ptr());
         let mut bt = vec![zero; m];
         let mut bu = vec![zero; n];
-        let block = |src: *const f64,
-                     wts: Option<*const f64>,
-                     dst: *mut f64,
-                     bt: &mut [__m512d],
-                     bu: &mut [__m512d],
-                     stream: bool| {
-            let (x, y, z) = load_xyz8(src);
-            let dv = [_mm512_sub_pd(x, org[0]), _mm512_sub_pd(y, org[1]), _mm512_sub_pd(z, org[2])];
-            let mut q: [__m512d; 3] = std::array::from_fn(|a| {
-                _mm512_add_pd(
-                    _mm512_add_pd(
-                        _mm512_mul_pd(inv_r[a][0], dv[0]),
-                        _mm512_mul_pd(inv_r[a][1], dv[1]),
-                    ),
-                    _mm512_mul_pd(inv_r[a][2], dv[2]),
-                )
-            });
-            let mut live: __mmask8 = 0xff;
-            match policy {
-                OutsidePolicy::Untouched => {
-                    for c in &q {
-                        live &= _mm512_cmp_pd_mask::<_CMP_GE_OQ>(*c, lo)
-                            & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(*c, hi);
-                    }
-                    for c in &mut q {
-                        *c = _mm512_mask_blend_pd(live, half, *c);
-                    }
-                }
-                OutsidePolicy::Extend => {
-                    for c in &mut q {
-                        *c = _mm512_min_pd(_mm512_max_pd(*c, zero), one);
-                    }
-                }
-                _ => {}
-            }
-            let (mut ax, mut ay, mut az) = (zero, zero, zero);
-            if let Some([cx, cy, cz]) = horner {
-                // the power basis by Horner's rule (the order of `HORNER_MAX`)
-                let (hx, hy, hz) = (cx.as_ptr(), cy.as_ptr(), cz.as_ptr());
-                for r in (0..n).rev() {
+        // The Horner sums of a block: `$m × $n` rows of `L` power-basis coefficients per
+        // component (pointers `$h`), at local coordinates `$q`, into `$acc` (x, y, z).
+        macro_rules! horner {
+            ($h:ident, $q:ident, $acc:ident, $m:expr, $n:expr) => {
+                for r in (0..$n).rev() {
                     let (mut tx, mut ty, mut tz) = (zero, zero, zero);
-                    for qq in (0..m).rev() {
-                        let o = (r * m + qq) * L;
-                        let (mut sx, mut sy, mut sz) =
-                            (s(*hx.add(o + L - 1)), s(*hy.add(o + L - 1)), s(*hz.add(o + L - 1)));
+                    for qq in (0..$m).rev() {
+                        let o = (r * $m + qq) * L;
+                        let (mut sx, mut sy, mut sz) = (
+                            s(*$h[0].add(o + L - 1)),
+                            s(*$h[1].add(o + L - 1)),
+                            s(*$h[2].add(o + L - 1)),
+                        );
                         for p in (0..L - 1).rev() {
-                            sx = _mm512_fmadd_pd(sx, q[0], s(*hx.add(o + p)));
-                            sy = _mm512_fmadd_pd(sy, q[0], s(*hy.add(o + p)));
-                            sz = _mm512_fmadd_pd(sz, q[0], s(*hz.add(o + p)));
+                            sx = _mm512_fmadd_pd(sx, $q[0], s(*$h[0].add(o + p)));
+                            sy = _mm512_fmadd_pd(sy, $q[0], s(*$h[1].add(o + p)));
+                            sz = _mm512_fmadd_pd(sz, $q[0], s(*$h[2].add(o + p)));
                         }
-                        tx = _mm512_fmadd_pd(tx, q[1], sx);
-                        ty = _mm512_fmadd_pd(ty, q[1], sy);
-                        tz = _mm512_fmadd_pd(tz, q[1], sz);
+                        if qq == $m - 1 {
+                            (tx, ty, tz) = (sx, sy, sz);
+                        } else {
+                            tx = _mm512_fmadd_pd(tx, $q[1], sx);
+                            ty = _mm512_fmadd_pd(ty, $q[1], sy);
+                            tz = _mm512_fmadd_pd(tz, $q[1], sz);
+                        }
                     }
-                    ax = _mm512_fmadd_pd(ax, q[2], tx);
-                    ay = _mm512_fmadd_pd(ay, q[2], ty);
-                    az = _mm512_fmadd_pd(az, q[2], tz);
-                }
-            } else {
-                let mut bs = [zero; L];
-                bernstein8(&binom[0], q[0], &mut bs);
-                bernstein8(&binom[1], q[1], bt);
-                bernstein8(&binom[2], q[2], bu);
-                let mut row = 0;
-                for wk in bu.iter() {
-                    for wj in bt.iter() {
-                        let (mut qx, mut qy, mut qz) = (zero, zero, zero);
-                        for i in 0..L {
-                            qx = _mm512_fmadd_pd(bs[i], s(*px.add(row + i)), qx);
-                            qy = _mm512_fmadd_pd(bs[i], s(*py.add(row + i)), qy);
-                            qz = _mm512_fmadd_pd(bs[i], s(*pz.add(row + i)), qz);
-                        }
-                        let wjk = _mm512_mul_pd(*wj, *wk);
-                        ax = _mm512_fmadd_pd(qx, wjk, ax);
-                        ay = _mm512_fmadd_pd(qy, wjk, ay);
-                        az = _mm512_fmadd_pd(qz, wjk, az);
-                        row += L;
+                    if r == $n - 1 {
+                        $acc = [tx, ty, tz];
+                    } else {
+                        $acc[0] = _mm512_fmadd_pd($acc[0], $q[2], tx);
+                        $acc[1] = _mm512_fmadd_pd($acc[1], $q[2], ty);
+                        $acc[2] = _mm512_fmadd_pd($acc[2], $q[2], tz);
                     }
                 }
-            }
-            if let Some(wp) = wts {
-                let wv = _mm512_loadu_pd(wp);
-                ax = _mm512_mul_pd(ax, wv);
-                ay = _mm512_mul_pd(ay, wv);
-                az = _mm512_mul_pd(az, wv);
-            }
-            let ox = _mm512_mask_blend_pd(live, x, _mm512_add_pd(x, ax));
-            let oy = _mm512_mask_blend_pd(live, y, _mm512_add_pd(y, ay));
-            let oz = _mm512_mask_blend_pd(live, z, _mm512_add_pd(z, az));
-            store_xyz8(dst, ox, oy, oz, stream);
-        };
+            };
+        }
+        // A macro, not a closure, so the block is always inlined into the vertex loop.
+        macro_rules! block {
+            ($src:expr, $wts:expr, $dst:expr, $bt:expr, $bu:expr, $stream:expr) => {{
+                let (src, wts, dst): (*const f64, Option<*const f64>, *mut f64) =
+                    ($src, $wts, $dst);
+                let (bt, bu, stream): (&mut [__m512d], &mut [__m512d], bool) = ($bt, $bu, $stream);
+                let (x, y, z) = load_xyz8(src);
+                let dv =
+                    [_mm512_sub_pd(x, org[0]), _mm512_sub_pd(y, org[1]), _mm512_sub_pd(z, org[2])];
+                let mut q: [__m512d; 3] = std::array::from_fn(|a| {
+                    _mm512_add_pd(
+                        _mm512_add_pd(
+                            _mm512_mul_pd(inv_r[a][0], dv[0]),
+                            _mm512_mul_pd(inv_r[a][1], dv[1]),
+                        ),
+                        _mm512_mul_pd(inv_r[a][2], dv[2]),
+                    )
+                });
+                let mut live: __mmask8 = 0xff;
+                match policy {
+                    OutsidePolicy::Untouched => {
+                        for c in &q {
+                            live &= _mm512_cmp_pd_mask::<_CMP_GE_OQ>(*c, lo)
+                                & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(*c, hi);
+                        }
+                        for c in &mut q {
+                            *c = _mm512_mask_blend_pd(live, half, *c);
+                        }
+                    }
+                    OutsidePolicy::Extend => {
+                        for c in &mut q {
+                            *c = _mm512_min_pd(_mm512_max_pd(*c, zero), one);
+                        }
+                    }
+                    _ => {}
+                }
+                let (mut ax, mut ay, mut az) = (zero, zero, zero);
+                if let Some([cx, cy, cz]) = horner {
+                    // the power basis by Horner's rule (the order of `HORNER_MAX`)
+                    // Each Horner sum starts from its highest coefficient (no `0 · x + c` step).
+                    // A cube of `L` points per axis is unrolled whole (constant loop bounds).
+                    let h = [cx.as_ptr(), cy.as_ptr(), cz.as_ptr()];
+                    let mut acc = [zero; 3];
+                    if m == L && n == L {
+                        horner!(h, q, acc, L, L);
+                    } else {
+                        horner!(h, q, acc, m, n);
+                    }
+                    [ax, ay, az] = acc;
+                } else {
+                    let mut bs = [zero; L];
+                    bernstein8(&binom[0], q[0], &mut bs);
+                    bernstein8(&binom[1], q[1], bt);
+                    bernstein8(&binom[2], q[2], bu);
+                    let mut row = 0;
+                    for wk in bu.iter() {
+                        for wj in bt.iter() {
+                            let (mut qx, mut qy, mut qz) = (zero, zero, zero);
+                            for i in 0..L {
+                                qx = _mm512_fmadd_pd(bs[i], s(*px.add(row + i)), qx);
+                                qy = _mm512_fmadd_pd(bs[i], s(*py.add(row + i)), qy);
+                                qz = _mm512_fmadd_pd(bs[i], s(*pz.add(row + i)), qz);
+                            }
+                            let wjk = _mm512_mul_pd(*wj, *wk);
+                            ax = _mm512_fmadd_pd(qx, wjk, ax);
+                            ay = _mm512_fmadd_pd(qy, wjk, ay);
+                            az = _mm512_fmadd_pd(qz, wjk, az);
+                            row += L;
+                        }
+                    }
+                }
+                if let Some(wp) = wts {
+                    let wv = _mm512_loadu_pd(wp);
+                    ax = _mm512_mul_pd(ax, wv);
+                    ay = _mm512_mul_pd(ay, wv);
+                    az = _mm512_mul_pd(az, wv);
+                }
+                let ox = _mm512_mask_blend_pd(live, x, _mm512_add_pd(x, ax));
+                let oy = _mm512_mask_blend_pd(live, y, _mm512_add_pd(y, ay));
+                let oz = _mm512_mask_blend_pd(live, z, _mm512_add_pd(z, az));
+                store_xyz8(dst, ox, oy, oz, stream);
+            }};
+        }
         // Fewer than `LANES` vertices `a..b` through local arrays (a block's arithmetic does
         // not depend on its neighbours, so padding lanes change nothing).
         let partial =
@@ -1415,7 +1450,7 @@ unsafe fn bern_fused_avx512<const L: usize>(
                 }
                 let mut o = [DVec3::ZERO; LANES];
                 let wp = w.map(|_| ww.as_ptr());
-                block(r.as_ptr().cast(), wp, o.as_mut_ptr().cast(), bt, bu, false);
+                block!(r.as_ptr().cast(), wp, o.as_mut_ptr().cast(), bt, bu, false);
                 out[a..b].copy_from_slice(&o[..len]);
             };
         // Large outputs are written with non-temporal stores (no read-for-ownership of lines
@@ -1435,7 +1470,7 @@ unsafe fn bern_fused_avx512<const L: usize>(
         let (src, dst) = (rest.as_ptr().cast::<f64>(), out.as_mut_ptr().cast::<f64>());
         for b0 in (head..full).step_by(LANES) {
             let wp = w.map(|w| w.as_ptr().add(b0));
-            block(src.add(3 * b0), wp, dst.add(3 * b0), &mut bt, &mut bu, aligned);
+            block!(src.add(3 * b0), wp, dst.add(3 * b0), &mut bt, &mut bu, aligned);
         }
         if aligned {
             // Order the non-temporal stores before anything that follows.
@@ -1671,8 +1706,9 @@ mod tests {
 
     #[test]
     fn ffd_fast_kernels_match_reference() {
-        // [3, 4, 2]: the Bernstein kernels evaluate it in the power basis (Horner).
-        for res in [[4, 3, 5], [3, 4, 2], [2, 1, 4]] {
+        // [3, 4, 2]: the Bernstein kernels evaluate it in the power basis (Horner); [3, 3, 3]
+        // and [4, 4, 4] take the unrolled cube form of it.
+        for res in [[4, 3, 5], [3, 4, 2], [2, 1, 4], [3, 3, 3], [4, 4, 4]] {
             fast_kernels_match_reference(res);
         }
     }
@@ -1707,8 +1743,9 @@ mod tests {
 
     #[test]
     fn ffd_simd_paths_are_bit_identical() {
-        // [3, 4, 2]: the Bernstein power basis (Horner) on every path.
-        for res in [[4, 3, 5], [3, 4, 2]] {
+        // [3, 4, 2]: the Bernstein power basis (Horner) on every path; [3, 3, 3]: its unrolled
+        // cube form.
+        for res in [[4, 3, 5], [3, 4, 2], [3, 3, 3]] {
             simd_paths_are_bit_identical(res);
         }
     }
