@@ -6,6 +6,13 @@
 //!
 //! Algorithm (hardened Kent merge, research note shape.md §4.4):
 //!
+//! 0. **General position.** Both maps are first put in general position at a relative scale
+//!    (B against A, then A against B): a vertex nearly coinciding with a vertex of the other
+//!    map is moved onto it (one shared vertex), and a vertex very close to an arc of the other
+//!    map is pushed off it, always to the same side of the arc; every move is checked with exact
+//!    signs, so both maps stay certified (see `separate`). Nearly coincident vertices and nearly
+//!    overlapping arcs (two UV spheres' meridians, valence-256 poles) otherwise give crossings
+//!    within a tiny band and slivers whose `f64` geometry is unreliable.
 //! 1. **Point location.** Every A vertex is located in a B face, and every B vertex in an A
 //!    face, by walks with exact signs.
 //! 2. **Edge tracing.** Every A edge is traced through B, face by face from the face holding
@@ -49,7 +56,7 @@ use std::hash::{BuildHasherDefault, Hasher};
 use geom::{DVec3, Mesh};
 use rayon::prelude::*;
 
-use crate::sos::{SphereSide, det3_value, side_of_arc_sos};
+use crate::sos::{SphereSide, det3_sign, det3_value, side_of_arc_sos};
 use crate::sphere::SphereMap;
 
 /// Why two sphere maps could not be merged.
@@ -498,52 +505,134 @@ fn relax(tris: &[[u32; 3]], pos: &mut [DVec3], constraint: impl Fn(usize) -> Con
     }
 }
 
-/// Largest angle (radians) between an A and a B sphere point that are snapped together.
-const SNAP_ANGLE: f64 = 1e-7;
+/// Relative clearance of step 0 of [`merge`]: a vertex closer than this fraction of its local
+/// scale to a vertex or an arc of the other map is snapped onto the vertex or pushed away.
+pub(crate) const CLEARANCE: f64 = 0.05;
 
-/// Step 0 of [`merge`]: a B vertex whose sphere point lies within [`SNAP_ANGLE`] of an A
-/// vertex's is moved onto it (bitwise), if every B face around it stays positively oriented
-/// (exact check; each A vertex takes at most one B vertex). Nearly coincident vertices —
-/// the poles of two fans, say — would otherwise produce thousands of crossings within a tiny
-/// disc and as many slivers; coincident ones become one shared vertex.
-fn snap_near_coincident(sa: &Side<'_>, pts_b: &[DVec3], tris_b: &[[u32; 3]]) -> Vec<DVec3> {
-    let mut out = pts_b.to_vec();
-    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); pts_b.len()];
-    for (f, t) in tris_b.iter().enumerate() {
+/// Unit-sphere angle between two sphere points (any lengths).
+fn angle(p: DVec3, q: DVec3) -> f64 {
+    p.cross(q).length().atan2(p.dot(q))
+}
+
+/// Step 0 of [`merge`]: puts the moving map (`pts`, `tris`) in general position at scale
+/// [`CLEARANCE`] against the fixed map `fixed`, keeping it certified.
+///
+/// Each moving vertex `p` is located (exactly) in a face `g` of the fixed map. Its *local
+/// scale* `L` is the smaller of `g`'s least altitude and the distance from `p` to the great
+/// circles of the edges opposite it in its own star (how far it may move and stay in its
+/// star's kernel). Then, in this order:
+///
+/// * `p` coincides with a corner of `g`: nothing to do (landmarks, A × A);
+/// * `p` is within `CLEARANCE · L` of a corner not yet coincident with another vertex: it is
+///   moved onto that corner bitwise (one shared vertex of the merge);
+/// * `p` is within `CLEARANCE · L` of corners or of edges' great circles of `g` (but not
+///   exactly on one: exact degeneracies are left to the symbolic perturbation, which resolves
+///   them without slivers): it is pushed into `g` until it has that clearance.
+///
+/// Every move is kept only if every face of `p`'s star stays positively oriented (exact
+/// sign; the displacement is halved up to 8 times otherwise). Moves stay inside the star's
+/// kernel, so the map stays a certified embedding; the merge of the moved maps reproduces both
+/// objects exactly like any other pair of certified maps.
+///
+/// Without this step, nearly coincident vertices (the poles of two fans) and nearly overlapping
+/// arcs (the meridians of two UV spheres) make thousands of crossings within a tiny band, and
+/// crossings just beside a vertex make slivers whose `f64` geometry is unreliable.
+/// `taken[i]` tells whether fixed vertex `i` already coincides with a vertex of the moving
+/// map; it is updated.
+fn separate(fixed: &Side<'_>, pts: &[DVec3], tris: &[[u32; 3]], taken: &mut [bool]) -> Vec<DVec3> {
+    let mut out = pts.to_vec();
+    let mut off = vec![0u32; pts.len() + 1];
+    for t in tris {
         for &v in t {
-            faces_of[v as usize].push(f as u32);
+            off[v as usize + 1] += 1;
         }
     }
-    let mut taken = vec![false; sa.pts.len()];
+    for i in 0..pts.len() {
+        off[i + 1] += off[i];
+    }
+    let mut fill = off.clone();
+    let mut star = vec![0u32; off[pts.len()] as usize];
+    for (f, t) in tris.iter().enumerate() {
+        for &v in t {
+            star[fill[v as usize] as usize] = f as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    let star_ok = |out: &[DVec3], j: usize, cand: DVec3| {
+        star[off[j] as usize..off[j + 1] as usize].iter().all(|&f| {
+            let t = tris[f as usize].map(|k| if k as usize == j { cand } else { out[k as usize] });
+            det3_sign(t[0], t[1], t[2]) > 0
+        })
+    };
     let mut f = 0usize;
-    for j in 0..pts_b.len() {
+    for j in 0..pts.len() {
         let p = out[j];
-        let Some(g) = sa.locate(f, p) else { continue };
+        let Some(g) = fixed.locate(f, p) else { continue };
         f = g;
         let pu = p.normalize();
-        let best = sa.tris[g]
-            .iter()
-            .map(|&i| {
-                let q = sa.pts[i as usize].normalize();
-                (pu.cross(q).length().atan2(pu.dot(q)), i)
-            })
-            .min_by(|x, y| x.0.total_cmp(&y.0));
-        let Some((angle, i)) = best else { continue };
-        if angle > SNAP_ANGLE || angle == 0.0 || taken[i as usize] {
-            if angle == 0.0 {
-                taken[i as usize] = true;
-            }
+        let tg = fixed.tris[g];
+        let c = tg.map(|i| fixed.pts[i as usize].normalize());
+        // Inward unit normals of g's edges (k → k+1).
+        let n = [0, 1, 2].map(|k| c[k].cross(c[(k + 1) % 3]).normalize_or_zero());
+        let alt = (0..3).map(|k| n[k].dot(c[(k + 2) % 3])).fold(f64::INFINITY, f64::min);
+        // Room of p in its own star: distance to the opposite edges' great circles.
+        let mut room = f64::INFINITY;
+        for &fs in &star[off[j] as usize..off[j + 1] as usize] {
+            let t = tris[fs as usize];
+            let k = t.iter().position(|&x| x as usize == j).unwrap_or(0);
+            let (u, w) = (out[t[(k + 1) % 3] as usize], out[t[(k + 2) % 3] as usize]);
+            let m = u.cross(w).normalize_or_zero();
+            room = room.min(m.dot(pu));
+        }
+        let scale = alt.min(room);
+        if scale.is_nan() || scale <= 0.0 {
             continue;
         }
-        let cand = sa.pts[i as usize];
-        let ok = faces_of[j].iter().all(|&fb| {
-            let t =
-                tris_b[fb as usize].map(|k| if k as usize == j { cand } else { out[k as usize] });
-            crate::sos::det3_sign(t[0], t[1], t[2]) > 0
-        });
-        if ok {
-            out[j] = cand;
-            taken[i as usize] = true;
+        let r = CLEARANCE * scale;
+        let d_v = c.map(|q| angle(pu, q));
+        let (k_near, d_near) =
+            (0..3).map(|k| (k, d_v[k])).min_by(|x, y| x.1.total_cmp(&y.1)).unwrap_or((0, 1.0));
+        let i_near = tg[k_near] as usize;
+        if out[j] == fixed.pts[i_near] || d_near == 0.0 {
+            taken[i_near] = true;
+            continue;
+        }
+        if d_near < r && !taken[i_near] {
+            let cand = fixed.pts[i_near];
+            if star_ok(&out, j, cand) {
+                out[j] = cand;
+                taken[i_near] = true;
+                continue;
+            }
+        }
+        let mut delta = DVec3::ZERO;
+        for k in 0..3 {
+            let (e0, e1) = (fixed.pts[tg[k] as usize], fixed.pts[tg[(k + 1) % 3] as usize]);
+            let d = n[k].dot(pu);
+            if d < r && det3_sign(e0, e1, p) != 0 {
+                // Always to the left of the arc from its lower to its higher vertex, so that
+                // a run of vertices along one arc ends up on one side of it (no zigzag).
+                if tg[k] < tg[(k + 1) % 3] {
+                    delta += n[k] * (r - d.max(0.0));
+                } else {
+                    delta -= n[k] * (r + d.max(0.0));
+                }
+            }
+            if d_v[k] < r {
+                let away = (pu - c[k] * c[k].dot(pu)).normalize_or_zero();
+                delta += away * (r - d_v[k]);
+            }
+        }
+        if delta == DVec3::ZERO {
+            continue;
+        }
+        for _ in 0..8 {
+            let cand = pu + delta;
+            if star_ok(&out, j, cand) {
+                out[j] = cand;
+                break;
+            }
+            delta *= 0.5;
         }
     }
     out
@@ -628,8 +717,18 @@ pub fn merge(
     if map_b.points.len() != b.vertex_count() || map_b.triangles.len() != b.face_count() {
         return Err(MergeError::MapMismatch { object: "B" });
     }
-    let sa = Side::new(&map_a.points, &map_a.triangles, SphereSide::A);
-    let pts_b = snap_near_coincident(&sa, &map_b.points, &map_b.triangles);
+    // 0. General position: B against A, then A against B.
+    let mut taken_a = vec![false; map_a.points.len()];
+    let pts_b = {
+        let sa = Side::new(&map_a.points, &map_a.triangles, SphereSide::A);
+        separate(&sa, &map_b.points, &map_b.triangles, &mut taken_a)
+    };
+    let pts_a = {
+        let mut taken_b = vec![false; pts_b.len()];
+        let sb = Side::new(&pts_b, &map_b.triangles, SphereSide::B);
+        separate(&sb, &map_a.points, &map_a.triangles, &mut taken_b)
+    };
+    let sa = Side::new(&pts_a, &map_a.triangles, SphereSide::A);
     let sb = Side::new(&pts_b, &map_b.triangles, SphereSide::B);
     let (na, nb) = (sa.pts.len(), sb.pts.len());
     // 1. Point location (walk from the previous vertex's face).

@@ -221,3 +221,64 @@ fn bad_landmarks_are_refused_with_the_pair() {
     let many: Vec<(u32, u32)> = (0..33).map(|k| (k, k)).collect();
     assert!(check_landmarks(&many, 40, 40).unwrap_err().to_string().contains("at most 32"));
 }
+
+/// A cylinder with triangle-fan caps (Blender's `primitive_cylinder_add(end_fill_type=TRIFAN)`):
+/// axis Y, radius `r`, half-height `h`, `segments` rim vertices at the angles of
+/// [`uv_sphere`](crate::data::uv_sphere)'s meridians, so its spokes and side edges lie along
+/// the sphere's meridians.
+fn fan_cylinder(segments: u32, r: f64, h: f64) -> Mesh {
+    let mut p = vec![DVec3::new(0.0, h, 0.0), DVec3::new(0.0, -h, 0.0)];
+    for s in 0..segments {
+        let ph = std::f64::consts::TAU * s as f64 / segments as f64;
+        p.push(DVec3::new(r * ph.cos(), h, -r * ph.sin()));
+        p.push(DVec3::new(r * ph.cos(), -h, -r * ph.sin()));
+    }
+    let top = |s: u32| 2 + 2 * (s % segments);
+    let bot = |s: u32| 3 + 2 * (s % segments);
+    let mut t = Vec::new();
+    for s in 0..segments {
+        t.push([0, top(s), top(s + 1)]);
+        t.push([1, bot(s + 1), bot(s)]);
+        t.push([top(s), bot(s), bot(s + 1)]);
+        t.push([top(s), bot(s + 1), top(s + 1)]);
+    }
+    Mesh::from_triangles(p, &t).unwrap()
+}
+
+/// Smallest corner angle (degrees) of the triangles of `p`.
+fn min_angle(p: &[DVec3], tris: &[[u32; 3]]) -> f64 {
+    tris.iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| p[i as usize]);
+            let f = |x: DVec3, y: DVec3, z: DVec3| (y - x).angle_between(z - x).to_degrees();
+            f(a, b, c).min(f(b, c, a)).min(f(c, a, b))
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Valence-64 poles and meridians nearly on top of each other: a UV sphere against a fan
+/// cylinder whose spokes and side edges run along the sphere's meridians, the cylinder's sphere
+/// map shifted by 1e-9 off the common axis (as a kernel point found by a tolerant LP is). The
+/// poles nearly coincide and every meridian nearly overlaps an arc of the other map. Without
+/// putting the maps in general position first, that made a cloud of crossings within 1e-9 of
+/// the meridians and triangles of zero area at both ends; now the poles become shared vertices,
+/// nothing is degenerate and the smallest angle stays above 0.01°.
+#[test]
+fn nearly_overlapping_meridians_and_poles_merge_without_slivers() {
+    use crate::data::uv_sphere;
+    let a = uv_sphere(64, 32);
+    let b = fan_cylinder(64, 0.5, 1.5);
+    let sa = SphereMap::new(&a, SphereMapOptions::DEFAULT).unwrap();
+    let mut sb = SphereMap::new(&b, SphereMapOptions::DEFAULT).unwrap();
+    let shift = DVec3::new(1e-9, 0.0, 7e-10);
+    sb.points.iter_mut().zip(&b.positions).for_each(|(s, p)| *s = *p - shift);
+    shape::certify_embedding(&sb.points, &sb.triangles).unwrap();
+    let m = merge(&a, &sa, &b, &sb).unwrap();
+    assert_eq!(check_ends(&m, &a, &b), (0, 0));
+    let poles = m.provenance.iter().filter(|p| matches!(p, Provenance::Both(..))).count();
+    assert!(poles >= 2, "both poles are shared vertices ({poles})");
+    for p in [&m.positions_a, &m.positions_b] {
+        let ang = min_angle(p, &m.triangles);
+        assert!(ang > 0.01, "smallest angle {ang}°");
+    }
+}
