@@ -1858,6 +1858,33 @@ mod tests {
                 }
             }
         }
+        // More than one sorting window: each window is regrouped on its own, the bits stay.
+        let many = cloud(local_lanes::ORDER_WINDOW + 7001);
+        let o = FfdOptions::DEFAULT;
+        let b = FfdBinding::with_options(&many, &rest, o).unwrap();
+        let order = &b.cells.as_ref().expect("a scattered order is regrouped by cell").order;
+        for (w, slots) in order.chunks(local_lanes::ORDER_WINDOW).enumerate() {
+            let lo = (w * local_lanes::ORDER_WINDOW) as u32;
+            assert!(slots.iter().all(|&v| v >= lo && v < lo + slots.len() as u32), "window {w}");
+        }
+        let mut k = Kernel::new(&rest, &rp, &pz, &o).unwrap();
+        k.simd = Simd::None;
+        let mut expected = vec![DVec3::ZERO; many.len()];
+        run_chunk(&k, &many, None, &mut expected);
+        for &simd in &available {
+            for pool in &pools[..2] {
+                let mut out = vec![DVec3::splat(f64::NAN); many.len()];
+                pool.install(|| b.apply_simd(&pz, &mut out, simd)).unwrap();
+                assert!(
+                    out.iter()
+                        .zip(&expected)
+                        .all(|(a, e)| a.to_array().map(f64::to_bits)
+                            == e.to_array().map(f64::to_bits)),
+                    "{} threads",
+                    pool.current_num_threads()
+                );
+            }
+        }
         // A mesh-like order (runs of neighbouring points) is kept as is.
         let f = Parallelepiped::axis_aligned(DVec3::ZERO, DVec3::ONE).unwrap();
         let coarse = Lattice::new(f, [3, 3, 3]).unwrap();
