@@ -115,6 +115,9 @@ struct Work {
     tris: Vec<[u32; 3]>,
     he: HashMap<(u32, u32), u32>,
     originals: usize,
+    /// The input face each face lies in, and how many faces each input face is split into.
+    orig: Vec<u32>,
+    parts: Vec<u32>,
 }
 
 impl Work {
@@ -126,7 +129,15 @@ impl Work {
                 he.insert((t[k], t[(k + 1) % 3]), f as u32);
             }
         }
-        Work { pos: mesh.positions.clone(), tris, he, originals: mesh.vertex_count() }
+        let faces = tris.len();
+        Work {
+            pos: mesh.positions.clone(),
+            tris,
+            he,
+            originals: mesh.vertex_count(),
+            orig: (0..faces as u32).collect(),
+            parts: vec![1; faces],
+        }
     }
 
     fn set_face(&mut self, f: u32, t: [u32; 3]) {
@@ -162,6 +173,11 @@ impl Work {
         self.set_face(n, [p, v, w]);
         self.set_face(g, [v, p, x]);
         self.set_face(n + 1, [p, u, x]);
+        for h in [f, g] {
+            let o = self.orig[h as usize];
+            self.orig.push(o);
+            self.parts[o as usize] += 1;
+        }
         Ok(p)
     }
 
@@ -175,7 +191,24 @@ impl Work {
         self.set_face(f, [a, b, p]);
         self.set_face(n, [b, c, p]);
         self.set_face(n + 1, [c, a, p]);
+        let o = self.orig[f as usize];
+        self.orig.extend([o, o]);
+        self.parts[o as usize] += 2;
         p
+    }
+
+    /// The number of input faces covered by `faces` (each split face counts its share).
+    fn mass(&self, faces: &[u32]) -> f64 {
+        faces.iter().map(|&f| 1.0 / f64::from(self.parts[self.orig[f as usize] as usize])).sum()
+    }
+
+    /// Whether edge `u v` lies on an edge of the input (its two faces lie in different input
+    /// faces), rather than inside an input face (the edges made by splits).
+    fn original_edge(&self, u: u32, v: u32) -> bool {
+        match (self.he.get(&(u, v)), self.he.get(&(v, u))) {
+            (Some(&f), Some(&g)) => self.orig[f as usize] != self.orig[g as usize],
+            _ => false,
+        }
     }
 
     fn length(&self, u: u32, v: u32) -> f64 {
@@ -231,6 +264,7 @@ fn dijkstra(
     to: u32,
     forbid_direct: bool,
     ok: impl Fn(u32) -> bool,
+    edge_ok: impl Fn(u32, u32) -> bool,
 ) -> Option<Vec<u32>> {
     #[derive(PartialEq)]
     struct Item(f64, u32);
@@ -262,7 +296,7 @@ fn dijkstra(
             continue;
         }
         for &u in adj.get(&v).map_or(&[][..], |x| x.as_slice()) {
-            if (u != to && !ok(u)) || (forbid_direct && v == from && u == to) {
+            if (u != to && !ok(u)) || (forbid_direct && v == from && u == to) || !edge_ok(v, u) {
                 continue;
             }
             // Edges inside flat regions cost double: paths keep to creases where they can,
@@ -389,7 +423,11 @@ fn equalize(
 /// later vertex of the path it has an edge to (never the direct edge between the two ends),
 /// so no edge of the piece joins two non-consecutive vertices of the result. On the other
 /// object the path becomes one straight line, where such an edge would be degenerate.
-fn chordless(adj: &HashMap<u32, Vec<u32>>, path: Vec<u32>) -> Vec<u32> {
+fn chordless(
+    adj: &HashMap<u32, Vec<u32>>,
+    path: Vec<u32>,
+    edge_ok: impl Fn(u32, u32) -> bool,
+) -> Vec<u32> {
     let m = path.len();
     if m <= 2 {
         return path;
@@ -403,7 +441,7 @@ fn chordless(adj: &HashMap<u32, Vec<u32>>, path: Vec<u32>) -> Vec<u32> {
             if cur == 0 && k == m - 1 {
                 continue;
             }
-            if nb.binary_search(&path[k]).is_ok() {
+            if nb.binary_search(&path[k]).is_ok() && edge_ok(path[cur], path[k]) {
                 next = k;
                 break;
             }
@@ -495,6 +533,14 @@ impl Assoc {
         }
     }
 
+    /// Forgets the common vertices from `len` on (overlay vertices only).
+    fn truncate(&mut self, len: usize) {
+        for c in len..self.pairs.len() {
+            self.free.remove(&(c as u32));
+        }
+        self.pairs.truncate(len);
+    }
+
     fn add_free(&mut self, pa: DVec3, pb: DVec3) -> u32 {
         let c = self.pairs.len() as u32;
         self.pairs.push((u32::MAX, u32::MAX));
@@ -580,8 +626,29 @@ impl Piece {
 
     /// Shortest path through interior vertices (`through_interior`) or any interior path.
     fn path(&self, w: &Work, u: u32, v: u32, through_interior: bool) -> Option<Vec<u32>> {
-        dijkstra(w, &self.adj, u, v, through_interior, |x| !self.on_boundary.contains(&x))
-            .map(|p| if through_interior { chordless(&self.adj, p) } else { p })
+        dijkstra(
+            w,
+            &self.adj,
+            u,
+            v,
+            through_interior,
+            |x| !self.on_boundary.contains(&x),
+            |_, _| true,
+        )
+        .map(|p| if through_interior { chordless(&self.adj, p, |_, _| true) } else { p })
+    }
+
+    /// Shortest path through interior vertices along edges of the input only (it cuts no
+    /// input face), made chordless with such edges.
+    fn clean_path(&self, w: &Work, u: u32, v: u32) -> Option<Vec<u32>> {
+        let clean = |x: u32, y: u32| w.original_edge(x, y);
+        dijkstra(w, &self.adj, u, v, true, |x| !self.on_boundary.contains(&x), clean)
+            .map(|p| chordless(&self.adj, p, clean))
+    }
+
+    /// Whether boundary vertex `u` has an input edge into the interior.
+    fn clean_end(&self, w: &Work, u: u32) -> bool {
+        self.adj[&u].iter().any(|&x| !self.on_boundary.contains(&x) && w.original_edge(u, x))
     }
 }
 
@@ -797,7 +864,7 @@ fn corner_loop(
     let mut sections = Vec::new();
     for k in 0..corners.len() {
         let (a, b) = (corners[k], corners[(k + 1) % corners.len()]);
-        let p = dijkstra(w, adj, a, b, false, |x| !used.contains(&x)).ok_or(k)?;
+        let p = dijkstra(w, adj, a, b, false, |x| !used.contains(&x), |_, _| true).ok_or(k)?;
         if p.len() == 2 && corners.len() == 2 {
             return Err(k);
         }
@@ -930,43 +997,431 @@ pub fn recursive_subdivision(
             continue;
         }
         if pa.comp.is_empty() && pb.comp.is_empty() {
-            overlay_polygons(&ca, &cb, &pa, &pb, &wa, &wb, &mut assoc, &mut out_tris)?;
+            overlay_polygons(
+                &ca,
+                &cb,
+                &pa,
+                &pb,
+                &wa,
+                &wb,
+                &mut assoc,
+                &mut out_tris,
+                (floor_a, floor_b),
+            )?;
             continue;
         }
-        let (i, j, ra, rb) = choose_split(n, &ca, &cb, &pa, &pb, &wa, &wb)?;
-
-        let mut path_a = match ra {
-            Route::Make => None,
-            r => pa.path(&wa, ca[i], ca[j], r == Route::Interior),
-        };
-        if path_a.is_none() {
-            path_a = Some(make_path(&mut wa, &pa, ca[i], ca[j])?);
-        }
-        let mut path_b = match rb {
-            Route::Make => None,
-            r => pb.path(&wb, cb[i], cb[j], r == Route::Interior),
-        };
-        if path_b.is_none() {
-            path_b = Some(make_path(&mut wb, &pb, cb[i], cb[j])?);
-        }
-        let (mut path_a, mut path_b) = (path_a.unwrap_or_default(), path_b.unwrap_or_default());
+        let (i, j, path_a, path_b) = split(n, &ca, &cb, &pa, &pb, &mut wa, &mut wb)?;
+        let (mut path_a, mut path_b) = (path_a, path_b);
         equalize(&mut wa, &mut path_a, &mut wb, &mut path_b)?;
         assoc.link_paths(&path_a, &path_b)?;
-        let sub = |c: &[u32], p: &[u32]| -> (Vec<u32>, Vec<u32>) {
-            let m = p.len();
-            // From i forward to j, then the path back.
-            let mut one: Vec<u32> = (0..=((j + n - i) % n)).map(|s| c[(i + s) % n]).collect();
-            one.extend(p[1..m - 1].iter().rev());
-            // From j forward to i, then the path forward.
-            let mut two: Vec<u32> = (0..=((i + n - j) % n)).map(|s| c[(j + s) % n]).collect();
-            two.extend(p[1..m - 1].iter());
-            (one, two)
-        };
-        let (a1, a2) = sub(&ca, &path_a);
-        let (b1, b2) = sub(&cb, &path_b);
+        let (a1, a2) = halves(&ca, i, j, &path_a);
+        let (b1, b2) = halves(&cb, i, j, &path_b);
         stack.push((a2, b2));
         stack.push((a1, b1));
     }
+    finish(a, b, &wa, &wb, &assoc, out_tris)
+}
+
+/// The split of a pair of discs, in order of preference: a balanced split along existing
+/// edges ([`balanced_split`]); any pair of boundary vertices joined by existing edges on
+/// both ([`choose_split`]); a balanced split with escape plans ([`escape_plan`]); any split
+/// with new paths ([`make_path`]).
+fn split(
+    n: usize,
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &mut Work,
+    wb: &mut Work,
+) -> Result<(usize, usize, Vec<u32>, Vec<u32>), RecursiveError> {
+    if let Some((i, j, qa, qb)) = balanced_split(n, ca, cb, pa, pb, wa, wb, false)? {
+        return Ok((i, j, qa.realize(wa)?, qb.realize(wb)?));
+    }
+    if let Ok((i, j, ra, rb)) = choose_split(n, ca, cb, pa, pb, wa, wb)
+        && ra != Route::Make
+        && rb != Route::Make
+    {
+        let path = |piece: &Piece, w: &Work, c: &[u32], r: Route| match r {
+            Route::Interior => piece.path(w, c[i], c[j], true),
+            _ => Some(vec![c[i], c[j]]),
+        };
+        if let (Some(qa), Some(qb)) = (path(pa, wa, ca, ra), path(pb, wb, cb, rb)) {
+            return Ok((i, j, qa, qb));
+        }
+    }
+    if let Some((i, j, qa, qb)) = balanced_split(n, ca, cb, pa, pb, wa, wb, true)? {
+        return Ok((i, j, qa.realize(wa)?, qb.realize(wb)?));
+    }
+    any_split(n, ca, cb, pa, pb, wa, wb)
+}
+
+/// The two halves of the disc bounded by `c` cut along `p` from `c[i]` to `c[j]`: from `i`
+/// forward to `j` and back along the path, then from `j` forward to `i` and along the path.
+fn halves(c: &[u32], i: usize, j: usize, p: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    let (n, m) = (c.len(), p.len());
+    let mut one: Vec<u32> = (0..=((j + n - i) % n)).map(|s| c[(i + s) % n]).collect();
+    one.extend(p[1..m - 1].iter().rev());
+    let mut two: Vec<u32> = (0..=((i + n - j) % n)).map(|s| c[(j + s) % n]).collect();
+    two.extend(p[1..m - 1].iter());
+    (one, two)
+}
+
+/// A split along existing edges on both objects (interior paths or diagonals, at least one
+/// through interior vertices) that divides both discs in the same proportion of input faces,
+/// so that neither object runs out of interior vertices while the other still has faces to
+/// split (which would force crossings). Paths along input edges ("clean": they cut no input
+/// face, so every piece stays a union of whole input faces and ends as one flat face) are
+/// preferred on both objects. Among pairs of boundary vertices about halfway around (the
+/// chapter's order), or the diagonals of a disc without interior vertices (its creases
+/// first), the one with the best balance; `None` when no pair is joined on both.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the two objects' pieces and work meshes, and whether to plan escapes"
+)]
+fn balanced_split(
+    n: usize,
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &Work,
+    wb: &Work,
+    escape: bool,
+) -> Result<Option<(usize, usize, Plan, Plan)>, RecursiveError> {
+    let polygon = if pa.comp.is_empty() {
+        Some((pa, ca, wa))
+    } else if pb.comp.is_empty() {
+        Some((pb, cb, wb))
+    } else {
+        None
+    };
+    // Candidate pairs with a preference key (lower first).
+    let mut cands: Vec<(u32, usize, usize)> = Vec::new();
+    if let Some((poly, cpoly, wpoly)) = polygon {
+        let index: HashMap<u32, usize> = cpoly.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+        for &f in &poly.faces {
+            let t = wpoly.tris[f as usize];
+            for e in 0..3 {
+                let (x, y) = (t[e], t[(e + 1) % 3]);
+                let (Some(&i), Some(&j)) = (index.get(&x), index.get(&y)) else { continue };
+                let d = (j + n - i) % n;
+                if i > j || d == 1 || d == n - 1 {
+                    continue;
+                }
+                let key =
+                    u32::from(!wpoly.original_edge(x, y)) * 2 + u32::from(!crease(wpoly, x, y));
+                cands.push((key, i, j));
+            }
+        }
+    } else {
+        let half = n / 2;
+        let spread = (n / 6).max(1);
+        let stride = n.div_ceil(40).max(1);
+        let mut seen = HashSet::new();
+        for dd in 0..=spread {
+            for d in [half + dd, half.wrapping_sub(dd)] {
+                if d < 2 || d + 2 > n {
+                    continue;
+                }
+                for i in (0..n).step_by(stride) {
+                    let j = (i + d) % n;
+                    if !seen.insert((i.min(j), i.max(j))) {
+                        continue;
+                    }
+                    let clean = u32::from(pa.clean_end(wa, ca[i]) && pa.clean_end(wa, ca[j]))
+                        + u32::from(pb.clean_end(wb, cb[i]) && pb.clean_end(wb, cb[j]));
+                    cands.push((2 - clean, i, j));
+                }
+            }
+        }
+    }
+    if cands.is_empty() {
+        return Ok(None);
+    }
+    cands.sort_by_key(|c| c.0);
+    let (mass_a, mass_b) = (wa.mass(&pa.faces), wb.mass(&pb.faces));
+    let mut best: Option<(f64, (usize, usize, Plan, Plan))> = None;
+    let mut tried = 0;
+    // A path on one object: clean interior path, clean diagonal, any interior path, any
+    // diagonal; with its penalty.
+    let side = |piece: &Piece, w: &Work, u: u32, v: u32| -> Option<(Plan, f64, bool)> {
+        let direct = piece.adj[&u].binary_search(&v).is_ok();
+        if !piece.comp.is_empty()
+            && let Some(p) = piece.clean_path(w, u, v)
+        {
+            return Some((Plan::Path(p), 0.0, true));
+        }
+        if direct && w.original_edge(u, v) {
+            return Some((Plan::Path(vec![u, v]), 0.0, false));
+        }
+        if !piece.comp.is_empty()
+            && piece.joined(u, v, false).0
+            && let Some(p) = piece.path(w, u, v, true)
+        {
+            return Some((Plan::Path(p), 4.0, true));
+        }
+        if direct {
+            return Some((Plan::Path(vec![u, v]), 4.0, false));
+        }
+        if !escape {
+            return None;
+        }
+        let plan = escape_plan(w, piece, u, v)?;
+        let new = plan.iter().filter(|x| matches!(x, Node::E(..))).count();
+        Some((Plan::Escape(plan), 8.0 + new as f64, true))
+    };
+    for tier in 0..3 {
+        let group: Vec<(usize, usize)> =
+            cands.iter().filter(|c| c.0 == tier).map(|c| (c.1, c.2)).collect();
+        let keep = 20usize;
+        let picked: Vec<(usize, usize)> = if group.len() > keep {
+            (0..keep).map(|k| group[k * group.len() / keep]).collect()
+        } else {
+            group
+        };
+        for (i, j) in picked {
+            let Some((qa, pen_a, in_a)) = side(pa, wa, ca[i], ca[j]) else { continue };
+            let Some((qb, pen_b, in_b)) = side(pb, wb, cb[i], cb[j]) else { continue };
+            if !in_a && !in_b {
+                continue;
+            }
+            tried += 1;
+            let ra1 = match &qa {
+                Plan::Path(q) => share(wa, pa, ca, i, j, q, mass_a)?,
+                Plan::Escape(_) => 0.5,
+            };
+            let rb1 = match &qb {
+                Plan::Path(q) => share(wb, pb, cb, i, j, q, mass_b)?,
+                Plan::Escape(_) => 0.5,
+            };
+            // Cuts keep to creases (flat regions stay whole and become flat pieces).
+            let flat = |w: &Work, q: &Plan| match q {
+                Plan::Path(q) if q.len() > 1 => {
+                    q.windows(2).filter(|e| !crease(w, e[0], e[1])).count() as f64
+                        / (q.len() - 1) as f64
+                }
+                _ => 0.0,
+            };
+            let score = (ra1 / rb1).ln().abs()
+                + flat(wa, &qa)
+                + flat(wb, &qb)
+                + ((1.0 - ra1) / (1.0 - rb1)).ln().abs()
+                + 0.5 * ((ra1 - 0.5).abs() + (rb1 - 0.5).abs())
+                + pen_a
+                + pen_b;
+            if best.as_ref().is_none_or(|b| score < b.0) {
+                best = Some((score, (i, j, qa, qb)));
+            }
+        }
+        if best.as_ref().is_some_and(|b| b.0 < 4.0) || tried >= 20 {
+            break;
+        }
+    }
+    Ok(best.map(|b| b.1))
+}
+
+/// A path across a disc: along existing edges, or an escape plan ([`escape_plan`]).
+enum Plan {
+    Path(Vec<u32>),
+    Escape(Vec<Node>),
+}
+
+impl Plan {
+    /// The path's vertices, splitting the edges an escape plan crosses.
+    fn realize(self, w: &mut Work) -> Result<Vec<u32>, RecursiveError> {
+        match self {
+            Plan::Path(p) => Ok(p),
+            Plan::Escape(plan) => plan
+                .into_iter()
+                .map(|x| match x {
+                    Node::V(v) => Ok(v),
+                    Node::E(a, b) => w.split_edge(a, b),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// A step of an escape plan: a vertex, or the midpoint of an edge to split.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Debug)]
+enum Node {
+    V(u32),
+    E(u32, u32),
+}
+
+/// A path across the disc from boundary vertex `u` to `v` through interior vertices and,
+/// where they do not join the two (an end whose faces have only boundary vertices, interior
+/// vertices in separate groups), across interior edges at their midpoints (each a new
+/// vertex, so they cost several edge lengths): the chapter's "trickiest part" with as few
+/// new vertices as possible. `None` when the disc has no such path (a single face).
+fn escape_plan(w: &Work, piece: &Piece, u: u32, v: u32) -> Option<Vec<Node>> {
+    let inside: HashSet<u32> = piece.faces.iter().copied().collect();
+    let mut faces_at: HashMap<u32, Vec<u32>> = HashMap::new();
+    for &f in &piece.faces {
+        for x in w.tris[f as usize] {
+            faces_at.entry(x).or_default().push(f);
+        }
+    }
+    let n = piece.on_boundary.len().max(1);
+    let mean = piece
+        .on_boundary
+        .iter()
+        .map(|&x| piece.adj[&x].iter().map(|&y| w.length(x, y)).fold(0.0, f64::max))
+        .sum::<f64>()
+        / n as f64;
+    let penalty = 4.0 * mean;
+    // An interior edge of the piece (both faces inside) that may be crossed.
+    let crossable = |a: u32, b: u32| {
+        a != u
+            && a != v
+            && b != u
+            && b != v
+            && w.he.get(&(a, b)).is_some_and(|f| inside.contains(f))
+            && w.he.get(&(b, a)).is_some_and(|f| inside.contains(f))
+    };
+    let open = |x: u32| x == v || !piece.on_boundary.contains(&x);
+    let at = |x: Node| match x {
+        Node::V(a) => w.pos[a as usize],
+        Node::E(a, b) => w.pos[a as usize].lerp(w.pos[b as usize], 0.5),
+    };
+    let edge = |a: u32, b: u32| Node::E(a.min(b), a.max(b));
+    #[derive(PartialEq)]
+    struct Item(f64, Node);
+    impl Eq for Item {}
+    impl PartialOrd for Item {
+        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Item {
+        fn cmp(&self, o: &Self) -> Ordering {
+            o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+        }
+    }
+    let start = Node::V(u);
+    let goal = Node::V(v);
+    let mut dist: HashMap<Node, (f64, Node)> = HashMap::from([(start, (0.0, start))]);
+    let mut heap = BinaryHeap::from([Item(0.0, start)]);
+    while let Some(Item(d, x)) = heap.pop() {
+        if x == goal {
+            let mut out = vec![goal];
+            let mut cur = goal;
+            while cur != start {
+                cur = dist[&cur].1;
+                out.push(cur);
+            }
+            out.reverse();
+            return Some(out);
+        }
+        if dist.get(&x).is_some_and(|e| e.0 < d) {
+            continue;
+        }
+        let mut next: Vec<Node> = Vec::new();
+        match x {
+            Node::V(a) => {
+                for &f in faces_at.get(&a).map_or(&[][..], |l| l.as_slice()) {
+                    let t = w.tris[f as usize];
+                    let k = t.iter().position(|&y| y == a).unwrap_or(0);
+                    let (b, c) = (t[(k + 1) % 3], t[(k + 2) % 3]);
+                    for y in [b, c] {
+                        if open(y) && !(a == u && y == v) {
+                            next.push(Node::V(y));
+                        }
+                    }
+                    if crossable(b, c) {
+                        next.push(edge(b, c));
+                    }
+                }
+            }
+            Node::E(a, b) => {
+                for (p, q) in [(a, b), (b, a)] {
+                    let Some(&f) = w.he.get(&(p, q)) else { continue };
+                    let c = third(w.tris[f as usize], p, q);
+                    if open(c) {
+                        next.push(Node::V(c));
+                    }
+                    for (r, s) in [(p, c), (c, q)] {
+                        if crossable(r, s) {
+                            next.push(edge(r, s));
+                        }
+                    }
+                }
+            }
+        }
+        for y in next {
+            let extra = if matches!(y, Node::E(..)) { penalty } else { 0.0 };
+            let nd = d + at(x).distance(at(y)) + extra;
+            if dist.get(&y).is_none_or(|e| nd < e.0) {
+                dist.insert(y, (nd, x));
+                heap.push(Item(nd, y));
+            }
+        }
+    }
+    None
+}
+
+/// The share of the first half of a cut disc: of its interior vertices (what later paths
+/// consume; smoothed by one on each side) when the disc has some, else of its input faces.
+fn share(
+    w: &Work,
+    piece: &Piece,
+    c: &[u32],
+    i: usize,
+    j: usize,
+    path: &[u32],
+    mass: f64,
+) -> Result<f64, RecursiveError> {
+    let (one, two) = halves(c, i, j, path);
+    let faces = w.disc(&one)?;
+    if piece.comp.is_empty() {
+        return Ok((w.mass(&faces) / mass).clamp(1e-9, 1.0 - 1e-9));
+    }
+    // A triangulated disc with F faces and n boundary vertices has (F − n + 2) / 2 inside.
+    let inner = |f: usize, n: usize| (f as f64 - n as f64 + 2.0) / 2.0;
+    let i1 = inner(faces.len(), one.len());
+    let i2 = inner(piece.faces.len() - faces.len(), two.len());
+    Ok((i1 + 1.0) / (i1 + i2 + 2.0))
+}
+
+/// Any split (the chapter's rule, with new paths where an object has none): see
+/// [`choose_split`] and [`make_path`].
+fn any_split(
+    n: usize,
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &mut Work,
+    wb: &mut Work,
+) -> Result<(usize, usize, Vec<u32>, Vec<u32>), RecursiveError> {
+    let (i, j, ra, rb) = choose_split(n, ca, cb, pa, pb, wa, wb)?;
+    let mut path_a = match ra {
+        Route::Make => None,
+        r => pa.path(wa, ca[i], ca[j], r == Route::Interior),
+    };
+    if path_a.is_none() {
+        path_a = Some(make_path(wa, pa, ca[i], ca[j])?);
+    }
+    let mut path_b = match rb {
+        Route::Make => None,
+        r => pb.path(wb, cb[i], cb[j], r == Route::Interior),
+    };
+    if path_b.is_none() {
+        path_b = Some(make_path(wb, pb, cb[i], cb[j])?);
+    }
+    Ok((i, j, path_a.unwrap_or_default(), path_b.unwrap_or_default()))
+}
+
+/// The merged mesh from the association and the output triangles.
+fn finish(
+    a: &Mesh,
+    b: &Mesh,
+    wa: &Work,
+    wb: &Work,
+    assoc: &Assoc,
+    out_tris: Vec<[u32; 3]>,
+) -> Result<MergedMesh, RecursiveError> {
     let na = a.vertex_count() as u32;
     let nb = b.vertex_count() as u32;
     let mut positions_a = Vec::with_capacity(assoc.pairs.len());
@@ -979,8 +1434,8 @@ pub fn recursive_subdivision(
             provenance.push(Provenance::Inserted);
             continue;
         }
-        positions_a.push(assoc.position(c as u32, Side::A, &wa, &wb));
-        positions_b.push(assoc.position(c as u32, Side::B, &wa, &wb));
+        positions_a.push(assoc.position(c as u32, Side::A, wa, wb));
+        positions_b.push(assoc.position(c as u32, Side::B, wa, wb));
         provenance.push(match (va != u32::MAX && va < na, vb != u32::MAX && vb < nb) {
             (true, true) => Provenance::Both(va, vb),
             (true, false) => Provenance::A(va),
@@ -1043,29 +1498,99 @@ fn overlay_polygons(
     wb: &Work,
     assoc: &mut Assoc,
     out: &mut Vec<[u32; 3]>,
+    floors: (f64, f64),
+) -> Result<(), RecursiveError> {
+    // With the input edges only, each cell lies in one input face of each object. Where the
+    // piece's boundary bends inside an input face (a made path) that face's part need not be
+    // convex: then the cells are checked (the triangles must cover both pieces exactly, by
+    // area) and the overlay is redone with every edge.
+    let (pairs, start) = (assoc.pairs.len(), out.len());
+    let area = |q: DVec3, r: DVec3, s: DVec3| (r - q).cross(s - q).length();
+    let covers = |w: &Work, piece: &Piece, side: Side, assoc: &Assoc, out: &[[u32; 3]]| {
+        let floor = if side == Side::A { floors.0 } else { floors.1 };
+        let want: f64 = piece
+            .faces
+            .iter()
+            .map(|&f| {
+                let [x, y, z] = w.tris[f as usize].map(|v| w.pos[v as usize]);
+                area(x, y, z)
+            })
+            .sum();
+        let mut got = 0.0;
+        for t in out {
+            let [x, y, z] = t.map(|c| assoc.position(c, side, wa, wb));
+            let a = area(x, y, z);
+            // Three points on one side of an input face (a diagonal of the other object
+            // joining two of them) make a flat cell.
+            if a <= floor {
+                return false;
+            }
+            got += a;
+        }
+        (got - want).abs() <= 1e-9 * want
+    };
+    let mut only = (true, true);
+    loop {
+        overlay_with(ca, cb, pa, pb, wa, wb, assoc, out, only, floors)?;
+        let ok_a = covers(wa, pa, Side::A, assoc, &out[start..]);
+        let ok_b = covers(wb, pb, Side::B, assoc, &out[start..]);
+        if (ok_a && ok_b) || only == (false, false) {
+            return Ok(());
+        }
+        out.truncate(start);
+        assoc.truncate(pairs);
+        let next = (only.0 && ok_a, only.1 && ok_b);
+        // A side that fails with every edge too: the other side keeps every edge as well.
+        only = if next == only { (false, false) } else { next };
+    }
+}
+
+/// [`overlay_polygons`] with the input edges only (`input_only`) or every edge.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the two objects' pieces, work meshes and the outputs"
+)]
+fn overlay_with(
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &Work,
+    wb: &Work,
+    assoc: &mut Assoc,
+    out: &mut Vec<[u32; 3]>,
+    input_only: (bool, bool),
+    floors: (f64, f64),
 ) -> Result<(), RecursiveError> {
     let n = ca.len();
-    let diagonals =
-        |c: &[u32], piece: &Piece, w: &Work| -> Result<Vec<(usize, usize)>, RecursiveError> {
-            let index: HashMap<u32, usize> = c.iter().enumerate().map(|(k, &v)| (v, k)).collect();
-            let mut d = Vec::new();
-            for &f in &piece.faces {
-                for e in 0..3 {
-                    let t = w.tris[f as usize];
-                    let (Some(&x), Some(&y)) = (index.get(&t[e]), index.get(&t[(e + 1) % 3]))
-                    else {
-                        return Err(internal("a polygon piece has an interior vertex"));
-                    };
-                    let (p, q) = (x.min(y), x.max(y));
-                    if q - p != 1 && !(p == 0 && q == n - 1) {
-                        d.push((p, q));
-                    }
+    let diagonals = |c: &[u32],
+                     piece: &Piece,
+                     w: &Work,
+                     input_only: bool|
+     -> Result<Vec<(usize, usize)>, RecursiveError> {
+        let index: HashMap<u32, usize> = c.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+        let mut d = Vec::new();
+        for &f in &piece.faces {
+            for e in 0..3 {
+                let t = w.tris[f as usize];
+                let (Some(&x), Some(&y)) = (index.get(&t[e]), index.get(&t[(e + 1) % 3])) else {
+                    return Err(internal("a polygon piece has an interior vertex"));
+                };
+                let (p, q) = (x.min(y), x.max(y));
+                // Only edges of the input: the others lie inside an input face, whose
+                // parts are one flat convex region (the cells there need no crossing).
+                if q - p != 1
+                    && !(p == 0 && q == n - 1)
+                    && (!input_only || w.original_edge(t[e], t[(e + 1) % 3]))
+                {
+                    d.push((p, q));
                 }
             }
-            d.sort_unstable();
-            d.dedup();
-            Ok(d)
-        };
+        }
+        d.sort_unstable();
+        d.dedup();
+        Ok(d)
+    };
     // A flat piece (all faces in one plane: pieces inside one original face, coplanar CAD
     // faces) may take the other object's triangulation unchanged, when that stays positively
     // oriented in its plane: no crossing is needed, and the surface is the same.
@@ -1085,12 +1610,12 @@ fn overlay_polygons(
     if let (Some(ta), Some(tb)) = (triples(pa, wa, &index_a), triples(pb, wb, &index_b)) {
         let qa: Vec<DVec3> = ca.iter().map(|&v| wa.pos[v as usize]).collect();
         let qb: Vec<DVec3> = cb.iter().map(|&v| wb.pos[v as usize]).collect();
-        for (own, other, q_other) in [(&tb, &ta, &qb), (&ta, &tb, &qa)] {
+        for (own, other, q_other, floor) in [(&tb, &ta, &qb, floors.1), (&ta, &tb, &qa, floors.0)] {
             if let Some(normal) = flat_normal(own, q_other)
                 && other.iter().all(|t| {
                     let n = (q_other[t[1]] - q_other[t[0]]).cross(q_other[t[2]] - q_other[t[0]]);
                     n.dot(normal) > 1e-6 * n.length_squared().max(0.0).sqrt() * normal.length()
-                        && n.length() > 0.0
+                        && n.length() > floor
                 })
             {
                 for t in other {
@@ -1100,8 +1625,8 @@ fn overlay_polygons(
             }
         }
     }
-    let da = diagonals(ca, pa, wa)?;
-    let db = diagonals(cb, pb, wb)?;
+    let da = diagonals(ca, pa, wa, input_only.0)?;
+    let db = diagonals(cb, pb, wb, input_only.1)?;
     let strictly_inside = |p: usize, q: usize, r: usize| p < r && r < q;
     // Crossings: (index in da, index in db).
     let mut xs: Vec<(usize, usize)> = Vec::new();

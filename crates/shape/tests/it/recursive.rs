@@ -131,10 +131,17 @@ fn recursive_subdivision_meets_the_size_bound() {
             pairs.push((format!("{name}, swapped"), b, a));
         }
     }
+    let mut bad = Vec::new();
     for (name, a, b) in &pairs {
         let m = recursive_subdivision(a, b, &[]).unwrap();
-        assert_eq!(check_ends(&m, a, b), (0, 0), "{name}: degenerate triangles at the ends");
+        let ends = check_ends(&m, a, b);
         let bound = 2 * a.vertex_count().max(b.vertex_count());
-        assert!(m.positions_a.len() <= bound, "{name}: {} vertices > {bound}", m.positions_a.len());
+        if ends != (0, 0) || m.positions_a.len() > bound {
+            bad.push(format!(
+                "{name}: {} vertices (bound {bound}), degenerate {ends:?}",
+                m.positions_a.len()
+            ));
+        }
     }
+    assert!(bad.is_empty(), "{bad:#?}");
 }
