@@ -550,7 +550,6 @@ struct LineScratch {
     md: Vec<f64>,
     bounds: Vec<f64>,
     slopes: Vec<f64>,
-    counts: Vec<u32>,
     qs: Vec<u32>,
     tile: Vec<f64>,
     chunk: Vec<[f32; 4]>,
@@ -575,7 +574,7 @@ fn line_map(
     basis.eval(ks, &sc.ms, &mut sc.xs);
     basis.eval(kd, &sc.md, &mut sc.xd);
     let bad = force_monotone(&mut sc.xd);
-    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.slopes, &mut sc.counts, &mut sc.qs, &mut sc.bounds);
+    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.slopes, &mut sc.qs, &mut sc.bounds);
     bad
 }
 
@@ -732,7 +731,7 @@ fn pass2_tile_body(
     }
     for dx in 0..tw {
         bad += line_map(&ya[x0 + dx], &yd[x0 + dx], h, basis, spline, sc);
-        for (row, v) in sc.tile.chunks_exact_mut(TILE).zip(&sc.bounds) {
+        for (row, v) in sc.tile.chunks_exact_mut(TILE).zip(&sc.bounds[..=h]) {
             row[dx] = *v;
         }
     }
@@ -780,27 +779,41 @@ struct Plan {
     issues2: Vec<GridIssue>,
 }
 
-/// [`interp_sorted`] at the pixel edges `k − ½`, `k = 0..=npix`, into `out` (cleared), with the
-/// slope of every segment computed once (the same quotient, so the same values): `xp` is
-/// non-decreasing (forced monotone), the queries increase.
+/// Values past the `npix + 1` edges that [`interp_edges`] may write in its output (scratch).
+const EDGE_PAD: usize = EDGE_CHUNK;
+
+/// Edges written at once by a segment of [`interp_edges`].
+const EDGE_CHUNK: usize = 8;
+
+/// [`interp_sorted`] at the pixel edges `k − ½`, `k = 0..=npix`, into `out[..=npix]` (`out` is
+/// scratch of `npix + 1 + EDGE_PAD` values), with the slope of every segment computed once
+/// (the same quotient, so the same values): `xp` is non-decreasing (forced monotone), the
+/// queries increase.
 ///
-/// Without a search: sample `j` is counted at the first edge at or after it, `K_j`, and a
-/// running sum gives each edge the number `c` of samples `xp[j] ≤ x`, so its segment is
-/// `c − 1` (the largest such `j`, as the search of `interp_sorted` finds); `c = 0` (edges
-/// before `K₀`) and `c = n` (from `K_{n−1}` on) are the clamped ends.
+/// Without a search: sample `j` belongs to the first edge at or after it, `K_j` (computed in a
+/// vector loop), so the edges `K_j ≤ k < K_{j+1}` are those whose largest sample `xp[j] ≤ x` is
+/// `j` (the segment the search of `interp_sorted` finds); edges before `K₀` and from
+/// `K_{n−1}` on are the clamped ends. Each segment writes its edges [`EDGE_CHUNK`] at a time
+/// (a vector store), from `K_j` on; the next segment overwrites what lies past `K_{j+1}`, so
+/// the segments are written in order. A `K` that is not monotone (a NaN sample) or a line
+/// longer than 2³⁰ px takes [`interp_sorted`] itself.
 #[inline(always)]
 fn interp_edges(
     npix: usize,
     xp: &[f64],
     fp: &[f64],
     slopes: &mut Vec<f64>,
-    counts: &mut Vec<u32>,
     qs: &mut Vec<u32>,
     out: &mut Vec<f64>,
 ) {
     let n = xp.len();
+    let len = npix + 1;
+    // A buffer of the right length (the previous line's) is overwritten, not filled first.
+    if out.len() != len + EDGE_PAD {
+        out.clear();
+        out.resize(len + EDGE_PAD, 0.0);
+    }
     // Flat segments (0/0) are never used: a segment j is used only when xp[j] ≤ x < xp[j+1].
-    // (A buffer of the right length is overwritten in place, in a vector loop.)
     if slopes.len() != n - 1 {
         slopes.clear();
         slopes.resize(n - 1, 0.0);
@@ -810,68 +823,62 @@ fn interp_edges(
         *sj = (f1[j] - f0[j]) / (x1[j] - x0[j]);
     }
     let slopes = &slopes[..n - 1];
-    // `counts` is all zeros between calls (every entry counted below is reset below), so it
-    // only grows, without a fill per line.
-    if counts.len() < npix + 3 {
-        counts.resize(npix + 3, 0);
+    if npix > 1 << 30 {
+        out.clear();
+        interp_sorted((0..len).map(|k| k as f64 - 0.5), xp, fp, out);
+        out.resize(len + EDGE_PAD, 0.0);
+        return;
+    }
+    // K = the smallest integer k with k − ½ ≥ x. With x clamped to [−1, npix + 1] (a NaN to
+    // −1), q = ⌊fl(x + 2½)⌋ − 2 is K or K − 1 (the sum rounds by less than 1, never past the
+    // integer K + 2 ≥ x + 2½); one comparison fixes it. K ∈ [0, npix + 2], in i32
+    // (1.5 ≤ xc + 2.5 ≤ npix + 3.5 < 2³¹), which vectorises.
+    if qs.len() != n {
+        qs.clear();
+        qs.resize(n, 0);
     }
     let top = npix as f64 + 1.0;
-    let (mut kfirst, mut klast) = (0, 0);
-    if npix <= 1 << 30 {
-        // The K of the `else` branch in i32 (1.5 ≤ xc + 2.5 ≤ npix + 3.5 < 2³¹), which
-        // vectorises (there is no vector f64 → i64 conversion before AVX-512), then the count.
-        if qs.len() != n {
-            qs.clear();
-            qs.resize(n, 0);
-        }
-        let hi = npix as i32 + 2;
-        for (q, &x) in qs.iter_mut().zip(xp) {
-            let xc = x.max(-1.0).min(top);
-            // SAFETY: 1.5 ≤ xc + 2.5 ≤ npix + 3.5 < 2³¹.
-            let q0 = unsafe { (xc + 2.5).to_int_unchecked::<i32>() } - 2;
-            *q = (q0 + i32::from((q0 as f64 - 0.5) < xc)).max(0).min(hi) as u32;
-        }
-        for &q in qs.iter() {
-            counts[q as usize] += 1;
-        }
-        (kfirst, klast) = (qs[0] as usize, qs[n - 1] as usize);
-    } else {
-        for (j, &x) in xp.iter().enumerate() {
-            // K = the smallest integer k with k − ½ ≥ x. With x clamped to [−1, npix + 1] (a NaN
-            // to −1), q = ⌊fl(x + 2½)⌋ − 2 is K or K − 1 (the sum rounds by less than 1, never
-            // past the integer K + 2 ≥ x + 2½); one comparison fixes it. K ∈ [0, npix + 2].
-            let xc = x.max(-1.0).min(top);
-            // SAFETY: 1.5 ≤ xc + 2.5 ≤ npix + 3.5, far inside i64.
-            let mut q = unsafe { (xc + 2.5).to_int_unchecked::<i64>() } - 2;
-            q += i64::from((q as f64 - 0.5) < xc);
-            let q = q.max(0).min(npix as i64 + 2) as usize;
-            counts[q] += 1;
-            if j == 0 {
-                kfirst = q;
-            }
-            klast = q;
-        }
+    let hi = npix as i32 + 2;
+    for (q, &x) in qs.iter_mut().zip(xp) {
+        let xc = x.max(-1.0).min(top);
+        // SAFETY: 1.5 ≤ xc + 2.5 ≤ npix + 3.5 < 2³¹.
+        let q0 = unsafe { (xc + 2.5).to_int_unchecked::<i32>() } - 2;
+        *q = (q0 + i32::from((q0 as f64 - 0.5) < xc)).max(0).min(hi) as u32;
     }
-    // c(k) = 0 before the first sample's edge and n from the last one's on (c is monotone).
-    let k_first = kfirst.min(npix + 1);
-    let k_last = klast.min(npix + 1).max(k_first);
-    out.clear();
-    out.resize(npix + 1, fp[n - 1]);
+    let qs = &qs[..n];
+    if qs.windows(2).fold(false, |any, q| any | (q[1] < q[0])) {
+        out.clear();
+        interp_sorted((0..len).map(|k| k as f64 - 0.5), xp, fp, out);
+        out.resize(len + EDGE_PAD, 0.0);
+        return;
+    }
+    let k_first = (qs[0] as usize).min(len);
     out[..k_first].fill(fp[0]);
-    let mut c = counts[..k_first].iter().sum::<u32>() as usize;
-    counts[..k_first].fill(0);
-    let mut x = k_first as f64 - 0.5;
-    for (o, ck) in out[k_first..k_last].iter_mut().zip(&mut counts[k_first..k_last]) {
-        // k_first ≤ k < k_last: 1 ≤ c ≤ n − 1 (sample 0 counted, sample n − 1 not yet).
-        c += *ck as usize;
-        *ck = 0;
-        // (`min` only tells the compiler the index is in bounds: c − 1 ≤ n − 2.)
-        let j = (c - 1).min(n - 2);
+    for j in 0..n - 1 {
+        let start = qs[j] as usize;
+        if start >= len {
+            break;
+        }
+        let end = (qs[j + 1] as usize).min(len);
         let (xj, fj, sj) = (x0[j], f0[j], slopes[j]);
-        *o = if xj == x { fj } else { sj * (x - xj) + fj };
-        x += 1.0;
+        let mut k = start;
+        loop {
+            // k < len: inside the padded buffer.
+            let o: &mut [f64; EDGE_CHUNK] =
+                (&mut out[k..k + EDGE_CHUNK]).try_into().expect("chunk of EDGE_CHUNK");
+            let base = k as f64 - 0.5;
+            for (l, ol) in o.iter_mut().enumerate() {
+                let x = base + l as f64;
+                *ol = if xj == x { fj } else { sj * (x - xj) + fj };
+            }
+            k += EDGE_CHUNK;
+            if k >= end {
+                break;
+            }
+        }
     }
-    counts[k_last..npix + 3].fill(0);
+    let k_last = (qs[n - 1] as usize).min(len);
+    out[k_last..len].fill(fp[n - 1]);
 }
 
 /// Pixel `j` of a line stored with a stride.
@@ -1355,13 +1362,20 @@ mod tests {
             st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
             (st >> 11) as f64 / (1u64 << 53) as f64
         };
-        let cases: [(usize, f64, f64); 4] =
-            [(40, -3.0, 50.0), (40, 5.5, 20.0), (17, -80.0, 30.0), (9, 2.0, 1e-9)];
-        // One scratch for all the cases, as a warp reuses it line after line (the counts must
-        // come back all zero).
-        let (mut slopes, mut counts, mut qs, mut got) =
-            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        for (npix, start, span) in cases {
+        // Dense samples, sparse ones (gaps of many edges between samples, more than a chunk
+        // of writes), and one line with a NaN sample (taken by the search itself).
+        let cases: [(usize, f64, f64, bool); 7] = [
+            (40, -3.0, 50.0, false),
+            (40, 5.5, 20.0, false),
+            (17, -80.0, 30.0, false),
+            (9, 2.0, 1e-9, false),
+            (600, -10.0, 700.0, false),
+            (300, 40.0, 5000.0, false),
+            (40, -3.0, 50.0, true),
+        ];
+        // One scratch for all the cases, as a warp reuses it line after line.
+        let (mut slopes, mut qs, mut got) = (Vec::new(), Vec::new(), Vec::new());
+        for (npix, start, span, nan) in cases {
             let n = 61;
             let mut xp: Vec<f64> = Vec::with_capacity(n);
             let mut x = start;
@@ -1373,13 +1387,15 @@ mod tests {
                 }
                 xp.push(x);
             }
+            if nan {
+                xp[n / 2] = f64::NAN;
+            }
             let fp: Vec<f64> = (0..n).map(|i| i as f64 * 0.7 - 3.0 + r()).collect();
             let mut want = Vec::new();
             interp_sorted((0..=npix).map(|k| k as f64 - 0.5), &xp, &fp, &mut want);
-            interp_edges(npix, &xp, &fp, &mut slopes, &mut counts, &mut qs, &mut got);
+            interp_edges(npix, &xp, &fp, &mut slopes, &mut qs, &mut got);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-            assert_eq!(bits(&got), bits(&want), "npix {npix} start {start}");
-            assert!(counts.iter().all(|&c| c == 0), "counts reset, npix {npix}");
+            assert_eq!(bits(&got[..=npix]), bits(&want), "npix {npix} start {start}");
         }
     }
 
