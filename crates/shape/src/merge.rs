@@ -31,8 +31,9 @@
 //!    its A ring, around a B vertex its B ring, around a crossing the four directions in the
 //!    order given by one sign. Faces are the orbits of `next(u→v) = v→(neighbour before u)`,
 //!    and V − E + F = 2 is checked. Each face is a cell `A face ∩ B face`, convex in both
-//!    objects' chord planes (central projection maps arcs to segments), so it is fanned from
-//!    the corner that maximises the smallest triangle area on both objects.
+//!    objects' chord planes (central projection maps arcs to segments), so any triangulation
+//!    of its corners is valid on both; the one maximising the worst triangle's shape on both
+//!    objects is taken.
 //! 5. **Map back** (gnomonic barycentrics `λ_a = det[p,b,c]/(det[p,b,c]+det[a,p,c]+det[a,b,p])`,
 //!    the chapter's barycentric coordinates, Appendix B.2.9): an A vertex keeps its A position
 //!    bitwise and gets its B position from the B face containing it (and vice versa); a
@@ -393,6 +394,62 @@ fn monotone(ts: &mut [f64]) {
         if ts[i] < ts[i - 1] {
             ts[i] = ts[i - 1];
         }
+    }
+}
+
+/// Shape quality of triangle `(i, j, k)` on one object: `4√3 · area / Σ edge²`, 1 for an
+/// equilateral triangle and 0 for a degenerate one.
+fn shape_quality(p: &[DVec3], i: u32, j: u32, k: u32) -> f64 {
+    let (a, b, c) = (p[i as usize], p[j as usize], p[k as usize]);
+    let s = (b - a).length_squared() + (c - b).length_squared() + (a - c).length_squared();
+    if s == 0.0 {
+        return 0.0;
+    }
+    4.0 * 3f64.sqrt() * 0.5 * (b - a).cross(c - a).length() / s
+}
+
+/// Step 7 of [`merge`]: triangulates the convex cell `c` (its corners in order) so that the
+/// worst triangle's [`shape_quality`] on the two objects is as large as possible (the max–min
+/// triangulation of a convex polygon, by dynamic programming over its sub-polygons; ties go
+/// to the first split). A fan from one corner, as before, made a needle for every corner of a
+/// long cell whose corners gather at one end (a thin input triangle cut by many arcs).
+fn triangulate_cell(c: &[u32], pa: &[DVec3], pb: &[DVec3], tris: &mut Vec<[u32; 3]>) {
+    let m = c.len();
+    if m == 3 {
+        tris.push([c[0], c[1], c[2]]);
+        return;
+    }
+    let q = |i: usize, j: usize, k: usize| {
+        shape_quality(pa, c[i], c[j], c[k]).min(shape_quality(pb, c[i], c[j], c[k]))
+    };
+    // best[i·m + j]: the best worst quality of polygon i..=j (j ≥ i + 2), split[i·m + j] its apex.
+    let mut best = vec![f64::INFINITY; m * m];
+    let mut split = vec![0usize; m * m];
+    for len in 2..m {
+        for i in 0..m - len {
+            let j = i + len;
+            let mut bv = f64::NEG_INFINITY;
+            let mut bk = i + 1;
+            for k in i + 1..j {
+                let v = q(i, k, j).min(best[i * m + k]).min(best[k * m + j]);
+                if v > bv {
+                    bv = v;
+                    bk = k;
+                }
+            }
+            best[i * m + j] = bv;
+            split[i * m + j] = bk;
+        }
+    }
+    let mut stack = vec![(0usize, m - 1)];
+    while let Some((i, j)) = stack.pop() {
+        if j < i + 2 {
+            continue;
+        }
+        let k = split[i * m + j];
+        tris.push([c[i], c[k], c[j]]);
+        stack.push((i, k));
+        stack.push((k, j));
     }
 }
 
@@ -1025,7 +1082,7 @@ pub fn merge(
         let r = find(&mut parent, v as u32) as usize;
         new_id[v] = new_id[r];
     }
-    // 7. Triangulate the cells (after merging), fan from the best corner.
+    // 7. Triangulate the cells (after merging), the worst triangle as good as possible.
     let mut tris = Vec::with_capacity(2 * nv);
     for cell in &cells {
         let mut c: Vec<u32> = cell.iter().map(|&v| new_id[v as usize]).collect();
@@ -1056,28 +1113,7 @@ pub fn merge(
         if c.len() < 3 {
             continue;
         }
-        let m = c.len();
-        let area = |p: &[DVec3], i: u32, j: u32, k: u32| {
-            (p[j as usize] - p[i as usize]).cross(p[k as usize] - p[i as usize]).length()
-        };
-        let mut best = (f64::NEG_INFINITY, 0usize);
-        for apex in 0..m {
-            let mut worst = f64::INFINITY;
-            for s in 1..m - 1 {
-                let (i, j, k) = (c[apex], c[(apex + s) % m], c[(apex + s + 1) % m]);
-                worst = worst.min(area(&out_pa, i, j, k)).min(area(&out_pb, i, j, k));
-            }
-            if worst > best.0 {
-                best = (worst, apex);
-            }
-            if m == 3 {
-                break;
-            }
-        }
-        let apex = best.1;
-        for s in 1..m - 1 {
-            tris.push([c[apex], c[(apex + s) % m], c[(apex + s + 1) % m]]);
-        }
+        triangulate_cell(&c, &out_pa, &out_pb, &mut tris);
     }
     // 8. Relax the free positions: an A vertex's position on B may move within the plane of
     // the B face holding it, a B vertex's position on A likewise, and a crossing may slide

@@ -19,9 +19,14 @@
 //! * **Tutte embedding with a pole**: one vertex `v` (the *pole*) is sent to the south pole
 //!   `(0, 0, −1)`; its ring is placed on a regular polygon in the plane `z = 1`; every other
 //!   vertex is the average of its neighbours (Tutte 1963: for a triangulated disk with a
-//!   strictly convex boundary this is a planar straight-line embedding). Central (gnomonic)
-//!   projection maps that plane onto the upper hemisphere with straight lines to great arcs,
-//!   so the disk triangles keep their orientation, and the pole's fan covers the rest. The
+//!   strictly convex boundary this is a planar straight-line embedding). The plane is lifted
+//!   onto the sphere by an inverse stereographic projection scaled so that the pole's fan
+//!   covers a small cap (6 %, else 20 %, else 50 % of the sphere): circles of the plane become
+//!   circles, so a thin planar triangle may flip, and the certificate decides. The last lift is
+//!   central (gnomonic) projection onto the upper hemisphere, which maps straight lines to great
+//!   arcs, so the disk triangles keep their orientation (exactly so in exact arithmetic), and
+//!   the pole's fan covers the rest — more than half of the sphere, whose features a merge then
+//!   crowds into the few faces around the pole (long slivers on that object). The
 //!   linear system is solved by conjugate gradients to full precision and polished by
 //!   Gauss–Seidel sweeps; several poles (the middle of a longest shortest path first, so long
 //!   protrusions are split evenly and the exponential shrinking of Tutte maps along tubes is
@@ -176,8 +181,23 @@ impl SphereMap {
         let poles = pole_candidates(&adj, options.max_poles.max(1));
         let mut best = usize::MAX;
         for &pole in &poles {
-            let pts = tutte_with_pole(mesh, &tris, &adj, pole);
-            match certify_embedding(&pts, &tris) {
+            let plane = tutte_with_pole(mesh, &tris, &adj, pole);
+            // Stereographic lifts first (the pole's faces cover a small cap), the gnomonic one
+            // (valid by construction in exact arithmetic) last.
+            let lifts = STEREOGRAPHIC_SCALES
+                .iter()
+                .map(|&k| stereographic(&plane, pole, k))
+                .chain(std::iter::once(gnomonic(&plane, pole)));
+            let mut outcome = Err(SphereMapError::NotCertified { attempts: 0, best_flipped: 0 });
+            let mut pts = Vec::new();
+            for lift in lifts {
+                outcome = certify_embedding(&lift, &tris);
+                pts = lift;
+                if outcome.is_ok() {
+                    break;
+                }
+            }
+            match outcome {
                 Ok(()) => {
                     return Ok(SphereMap {
                         points: pts,
@@ -293,6 +313,10 @@ fn pole_candidates(adj: &geom::Adjacency, count: usize) -> Vec<usize> {
     out
 }
 
+/// Scales `k` of the stereographic lifts tried, in order: the pole's ring goes to height
+/// `(1 − k²)/(1 + k²)`, so its faces cover 6 %, 20 % and 50 % of the sphere.
+const STEREOGRAPHIC_SCALES: [f64; 3] = [4.0, 2.0, 1.0];
+
 fn tutte_with_pole(
     mesh: &Mesh,
     tris: &[[u32; 3]],
@@ -363,7 +387,28 @@ fn tutte_with_pole(
             }
         }
     }
-    let mut pts: Vec<DVec3> = pos.iter().map(|p| DVec3::new(p.x, p.y, 1.0)).collect();
+    pos
+}
+
+/// Gnomonic lift of a pole Tutte embedding: the plane `z = 1` onto the upper hemisphere, the
+/// pole at the south pole.
+fn gnomonic(plane: &[DVec3], pole: usize) -> Vec<DVec3> {
+    let mut pts: Vec<DVec3> = plane.iter().map(|p| DVec3::new(p.x, p.y, 1.0)).collect();
+    pts[pole] = DVec3::new(0.0, 0.0, -1.0);
+    pts
+}
+
+/// Inverse stereographic lift of a pole Tutte embedding scaled by `k`: the pole's ring (the
+/// unit circle) goes to height `(1 − k²)/(1 + k²)`, so the pole's faces cover the cap below.
+fn stereographic(plane: &[DVec3], pole: usize, k: f64) -> Vec<DVec3> {
+    let mut pts: Vec<DVec3> = plane
+        .iter()
+        .map(|p| {
+            let (x, y) = (p.x * k, p.y * k);
+            let r2 = x * x + y * y;
+            DVec3::new(2.0 * x, 2.0 * y, 1.0 - r2) / (1.0 + r2)
+        })
+        .collect();
     pts[pole] = DVec3::new(0.0, 0.0, -1.0);
     pts
 }

@@ -282,3 +282,56 @@ fn nearly_overlapping_meridians_and_poles_merge_without_slivers() {
         assert!(ang > 0.01, "smallest angle {ang}°");
     }
 }
+
+/// Spherical area of the triangle of sphere points `a, b, c` (any lengths).
+fn spherical_area(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let [a, b, c] = [a, b, c].map(DVec3::normalize);
+    2.0 * a.dot(b.cross(c)).atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
+}
+
+/// The pole of a Tutte map (sent to the south pole) has few faces; lifted gnomonically they
+/// covered more than half of the sphere, so a merge crowded half of the other object into
+/// them. The stereographic lift leaves them a small cap, and the map is still certified.
+/// (On the decimated `dumbbell_small` and `hand_small` the stereographic lift flips thin
+/// triangles, and the gnomonic one is kept; the full-size dumbbell and hand take it.)
+#[test]
+fn tutte_pole_faces_cover_a_small_cap() {
+    for name in ["u_tube_small", "icosphere_l3", "l_block", "blender_cylinder_fan_256", "cube"] {
+        let m = load(name);
+        let s = SphereMap::new(&m, SphereMapOptions::DEFAULT.with_central(false)).unwrap();
+        shape::certify_embedding(&s.points, &s.triangles).unwrap();
+        let pole = s.points.iter().position(|p| *p == DVec3::NEG_Z).unwrap();
+        let cap: f64 = s
+            .triangles
+            .iter()
+            .filter(|t| t.contains(&(pole as u32)))
+            .map(|t| {
+                spherical_area(
+                    s.points[t[0] as usize],
+                    s.points[t[1] as usize],
+                    s.points[t[2] as usize],
+                )
+            })
+            .sum();
+        let share = cap / (4.0 * std::f64::consts::PI);
+        assert!(share < 0.25, "{name}: the pole's faces cover {share} of the sphere");
+    }
+}
+
+/// Sliver-free ends through two Tutte maps of non-star meshes (a dumbbell with a thin neck of
+/// long triangles, against an icosphere): with the pole's faces crowding the other object and
+/// cells fanned from one corner, the dumbbell end had triangles of 0.009°; now every triangle
+/// keeps more than 0.03° at both ends and fewer than 1 % are below 1°.
+#[test]
+fn tutte_merges_have_no_needles_at_the_ends() {
+    let (a, b) = (load("dumbbell_small"), load("icosphere_l3"));
+    let m = merged(&a, &b, false);
+    assert_eq!(check_ends(&m, &a, &b), (0, 0));
+    for p in [&m.positions_a, &m.positions_b] {
+        let ang = min_angle(p, &m.triangles);
+        assert!(ang > 0.03, "smallest angle {ang}°");
+        let below =
+            m.triangles.iter().filter(|t| min_angle(p, std::slice::from_ref(*t)) < 1.0).count();
+        assert!(below * 100 < m.triangles.len(), "{below} triangles below 1°");
+    }
+}
