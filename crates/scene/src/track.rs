@@ -49,7 +49,12 @@ impl KeyCurve for curves::Channel {
         self.range().unwrap_or((f64::NAN, f64::NAN))
     }
     fn extends_before(&self) -> bool {
+        // A Cycles modifier that repeats before the first key extends it too (counted
+        // cycles of `.inb` key lists).
         self.options().pre != curves::Extrapolation::Constant
+            || self.options().modifiers.iter().any(|m| {
+                matches!(m, curves::Modifier::Cycles { before, .. } if *before != curves::CycleMode::None)
+            })
     }
 }
 

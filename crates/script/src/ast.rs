@@ -226,6 +226,21 @@ pub enum What {
     Channel(Ident),
 }
 
+impl What {
+    /// The axis words naming the channels of a vector target in a key's `handles` clause
+    /// (`x y z` for position and scale, the written axes for rotation); empty for one named
+    /// channel.
+    pub fn axis_names(&self) -> Vec<&'static str> {
+        const XYZ: [&str; 3] = ["x", "y", "z"];
+        match self {
+            What::Position | What::Scale => XYZ.to_vec(),
+            What::Rotation(axes) if axes.is_empty() => XYZ.to_vec(),
+            What::Rotation(axes) => axes.iter().filter_map(|&a| XYZ.get(a).copied()).collect(),
+            What::Channel(_) => Vec::new(),
+        }
+    }
+}
+
 /// The target of `set`, `change` and `key`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Target {
@@ -268,33 +283,62 @@ pub struct HandleOffset {
     pub span: Span,
 }
 
-/// The `handles` clause of one key: `handles TYPE [TYPE] [(dt, dv) (dt, dv)]` or `handles (dt,
-/// dv) (dt, dv)` (free handles).
+/// The `handles` clause of one key: a part for every channel of the key (`handles TYPE [TYPE]
+/// [(dt, dv) (dt, dv)]` or `handles (dt, dv) (dt, dv)`, free handles), then parts of single
+/// channels named by their axis (`handles auto y aligned (-2, 1) (2, -1) z vector`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct KeyHandles {
-    /// The handle types as written: none (free when offsets are given), one for both sides, or
-    /// left then right.
+    /// The handle types of the shared part as written: none (free when offsets are given; no
+    /// shared part when there are no offsets either), one for both sides, or left then right.
     pub types: Vec<Ident>,
-    /// The left and right offsets, when written.
+    /// The left and right offsets of the shared part, when written.
     pub offsets: Option<Box<[HandleOffset; 2]>>,
+    /// The parts of single channels (`x …`, `y …`, `z …`), in text order.
+    pub channels: Vec<ChannelHandles>,
     /// The whole clause, `handles` included.
     pub span: Span,
 }
 
-/// The `ease` clause of one key: `ease FAMILY [in|out|inout]`, a Penner easing of the segment
-/// that starts at the key.
+impl KeyHandles {
+    /// Whether the clause has a part for every channel (types or offsets before any axis).
+    pub fn has_shared(&self) -> bool {
+        !self.types.is_empty() || self.offsets.is_some()
+    }
+}
+
+/// The handles of one channel of a key: `AXIS TYPE [TYPE] [(dt, dv) (dt, dv)]` or `AXIS (dt,
+/// dv) (dt, dv)` inside a `handles` clause.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChannelHandles {
+    /// The axis word (`x`, `y` or `z`) naming the channel of the key's target.
+    pub axis: Ident,
+    /// The handle types as written (none: free, with offsets).
+    pub types: Vec<Ident>,
+    /// The left and right offsets, when written.
+    pub offsets: Option<Box<[HandleOffset; 2]>>,
+    /// The part, axis word included.
+    pub span: Span,
+}
+
+/// The `ease` clause of one key: `ease FAMILY[(params)] [in|out|inout]`, a Penner easing of
+/// the segment that starts at the key.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KeyEase {
     /// The Penner family (`sine`, `quad`, … `elastic`).
     pub family: Ident,
+    /// The family's parameters in parentheses (`back(2.5)`: the overshoot; `elastic(1, 3)`:
+    /// amplitude and period), empty when none are written.
+    pub args: Vec<Expr>,
+    /// Where the parameters are written (the parentheses included).
+    pub args_span: Option<Span>,
     /// The mode word (`in`, `out`, `inout` or `in_out`), when written.
     pub mode: Option<Ident>,
     /// The whole clause, `ease` included.
     pub span: Span,
 }
 
-/// The `extrapolate` clause of a key list: `extrapolate MODE` (both sides) or `extrapolate
-/// [pre MODE] [post MODE]`.
+/// The `extrapolate` clause of a key list: `extrapolate MODE [N]` (both sides) or `extrapolate
+/// [pre MODE [N]] [post MODE [N]]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct KeyExtrapolate {
     /// The mode for both sides, when written without `pre`/`post`.
@@ -303,6 +347,12 @@ pub struct KeyExtrapolate {
     pub pre: Option<Ident>,
     /// The mode after the last key.
     pub post: Option<Ident>,
+    /// The number after the mode for both sides (`cycle 3`: a count; `sloped 0.5`: a slope).
+    pub both_arg: Option<Expr>,
+    /// The number after the `pre` mode.
+    pub pre_arg: Option<Expr>,
+    /// The number after the `post` mode.
+    pub post_arg: Option<Expr>,
     /// The whole clause, `extrapolate` included.
     pub span: Span,
 }

@@ -26,8 +26,11 @@ enum Const {
     Vec(Vec<f64>),
 }
 
-/// A key of a key list: frame, value, interpolation and easing mode, statement, handles.
-type KeyEntry = (f64, f64, (curves::Interpolation, curves::EaseMode), Span, KeyShape);
+/// The interpolation, easing mode and Penner parameters of the segment that starts at a key.
+type Segment = (curves::Interpolation, curves::EaseMode, curves::PennerParams);
+
+/// A key of a key list: frame, value, segment, statement, handles.
+type KeyEntry = (f64, f64, Segment, Span, KeyShape);
 
 /// The handles of a key as its `handles` clause gives them (left and right type, offsets from
 /// the key); without a clause, auto-clamped at the default offsets.
@@ -45,15 +48,11 @@ impl KeyShape {
         offsets: None,
     };
 
-    fn key(
-        &self,
-        frame: f64,
-        value: f64,
-        (ip, mode): (curves::Interpolation, curves::EaseMode),
-    ) -> curves::Key {
+    fn key(&self, frame: f64, value: f64, (ip, mode, params): Segment) -> curves::Key {
         let mut k = curves::Key::new(frame, value)
             .with_interpolation(ip)
-            .with_handle_types(self.left, self.right);
+            .with_handle_types(self.left, self.right)
+            .with_params(params);
         k.easing = mode;
         match self.offsets {
             Some([l, r]) => {
@@ -112,19 +111,117 @@ pub fn ease_mode(word: Option<&str>) -> Option<curves::EaseMode> {
 }
 
 /// The modes of a key list's `extrapolate` clause.
-pub const EXTRAPOLATIONS: [&str; 5] = ["constant", "linear", "cycle", "cycle_offset", "oscillate"];
+pub const EXTRAPOLATIONS: [&str; 6] =
+    ["constant", "linear", "sloped", "cycle", "cycle_offset", "oscillate"];
 
-/// The extrapolation of a name of [`EXTRAPOLATIONS`] (cycles repeat forever).
-pub fn extrapolation(name: &str) -> Option<curves::Extrapolation> {
+/// The extrapolation of a mode of [`EXTRAPOLATIONS`] with the number written after it: the
+/// count of repetitions of `cycle`, `cycle_offset` and `oscillate` (a whole number, 0 or none
+/// for forever), the slope of `sloped` (value per frame, required); `constant` and `linear`
+/// take none. The error says what is wrong with the number.
+pub fn extrapolation_with(name: &str, arg: Option<f64>) -> Result<curves::Extrapolation, String> {
     use curves::Extrapolation as E;
-    Some(match name {
-        "constant" => E::Constant,
-        "linear" => E::Linear,
-        "cycle" => E::Cycle { count: 0 },
-        "cycle_offset" => E::CycleOffset { count: 0 },
-        "oscillate" => E::Oscillate { count: 0 },
-        _ => return None,
-    })
+    let count = |a: Option<f64>| -> Result<u32, String> {
+        match a {
+            None => Ok(0),
+            Some(n) if n >= 0.0 && n.fract() == 0.0 && n <= 1_000_000.0 => Ok(n as u32),
+            Some(n) => Err(format!(
+                "the count of `{name}` repetitions must be a whole number from 0 (forever) to 1000000, not {n}"
+            )),
+        }
+    };
+    let none = |e: E| match arg {
+        None => Ok(e),
+        Some(n) => Err(format!("`{name}` takes no number (found {n})")),
+    };
+    match name {
+        "constant" => none(E::Constant),
+        "linear" => none(E::Linear),
+        "sloped" => match arg {
+            Some(s) if s.is_finite() => Ok(E::Sloped(s)),
+            Some(s) => Err(format!("the slope of `sloped` must be finite, not {s}")),
+            None => Err("`sloped` needs its slope (value per frame), e.g. `sloped 0.5`".into()),
+        },
+        "cycle" => Ok(E::Cycle { count: count(arg)? }),
+        "cycle_offset" => Ok(E::CycleOffset { count: count(arg)? }),
+        "oscillate" => Ok(E::Oscillate { count: count(arg)? }),
+        _ => Err(format!("unknown extrapolation `{name}`")),
+    }
+}
+
+/// The options of a key list's curve with these extrapolations before and after its keys.
+///
+/// A cyclic mode with a count becomes Blender's Cycles modifier with that side's count
+/// (`count_before`, `count_after`; the other side repeats forever when it is also cyclic, and
+/// keeps its own extrapolation otherwise) over constant extrapolation. Beyond the last
+/// repetition the curve therefore holds its end key's value, as in Blender: `cycle` continues
+/// where the last repetition ends, `cycle_offset` and an odd count of `oscillate` jump back
+/// to the end key's value. Without counts, the modes are the curve's own extrapolations.
+pub fn channel_options(
+    pre: curves::Extrapolation,
+    post: curves::Extrapolation,
+) -> curves::ChannelOptions {
+    use curves::{CycleMode as M, Extrapolation as E};
+    let cyc = |e: E| match e {
+        E::Cycle { count } => Some((M::Repeat, count)),
+        E::CycleOffset { count } => Some((M::RepeatOffset, count)),
+        E::Oscillate { count } => Some((M::Mirror, count)),
+        _ => None,
+    };
+    let options = curves::ChannelOptions::DEFAULT;
+    let (cp, cq) = (cyc(pre), cyc(post));
+    if cp.is_some_and(|c| c.1 > 0) || cq.is_some_and(|c| c.1 > 0) {
+        let (before, count_before) = cp.unwrap_or((M::None, 0));
+        let (after, count_after) = cq.unwrap_or((M::None, 0));
+        let side = |e: E, c: Option<(M, u32)>| if c.is_some() { E::Constant } else { e };
+        options
+            .with_pre(side(pre, cp))
+            .with_post(side(post, cq))
+            .with_modifier(curves::Modifier::Cycles { before, after, count_before, count_after })
+    } else {
+        options.with_pre(pre).with_post(post)
+    }
+}
+
+/// The Penner parameters of a key's `ease FAMILY(…)` (and of `change … ease FAMILY(…)`):
+/// `back(overshoot)`, `elastic(amplitude)` or `elastic(amplitude, period)` (period in frames;
+/// 0 is Penner's 0.3 of the segment, 0.45 in-out), as Blender's Back and Amplitude/Period
+/// key properties; Blender's defaults (1.70158, 0.8, 4.1) where not given. Other families take
+/// none. The error says what is wrong.
+pub fn ease_params(family: &str, args: &[f64]) -> Result<curves::PennerParams, String> {
+    let mut p = curves::PennerParams::DEFAULT;
+    let check = |what: &str, v: f64| {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(format!("the {what} of `{family}` must be a finite number ≥ 0, not {v}"))
+        }
+    };
+    match (family, args) {
+        (_, []) => {}
+        ("back", [s]) => p.back = check("overshoot", *s)?,
+        ("elastic", [a]) => p.amplitude = check("amplitude", *a)?,
+        ("elastic", [a, t]) => {
+            p.amplitude = check("amplitude", *a)?;
+            p.period = check("period", *t)?;
+        }
+        ("back", _) => {
+            return Err(format!("`back` takes one parameter (the overshoot), not {}", args.len()));
+        }
+        ("elastic", _) => {
+            return Err(format!(
+                "`elastic` takes at most two parameters (amplitude, period), not {}",
+                args.len()
+            ));
+        }
+        _ => return Err(format!("`{family}` takes no parameters (only back and elastic do)")),
+    }
+    Ok(p)
+}
+
+/// The extrapolation of a name of [`EXTRAPOLATIONS`] written without a number (cycles repeat
+/// forever); `None` for `sloped`, which needs its slope (see [`extrapolation_with`]).
+pub fn extrapolation(name: &str) -> Option<curves::Extrapolation> {
+    extrapolation_with(name, None).ok()
 }
 
 /// Built-in names usable in expressions (besides locals and constants).
@@ -933,7 +1030,7 @@ impl<'a> Compiler<'a> {
                     Some(i) => interpolation(i)?,
                 };
                 if let Some(x) = extrapolate {
-                    let (pre, post) = key_extrapolation(x)?;
+                    let (pre, post) = self.key_extrapolation(x)?;
                     for c in &chans {
                         match self.extrap.get(c) {
                             Some(&(p0, q0, first)) if (p0, q0) != (pre, post) => {
@@ -960,15 +1057,15 @@ impl<'a> Compiler<'a> {
                 for (i, (vals, f)) in keys.iter().enumerate() {
                     let vs = self.values(vals, chans.len(), *span)?;
                     let f = self.const_num(f)? + shift;
-                    let shape = match handles.get(i) {
-                        Some(Some(h)) => self.key_shape(h)?,
-                        _ => KeyShape::DEFAULT,
+                    let shapes = match handles.get(i) {
+                        Some(Some(h)) => self.key_shapes(h, target, chans.len())?,
+                        _ => vec![KeyShape::DEFAULT; chans.len()],
                     };
                     let seg = match eases.get(i) {
-                        Some(Some(e)) => key_ease(e)?,
-                        _ => (ip, curves::EaseMode::Auto),
+                        Some(Some(e)) => self.key_ease(e)?,
+                        _ => (ip, curves::EaseMode::Auto, curves::PennerParams::DEFAULT),
                     };
-                    for (c, v) in chans.iter().zip(vs) {
+                    for ((c, v), shape) in chans.iter().zip(vs).zip(shapes) {
                         self.keys.entry(*c).or_default().push((f, v, seg, *span, shape));
                     }
                 }
@@ -1025,11 +1122,76 @@ impl<'a> Compiler<'a> {
         Ok(())
     }
 
-    /// The handles of a `handles` clause, checked: known types, offsets where a type needs
-    /// them, finite offsets on the right side of the key.
-    fn key_shape(&self, h: &KeyHandles) -> Result<KeyShape, Diagnostic> {
+    /// The handles of each of the `n` channels of a key from its `handles` clause: the shared
+    /// part (auto-clamped when there is none), replaced for a channel by the part that names
+    /// its axis.
+    fn key_shapes(
+        &self,
+        h: &KeyHandles,
+        target: &Target,
+        n: usize,
+    ) -> Result<Vec<KeyShape>, Diagnostic> {
+        let shared = if h.has_shared() {
+            self.key_shape(&h.types, h.offsets.as_deref(), h.span)?
+        } else {
+            KeyShape::DEFAULT
+        };
+        let mut out = vec![shared; n];
+        let axes = target.what.axis_names();
+        let mut seen: Vec<(usize, Span)> = Vec::new();
+        for g in &h.channels {
+            let Some(i) = axes.iter().position(|a| *a == g.axis.name.as_str()).filter(|&i| i < n)
+            else {
+                let what = self.sources.slice(target.span);
+                let d = if axes.is_empty() {
+                    err(
+                        "E0106",
+                        format!("`{what}` is one channel: its handles need no axis"),
+                        g.axis.span,
+                        "no channel to name",
+                    )
+                    .with_help("write the handles without the axis, e.g. `handles aligned (-2, 1) (2, -1)`")
+                } else {
+                    let mut d = err(
+                        "E0106",
+                        format!("`{what}` has no channel `{}`", g.axis.name),
+                        g.axis.span,
+                        "not an axis of this key",
+                    )
+                    .with_help(format!("its channels: {}", axes.join(", ")));
+                    if let Some(c) = closest(&g.axis.name, &axes) {
+                        d = d.with_help(format!("did you mean `{c}`?"));
+                    }
+                    d
+                };
+                return Err(d);
+            };
+            if let Some((_, first)) = seen.iter().find(|(j, _)| *j == i) {
+                return Err(err(
+                    "E0106",
+                    format!("two handle parts for channel `{}`", g.axis.name),
+                    g.span,
+                    "this one",
+                )
+                .with_label(*first, "and this one")
+                .with_help("give each channel its handles once"));
+            }
+            seen.push((i, g.span));
+            out[i] = self.key_shape(&g.types, g.offsets.as_deref(), g.span)?;
+        }
+        Ok(out)
+    }
+
+    /// The handles of one part of a `handles` clause, checked: known types, offsets where a
+    /// type needs them, finite offsets on the right side of the key.
+    fn key_shape(
+        &self,
+        type_names: &[Ident],
+        offsets: Option<&[HandleOffset; 2]>,
+        span: Span,
+    ) -> Result<KeyShape, Diagnostic> {
         let mut types = Vec::with_capacity(2);
-        for t in &h.types {
+        for t in type_names {
             match handle_type(&t.name) {
                 Some(ht) => types.push(ht),
                 None => {
@@ -1052,7 +1214,7 @@ impl<'a> Compiler<'a> {
             [t] => (*t, *t),
             [l, r, ..] => (*l, *r),
         };
-        let offsets = match &h.offsets {
+        let offsets = match offsets {
             Some(o) => {
                 let mut out = [geom::DVec2::ZERO; 2];
                 for (side, (off, slot)) in o.iter().zip(&mut out).enumerate() {
@@ -1087,7 +1249,7 @@ impl<'a> Compiler<'a> {
                         return Err(err(
                             "E0106",
                             format!("`{name}` handles need their offsets"),
-                            h.span,
+                            span,
                             "no offsets given",
                         )
                         .with_help(format!("write `handles {name} (-2, 0) (2, 0)`: left, then right, as (dframes, dvalue) from the key")));
@@ -1111,6 +1273,10 @@ impl<'a> Compiler<'a> {
         };
         let penner =
             |f: PennerFamily| Ok(Ease::Curve(curves::Ease::Penner(f, mode, PennerParams::DEFAULT)));
+        let with_params = |f: PennerFamily| match ease_params(&e.name.name, &nums) {
+            Ok(p) => Ok(Ease::Curve(curves::Ease::Penner(f, mode, p))),
+            Err(m) => Err(err("E0106", m, e.name.span, "here")),
+        };
         match (e.name.name.as_str(), nums.as_slice()) {
             ("linear", []) => Ok(Ease::Linear),
             ("sine", []) if e.mode.is_none() => Ok(Ease::Sine),
@@ -1132,6 +1298,8 @@ impl<'a> Compiler<'a> {
             ("expo", []) => penner(PennerFamily::Expo),
             ("circ", []) => penner(PennerFamily::Circ),
             ("back", []) => penner(PennerFamily::Back),
+            ("back", [_, ..]) => with_params(PennerFamily::Back),
+            ("elastic", [_, ..]) => with_params(PennerFamily::Elastic),
             ("bounce", []) => penner(PennerFamily::Bounce),
             ("elastic", []) => penner(PennerFamily::Elastic),
             (n, _) => {
@@ -1166,6 +1334,74 @@ impl<'a> Compiler<'a> {
         }
     }
 
+    /// The interpolation, mode and parameters of a key's `ease` clause.
+    fn key_ease(&self, e: &KeyEase) -> Result<Segment, Diagnostic> {
+        let Some(family) = ease_family(&e.family.name) else {
+            let mut d = err(
+                "E0106",
+                format!("unknown easing `{}` for a key", e.family.name),
+                e.family.span,
+                "not a Penner family",
+            )
+            .with_help(format!(
+                "a key's easing is a Penner family with an optional mode: {} (then in, out or inout)",
+                EASE_FAMILIES.join(", ")
+            ));
+            if let Some(c) = closest(&e.family.name, &EASE_FAMILIES) {
+                d = d.with_help(format!("did you mean `{c}`?"));
+            }
+            return Err(d);
+        };
+        let args: Vec<f64> = e.args.iter().map(|a| self.const_num(a)).collect::<Result<_, _>>()?;
+        let params = ease_params(&e.family.name, &args).map_err(|m| {
+            err("E0106", m, e.args_span.unwrap_or(e.family.span), "these parameters").with_help(
+                "parameters: `back(overshoot)`, `elastic(amplitude)` or `elastic(amplitude, period)`",
+            )
+        })?;
+        // The parser only takes the mode words `ease_mode` knows.
+        let mode = ease_mode(e.mode.as_ref().map(|m| m.name.as_str())).unwrap_or_default();
+        Ok((curves::Interpolation::Ease(family), mode, params))
+    }
+
+    /// The before and after extrapolations of an `extrapolate` clause (constant where not
+    /// given).
+    fn key_extrapolation(
+        &self,
+        x: &KeyExtrapolate,
+    ) -> Result<(curves::Extrapolation, curves::Extrapolation), Diagnostic> {
+        let one = |i: &Option<Ident>,
+                   a: &Option<Expr>|
+         -> Result<Option<curves::Extrapolation>, Diagnostic> {
+            let Some(i) = i else { return Ok(None) };
+            if !EXTRAPOLATIONS.contains(&i.name.as_str()) {
+                let mut d = err(
+                    "E0106",
+                    format!("unknown extrapolation `{}`", i.name),
+                    i.span,
+                    "not an extrapolation",
+                )
+                .with_help(format!("extrapolations: {}", EXTRAPOLATIONS.join(", ")));
+                if let Some(c) = closest(&i.name, &EXTRAPOLATIONS) {
+                    d = d.with_help(format!("did you mean `{c}`?"));
+                }
+                return Err(d);
+            }
+            let n = match a {
+                Some(a) => Some(self.const_num(a)?),
+                None => None,
+            };
+            extrapolation_with(&i.name, n).map(Some).map_err(|m| {
+                err("E0106", m, a.as_ref().map_or(i.span, |a| a.span), "here").with_help(
+                    "write e.g. `extrapolate cycle 3`, `extrapolate post sloped 0.5` or `extrapolate pre constant post oscillate 2`",
+                )
+            })
+        };
+        let both = one(&x.both, &x.both_arg)?;
+        let pre = one(&x.pre, &x.pre_arg)?.or(both).unwrap_or_default();
+        let post = one(&x.post, &x.post_arg)?.or(both).unwrap_or_default();
+        Ok((pre, post))
+    }
+
     fn finish_tracks(&mut self) {
         // Key lists become one curve per channel.
         let mut keyed: Vec<(ChannelId, Vec<KeyEntry>)> = self.keys.drain().collect();
@@ -1187,10 +1423,10 @@ impl<'a> Compiler<'a> {
             }
             let span = ks[0].3.to(ks[ks.len() - 1].3);
             let keys: Vec<curves::Key> = ks.iter().map(|k| k.4.key(k.0, k.1, k.2)).collect();
-            let mut options = curves::ChannelOptions::DEFAULT;
-            if let Some(&(pre, post, _)) = self.extrap.get(&c) {
-                options = options.with_pre(pre).with_post(post);
-            }
+            let options = match self.extrap.get(&c) {
+                Some(&(pre, post, _)) => channel_options(pre, post),
+                None => curves::ChannelOptions::DEFAULT,
+            };
             match curves::Channel::new(keys, options) {
                 Ok(ch) => {
                     self.tracks.entry(c).or_default().absolute(Absolute::Keys(Arc::new(ch)), span)
@@ -1682,58 +1918,6 @@ fn stmt_span(s: &Stmt) -> Span {
         Stmt::Assign(_, _, _, s) | Stmt::Init(_, s) | Stmt::Send { span: s, .. } => *s,
         Stmt::If(c, _, _) => c.span,
     }
-}
-
-/// The interpolation and mode of a key's `ease` clause.
-fn key_ease(e: &KeyEase) -> Result<(curves::Interpolation, curves::EaseMode), Diagnostic> {
-    let Some(family) = ease_family(&e.family.name) else {
-        let mut d = err(
-            "E0106",
-            format!("unknown easing `{}` for a key", e.family.name),
-            e.family.span,
-            "not a Penner family",
-        )
-        .with_help(format!(
-            "a key's easing is a Penner family with an optional mode: {} (then in, out or inout)",
-            EASE_FAMILIES.join(", ")
-        ));
-        if let Some(c) = closest(&e.family.name, &EASE_FAMILIES) {
-            d = d.with_help(format!("did you mean `{c}`?"));
-        }
-        return Err(d);
-    };
-    // The parser only takes the mode words `ease_mode` knows.
-    let mode = ease_mode(e.mode.as_ref().map(|m| m.name.as_str())).unwrap_or_default();
-    Ok((curves::Interpolation::Ease(family), mode))
-}
-
-/// The before and after extrapolations of an `extrapolate` clause (constant where not given).
-fn key_extrapolation(
-    x: &KeyExtrapolate,
-) -> Result<(curves::Extrapolation, curves::Extrapolation), Diagnostic> {
-    let one = |i: &Option<Ident>| -> Result<Option<curves::Extrapolation>, Diagnostic> {
-        let Some(i) = i else { return Ok(None) };
-        match extrapolation(&i.name) {
-            Some(e) => Ok(Some(e)),
-            None => {
-                let mut d = err(
-                    "E0106",
-                    format!("unknown extrapolation `{}`", i.name),
-                    i.span,
-                    "not an extrapolation",
-                )
-                .with_help(format!("extrapolations: {}", EXTRAPOLATIONS.join(", ")));
-                if let Some(c) = closest(&i.name, &EXTRAPOLATIONS) {
-                    d = d.with_help(format!("did you mean `{c}`?"));
-                }
-                Err(d)
-            }
-        }
-    };
-    let both = one(&x.both)?;
-    let pre = one(&x.pre)?.or(both).unwrap_or_default();
-    let post = one(&x.post)?.or(both).unwrap_or_default();
-    Ok((pre, post))
 }
 
 fn interpolation(i: &Ident) -> Result<curves::Interpolation, Diagnostic> {

@@ -34,7 +34,8 @@ pub mod rhai_tier;
 use scene::{AssetLoader, EvalError, NodeRegistry, Scene, Span};
 
 pub use compile::{
-    EASE_FAMILIES, EXTRAPOLATIONS, HANDLE_TYPES, ease_family, ease_mode, extrapolation, handle_type,
+    EASE_FAMILIES, EXTRAPOLATIONS, HANDLE_TYPES, channel_options, ease_family, ease_mode,
+    ease_params, extrapolation, extrapolation_with, handle_type,
 };
 pub use compiled::{CompiledExpr, compile_expression, render_expression_errors};
 pub use diag::{Diagnostic, Severity, Sources, render};

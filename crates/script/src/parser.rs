@@ -79,7 +79,21 @@ struct Parser<'a> {
 
 type R<T> = Option<T>;
 
+/// One part of a `handles` clause: the type names, then the left and right offsets.
+type HandlePart = (Vec<Ident>, Option<Box<[HandleOffset; 2]>>);
+
 const STMT_WORDS: [&str; 4] = ["at", "from", "over", "ease"];
+
+/// The axis word meant by a channel name (`ty` → `y`) or an upper-case axis written where a
+/// key's `handles` clause names a channel.
+fn mistaken_axis(w: &str) -> Option<&'static str> {
+    Some(match w {
+        "X" | "tx" | "rx" | "sx" => "x",
+        "Y" | "ty" | "ry" | "sy" => "y",
+        "Z" | "tz" | "rz" | "sz" => "z",
+        _ => return None,
+    })
+}
 
 impl<'a> Parser<'a> {
     fn peek(&self) -> Tok {
@@ -900,12 +914,25 @@ impl<'a> Parser<'a> {
         let start = self.span();
         self.bump();
         let family = self.ident("a Penner family (sine, quad, cubic, …)")?;
+        let (mut args, mut args_span) = (Vec::new(), None);
+        if self.peek() == Tok::LParen {
+            let open = self.span();
+            self.bump();
+            while self.peek() != Tok::RParen {
+                args.push(self.expr()?);
+                if !self.eat(Tok::Comma) {
+                    break;
+                }
+            }
+            self.expect(Tok::RParen, "`)`")?;
+            args_span = Some(open.to(self.prev_span()));
+        }
         let mode = if matches!(self.text_at(0), "in" | "out" | "inout" | "in_out") {
             Some(self.ident("a mode")?)
         } else {
             None
         };
-        Some(KeyEase { family, mode, span: start.to(self.prev_span()) })
+        Some(KeyEase { family, args, args_span, mode, span: start.to(self.prev_span()) })
     }
 
     /// `extrapolate MODE` or `extrapolate [pre MODE] [post MODE]` after a key list.
@@ -913,15 +940,20 @@ impl<'a> Parser<'a> {
         let start = self.span();
         self.bump();
         let (mut both, mut pre, mut post) = (None, None, None);
+        let (mut both_arg, mut pre_arg, mut post_arg) = (None, None, None);
         if self.eat_word("pre") {
             pre = Some(self.ident("an extrapolation mode")?);
+            pre_arg = self.extrapolation_arg()?;
             if self.eat_word("post") {
                 post = Some(self.ident("an extrapolation mode")?);
+                post_arg = self.extrapolation_arg()?;
             }
         } else if self.eat_word("post") {
             post = Some(self.ident("an extrapolation mode")?);
+            post_arg = self.extrapolation_arg()?;
         } else if self.peek() == Tok::Ident {
             both = Some(self.ident("an extrapolation mode")?);
+            both_arg = self.extrapolation_arg()?;
         } else {
             let msg = format!(
                 "expected an extrapolation mode, `pre` or `post`, found {}",
@@ -936,17 +968,90 @@ impl<'a> Parser<'a> {
             );
             return None;
         }
-        Some(KeyExtrapolate { both, pre, post, span: start.to(self.prev_span()) })
+        Some(KeyExtrapolate {
+            both,
+            pre,
+            post,
+            both_arg,
+            pre_arg,
+            post_arg,
+            span: start.to(self.prev_span()),
+        })
     }
 
-    /// `handles TYPE [TYPE] [(dt, dv) (dt, dv)]` or `handles (dt, dv) (dt, dv)`.
+    /// The number after an extrapolation mode (`cycle 3`, `sloped -0.5`), when written.
+    fn extrapolation_arg(&mut self) -> R<Option<Expr>> {
+        let written = match self.peek() {
+            Tok::Num(_) | Tok::Minus | Tok::LParen => true,
+            Tok::Ident => !matches!(self.text(), "pre" | "post" | "interp" | "extrapolate"),
+            _ => false,
+        };
+        if written { Some(Some(self.term()?)) } else { Some(None) }
+    }
+
+    /// `handles [PART] { AXIS PART }`, where a part is `TYPE [TYPE] [(dt, dv) (dt, dv)]` or
+    /// `(dt, dv) (dt, dv)`: one part for every channel, then parts of single channels.
     fn key_handles(&mut self) -> R<KeyHandles> {
         let start = self.span();
         self.bump();
+        let (types, offsets) = self.handle_part()?;
+        let mut channels: Vec<ChannelHandles> = Vec::new();
+        while self.peek() == Tok::Ident {
+            let w = self.text();
+            if matches!(w, "x" | "y" | "z") {
+                let axis = self.ident("an axis")?;
+                let (types, offsets) = self.handle_part()?;
+                if types.is_empty() && offsets.is_none() {
+                    let msg = format!(
+                        "expected the handles of channel `{}`: a handle type or handle offsets, found {}",
+                        axis.name,
+                        self.describe()
+                    );
+                    let sp = self.span();
+                    let help = format!(
+                        "write `handles {0} auto` or `handles {0} aligned (-2, 0) (2, 0)`",
+                        axis.name
+                    );
+                    self.err_help(&msg, sp, "expected a handle type or `(`", &help);
+                    return None;
+                }
+                let span = axis.span.to(self.prev_span());
+                channels.push(ChannelHandles { axis, types, offsets, span });
+            } else if let Some(axis) = mistaken_axis(w) {
+                let msg = format!(
+                    "a channel of a key's `handles` is named by its axis, not `{w}`: did you mean `{axis}`?"
+                );
+                let sp = self.span();
+                let help = format!("write e.g. `handles {axis} aligned (-2, 1) (2, -1)`");
+                self.err_help(&msg, sp, "not an axis", &help);
+                return None;
+            } else {
+                break;
+            }
+        }
+        if types.is_empty() && offsets.is_none() && channels.is_empty() {
+            let msg =
+                format!("expected a handle type or handle offsets, found {}", self.describe());
+            let sp = self.span();
+            self.err_help(
+                &msg,
+                sp,
+                "expected a handle type or `(`",
+                "write `handles auto`, `handles vector free (0, 0) (2, 1)`, `handles (-2, 0) (2, 0)` or, per channel, `handles x auto y (-2, 0) (2, 0)`",
+            );
+            return None;
+        }
+        Some(KeyHandles { types, offsets, channels, span: start.to(self.prev_span()) })
+    }
+
+    /// One part of a `handles` clause: up to two type names, then optionally the left and
+    /// right offsets (both empty when neither is written).
+    fn handle_part(&mut self) -> R<HandlePart> {
         let mut types = Vec::new();
         while types.len() < 2
             && self.peek() == Tok::Ident
-            && !matches!(self.text(), "interp" | "ease" | "extrapolate")
+            && !matches!(self.text(), "interp" | "ease" | "extrapolate" | "x" | "y" | "z")
+            && mistaken_axis(self.text()).is_none()
         {
             types.push(self.ident("a handle type")?);
         }
@@ -971,19 +1076,7 @@ impl<'a> Parser<'a> {
         } else {
             None
         };
-        if types.is_empty() && offsets.is_none() {
-            let msg =
-                format!("expected a handle type or handle offsets, found {}", self.describe());
-            let sp = self.span();
-            self.err_help(
-                &msg,
-                sp,
-                "expected a handle type or `(`",
-                "write `handles auto`, `handles vector free (0, 0) (2, 1)` or `handles (-2, 0) (2, 0)`",
-            );
-            return None;
-        }
-        Some(KeyHandles { types, offsets, span: start.to(self.prev_span()) })
+        Some((types, offsets))
     }
 
     /// `(dt, dv)`: exactly two numbers in parentheses.

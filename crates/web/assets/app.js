@@ -66,9 +66,9 @@ function sceneModel(r) {
         if (k.frame === null || k.values[comp] === null) return;
         const h = handles.find((h) => h.co[0] === k.frame);
         const smooth = h && h.interpolation === 'BEZIER';
-        // Handles of one-channel keys are draggable (a vector key's clause shapes all its channels).
+        // Handles are draggable; on a key of several channels the drag writes that channel's part.
         keys.push({ t: k.frame, v: k.values[comp], hl: smooth ? h.handle_left : null, hr: smooth ? h.handle_right : null,
-          editable: st.editable, handles: smooth && st.editable && st.channels.length === 1,
+          editable: st.editable, handles: smooth && st.editable,
           types: h ? [h.handle_left_type, h.handle_right_type] : null,
           ref: `${st.index}:${ki}:${comp}`, stmt: st.index, key: ki, comp, interp: st.interp, nkeys: st.keys.length, channel: name,
           ease: k.ease, extrapolate: st.extrapolate });
@@ -238,12 +238,12 @@ function sceneProps(keys) {
     const cur = k.types[0] === k.types[1] ? k.types[0].toLowerCase() : '';
     const opts = cur && !INB_HANDLES.includes(cur) ? [cur, ...INB_HANDLES] : INB_HANDLES;
     const hs = selectBox('key-handles', ' handles ', cur ? opts : ['(mixed)', ...opts], cur || '(mixed)',
-      (v) => { if (v !== '(mixed)') sceneEdit({ op: 'handle_type', stmt: k.stmt, key: k.key, name: v }); });
+      (v) => { if (v !== '(mixed)') sceneEdit({ op: 'handle_type', stmt: k.stmt, key: k.key, comp: k.comp, name: v }); });
     p.append(hs);
   } else {
     const note = document.createElement('span');
     note.className = 'hint';
-    note.textContent = k.interp === 'smooth' ? 'the handles of a key of several channels are not editable here' : 'handles shape smooth (Bézier) keys';
+    note.textContent = 'handles shape smooth (Bézier) keys';
     p.append(note);
   }
 }
@@ -259,7 +259,7 @@ function initScene() {
     onDrag(kind, k, side, t, v) {
       startDrag();
       let edit;
-      if (kind === 'handle') edit = { op: 'handle', stmt: k.stmt, key: k.key, side, t, v };
+      if (kind === 'handle') edit = { op: 'handle', stmt: k.stmt, key: k.key, comp: k.comp, side, t, v };
       else edit = { op: 'move', stmt: k.stmt, key: k.key, comp: k.comp, frame: occupied(k, t) ? k.t : t, value: v };
       dragPending = { url: '/api/scene/edit', edit, t0: performance.now() };
       sendDrag();
@@ -344,7 +344,8 @@ function selectBox(id, label, options, value, onChange) {
   lab.textContent = label;
   const s = document.createElement('select');
   s.id = id;
-  for (const o of options) { const e = document.createElement('option'); e.value = e.textContent = o; s.append(e); }
+  // A value the list does not offer (an `extrapolate sloped 0.5` written in the text) is shown too.
+  for (const o of options.includes(value) ? options : [value, ...options]) { const e = document.createElement('option'); e.value = e.textContent = o; s.append(e); }
   s.value = value;
   s.addEventListener('change', () => onChange(s.value));
   lab.append(s);
@@ -394,7 +395,8 @@ function initMorph() {
   morphPanel = new MorphPanel({
     a: $('morph-a'), b: $('morph-b'), out: $('morph-out'), t: $('morph-t'), tLabel: $('morph-t-label'),
     del: $('morph-delete'), play: $('morph-play'), count: $('morph-count'), gridTools: $('grid-tools'),
-    keySel: $('morph-key'), addRow: $('grid-add-row'), addCol: $('grid-add-col'), delRow: $('grid-del-row'), delCol: $('grid-del-col'),
+    keySel: $('morph-key'), keyTools: $('key-tools'), keyFrame: $('morph-key-frame'), addKey: $('morph-add-key'), delKey: $('morph-del-key'),
+    addRow: $('grid-add-row'), addCol: $('grid-add-col'), delRow: $('grid-del-row'), delCol: $('grid-del-col'),
   }, (text) => { pushUndo(doc.text); doc.text = text; changed(); });
 }
 

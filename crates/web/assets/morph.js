@@ -1,7 +1,9 @@
 // The morph panel: images A and B side by side with their feature lines (the morph project
 // JSON's "pairs", centre coordinates), drawn, moved and deleted with the mouse; a preview at
 // any t computed by the Rust morph crate, and playback of the sequence. Mesh-warp projects
-// show their two grids: points are dragged, rows and columns added and removed.
+// show their two grids: points are dragged, rows and columns added and removed. Animated
+// projects ("keys") are edited key by key; keys are added (a copy of the selected one at a
+// new frame) and removed.
 import { fileUrl, post } from './api.js';
 
 export class MorphPanel {
@@ -21,6 +23,8 @@ export class MorphPanel {
     els.del.addEventListener('click', () => this.remove());
     els.play.addEventListener('click', () => this.play());
     els.keySel.addEventListener('change', () => this.selectKey(+els.keySel.value));
+    els.addKey.addEventListener('click', () => this.addKey(+els.keyFrame.value));
+    els.delKey.addEventListener('click', () => this.deleteKey());
     els.addRow.addEventListener('click', () => this.gridEdit('addRow'));
     els.addCol.addEventListener('click', () => this.gridEdit('addCol'));
     els.delRow.addEventListener('click', () => this.gridEdit('delRow'));
@@ -57,6 +61,40 @@ export class MorphPanel {
       for (const g of grids) for (const row of g) row.splice(c, 1);
       this.gsel = null;
     }
+    this.draw();
+    this.onChange(this.text());
+    this.preview();
+  }
+
+  // Adds a key at `frame`: a copy of the selected key's lines or grids (so the keys still
+  // correspond), placed in frame order. Refused (with a note) for a frame that is not a
+  // finite number or already has a key.
+  addKey(frame) {
+    if (!this.keyed) return;
+    const keys = this.project.keys;
+    if (!Number.isFinite(frame) || keys.some((k) => +k.frame === frame)) {
+      this.els.count.textContent = `${this.countText()} — no new key: frame ${this.els.keyFrame.value || '(empty)'} ${Number.isFinite(frame) ? 'already has one' : 'is not a number'}`;
+      return;
+    }
+    const copy = JSON.parse(JSON.stringify(keys[this.key]));
+    copy.frame = frame;
+    let at = keys.findIndex((k) => +k.frame > frame);
+    if (at < 0) at = keys.length;
+    keys.splice(at, 0, copy);
+    this.key = at; this.sel = -1; this.gsel = null;
+    this.changedKeys();
+  }
+
+  // Removes the selected key (one always stays).
+  deleteKey() {
+    if (!this.keyed || this.project.keys.length < 2) return;
+    this.project.keys.splice(this.key, 1);
+    this.key = Math.min(this.key, this.project.keys.length - 1); this.sel = -1; this.gsel = null;
+    this.changedKeys();
+  }
+
+  changedKeys() {
+    this.keyList();
     this.draw();
     this.onChange(this.text());
     this.preview();
@@ -118,7 +156,11 @@ export class MorphPanel {
   keyList() {
     const sel = this.els.keySel;
     sel.classList.toggle('hidden', !this.keyed);
+    this.els.keyTools.classList.toggle('hidden', !this.keyed);
     if (!this.keyed) return;
+    // The suggested frame of a new key: after the last one.
+    const last = this.project.keys[this.project.keys.length - 1];
+    this.els.keyFrame.value = String(Math.floor(+last.frame || 0) + 1);
     sel.replaceChildren(...this.project.keys.map((k, i) => {
       const o = document.createElement('option'); o.value = String(i); o.textContent = `key ${i + 1} @ frame ${k.frame}`; return o;
     }));
@@ -214,13 +256,18 @@ export class MorphPanel {
     this.preview();
   }
 
-  draw() {
-    if (!this.project) return;
+  countText() {
     const c = this.cur();
-    this.els.count.textContent = (this.mesh
+    return (this.mesh
       ? `${c.src_mesh.length}×${(c.src_mesh[0] || []).length} grid points`
       : this.readOnly ? 'no lines or grids to edit (preview only)' : `${c.pairs.length} line pair(s)`)
       + (this.keyed ? ` in each of ${this.project.keys.length} keys` : '');
+  }
+
+  draw() {
+    if (!this.project) return;
+    const c = this.cur();
+    this.els.count.textContent = this.countText();
     for (const side of [0, 1]) {
       const cv = side ? this.els.b : this.els.a, g = cv.getContext('2d'), im = this.imgs[side];
       const w = im.naturalWidth || cv.width, h = im.naturalHeight || cv.height;

@@ -2,10 +2,11 @@
 // End-to-end tests of `inbetween serve` in headless Debian chromium (playwright-core).
 //
 // On a temporary copy of the fixtures: open the editor, drag a key and a key's handle of a
-// scene and check what `inbetween eval` reports after saving; set an .inb key's easing and extrapolation from the panel
+// scene and check what `inbetween eval` reports after saving; drag a handle of one channel of a vector key and check
+// `inbetween eval` against the Bézier of the written handle; set an .inb key's easing and extrapolation from the panel
 // and check `inbetween eval` against the closed forms; drag a handle of a curve file and check `inbetween
 // curve eval`; see a lattice's cage in the 3D preview move; type a script error and see it inline; draw a feature line in the morph
-// panel and see the preview; drag a grid point and add and remove grid columns and rows; compare a screenshot with a committed reference (tolerance);
+// panel and see the preview; drag a grid point and add and remove grid columns and rows; add and remove keys of an animated project; compare a screenshot with a committed reference (tolerance);
 // assert zero console errors; measure first paint and the drag round trips.
 //
 // env: INBETWEEN_BIN (the binary; required), CHROMIUM_PATH (default /usr/bin/chromium),
@@ -353,6 +354,46 @@ try {
   console.log(`info handle drag round trip, 100-channel scene: median ${hrts[hrts.length >> 1].toFixed(1)} ms, p90 ${hrts[Math.floor(hrts.length * 0.9)].toFixed(1)} ms over ${hrts.length} moves; server part median ${hsrv[hsrv.length >> 1].toFixed(1)} ms`);
   perf(hrts[hrts.length >> 1], 30, 'handle drag round trip, 100-channel scene (median)');
 
+  // ---------------------------------------------------------------- a handle of one channel of a vector key
+  // vec.inb keys box.position with one shared `handles` clause. Dragging the right handle of
+  // ty at frame 13 writes a part for ty alone (` y (…) (…)`); tx and tz keep the shared one.
+  await page.selectOption('#file', 'vec.inb');
+  await page.waitForFunction(() => window.__editor.doc.path === 'vec.inb' && window.__lastEval && window.__lastEval.curves['box.ty'], null, { timeout: 10000 });
+  await idle();
+  const vecText = await page.evaluate(() => window.__editor.doc.text);
+  const ky = await at('scene', 13, 4);
+  await page.mouse.click(ky[0], ky[1]);
+  await page.waitForFunction(() => window.__editor.sceneCurves().selectedKeys().some((k) => k.channel === 'box.ty' && k.handles), null, { timeout: 5000 });
+  await drag(await at('scene', 17, 4), await at('scene', 18, 6.5), 10);
+  const vecClause = / at 13 handles \(-4, 0\) \(4, 0\) y \(-4, 0\) \(([-\d.e]+), ([-\d.e]+)\), \(0, 0, 0\) at 25 /;
+  await page.waitForFunction((re) => new RegExp(re).test(window.__editor.doc.text), vecClause.source, { timeout: 5000 }).catch(() => {});
+  await idle();
+  const vt = await page.evaluate(() => window.__editor.doc.text);
+  const vm = vt.match(vecClause);
+  check(!!vm && vt === vecText.replace(' at 13 handles (-4, 0) (4, 0),', ` at 13 handles (-4, 0) (4, 0) y (-4, 0) (${vm && vm[1]}, ${vm && vm[2]}),`),
+    `handle drag of one channel writes only that key's part for it: "${(vt.match(/ at 13 handles[^,]*,[^,]*/) || [''])[0]}"`);
+  await save();
+  if (vm) {
+    // The ty segment from frame 13 to 25: Bézier (13, 4), (13 + a, 4 + b), (21, 0), (25, 0);
+    // its frame is solved for by bisection (it is monotone), independently of the Rust code.
+    const [a, b] = [Number(vm[1]), Number(vm[2])];
+    const bez = (p, s) => (1 - s) ** 3 * p[0] + 3 * s * (1 - s) ** 2 * p[1] + 3 * s * s * (1 - s) * p[2] + s ** 3 * p[3];
+    const tyAt = (f) => {
+      let lo = 0, hi = 1;
+      for (let i = 0; i < 200; i++) { const m = (lo + hi) / 2; if (bez([13, 13 + a, 21, 25], m) < f) lo = m; else hi = m; }
+      return bez([4, 4 + b, 0, 0], (lo + hi) / 2);
+    };
+    const vev = JSON.parse(execFileSync(BIN, ['eval', path.join(dir, 'vec.inb'), '--frames', '16,19', '--channels', 'box.tx,box.ty,box.tz'])).channels;
+    check(b > 1.5 && [16, 19].every((f, i) => Math.abs(vev['box.ty'][i] - tyAt(f)) < 1e-9),
+      `inbetween eval: box.ty(16, 19) = ${vev['box.ty'].map((x) => x.toFixed(6))}, the Bézier of the dragged handle (${a}, ${b}): ${[16, 19].map((f) => tyAt(f).toFixed(6))}`);
+    // tx and tz keep the shared handles at thirds: the Bernstein form of 6, 6, 0, 0 (and 2, 2, 0, 0) at s = (f − 13)/12.
+    const third = (y, f) => bez([y, y, 0, 0], (f - 13) / 12);
+    check([16, 19].every((f, i) => Math.abs(vev['box.tx'][i] - third(6, f)) < 1e-9 && Math.abs(vev['box.tz'][i] - third(2, f)) < 1e-9),
+      `the other channels keep their handles: tx(16, 19) = ${vev['box.tx'].map((x) => x.toFixed(6))}, tz = ${vev['box.tz'].map((x) => x.toFixed(6))}`);
+    const shownTy = await page.evaluate(() => window.__lastEval.channels.find((c) => c.name === 'box.ty').samples[15]);
+    check(shownTy === vev['box.ty'][0], 'the editor shows the value inbetween eval reports');
+  }
+
   // ---------------------------------------------------------------- lattice cage in the 3D preview
   await page.selectOption('#file', 'lattice.inb');
   await page.waitForFunction(() => window.__editor.doc.path === 'lattice.inb' && window.__lastEval, null, { timeout: 10000 });
@@ -461,6 +502,25 @@ try {
     `only the selected key's endpoint moved: key 1 dst ${JSON.stringify(kj.keys[0].pairs[0].dst[0])}, key 2 dst ${JSON.stringify(kj.keys[1].pairs[0].dst[0])}`);
   check(kj.keys.every((k) => k.pairs.length === 2) && JSON.stringify(kj.keys[0].pairs[1]) === JSON.stringify(kj.keys[1].pairs[1]) && kj.note === 'keyed' && kj.frames === 3,
     `a new line was added to every key: ${JSON.stringify(kj.keys[1].pairs[1].src)}`);
+
+  // Keys of the animated project: a copy of the selected key (frame 2) added at frame 1, then
+  // the key at frame 0 removed; the file keeps its other fields.
+  const kbefore = JSON.stringify(kj.keys[1].pairs);
+  await page.fill('#morph-key-frame', '1');
+  const ksrc2 = await page.evaluate(() => document.getElementById('morph-out').src);
+  await page.click('#morph-add-key');
+  await page.waitForFunction(() => document.getElementById('morph-key').options.length === 3, null, { timeout: 5000 });
+  check(await page.evaluate(() => document.getElementById('morph-key').value) === '1', 'the new key is selected, in frame order');
+  await page.selectOption('#morph-key', '0');
+  await page.click('#morph-del-key');
+  await page.waitForFunction((s) => document.getElementById('morph-key').options.length === 2 && document.getElementById('morph-out').src !== s, ksrc2, { timeout: 10000 });
+  await page.fill('#morph-key-frame', '2');
+  await page.click('#morph-add-key');
+  check((await page.textContent('#morph-count')).includes('frame 2 already has one'), 'a key at an existing frame is refused');
+  await save();
+  const kj2 = JSON.parse(fs.readFileSync(path.join(dir, 'keys.json'), 'utf8'));
+  check(JSON.stringify(kj2.keys.map((k) => k.frame)) === '[1,2]' && JSON.stringify(kj2.keys[0].pairs) === kbefore && JSON.stringify(kj2.keys[1].pairs) === kbefore
+    && kj2.note === 'keyed' && kj2.frames === 3, `keys added and removed: frames ${JSON.stringify(kj2.keys.map((k) => k.frame))}, the new key a copy of the selected one`);
 
   check(consoleErrors.length === 0, `zero console errors${consoleErrors.length ? ': ' + consoleErrors.join(' | ') : ''}`);
 

@@ -386,6 +386,7 @@ fn key_edit(v: &Value) -> Result<KeyEdit, Response> {
         "handle" => KeyEdit::Handle {
             stmt: idx_field(v, "stmt")?,
             key: idx_field(v, "key")?,
+            comp: v.get("comp").and_then(Value::as_u64).unwrap_or(0) as usize,
             side: side_field(v)?,
             t: num_field(v, "t")?,
             v: num_field(v, "v")?,
@@ -409,6 +410,7 @@ fn key_edit(v: &Value) -> Result<KeyEdit, Response> {
         "handle_type" => KeyEdit::HandleType {
             stmt: idx_field(v, "stmt")?,
             key: idx_field(v, "key")?,
+            comp: v.get("comp").and_then(Value::as_u64).unwrap_or(0) as usize,
             name: str_field(v, "name")?.to_string(),
         },
         "add" => KeyEdit::Add {

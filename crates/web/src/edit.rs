@@ -27,14 +27,19 @@
 //!   auto and auto-clamped handles (and the Maya rules) become `aligned`, a vector handle
 //!   becomes `free`, and the other handle of an aligned pair turns to stay collinear,
 //!   keeping its length. A clause that is already written has only its offset and type
-//!   terms rewritten; otherwise ` handles …` is inserted after the key's frame. Handles of
-//!   a vector key (several channels) are not editable: the clause applies to every channel.
-//! - **handle type**: sets both types of a key; `free` and `aligned` take the current
-//!   (computed) handles as their offsets.
+//!   terms rewritten; otherwise ` handles …` is inserted after the key's frame. On a key of
+//!   several channels (`key ball.position …`) the drag writes the part of the dragged
+//!   channel, named by its axis (`handles auto y aligned (-2, 1) (2, -1)`): its terms when
+//!   that part is written, otherwise ` y …` appended to the clause (or ` handles y …`
+//!   inserted after the frame), so the other channels keep their handles.
+//! - **handle type**: sets both types of a key (of one channel's part, on a key of several
+//!   channels); `free` and `aligned` take the current (computed) handles as their offsets.
 //! - **easing**: writes the key's `ease FAMILY MODE` clause (its terms replaced when one is
-//!   written, otherwise inserted after the key's other clauses), or removes it.
+//!   written, otherwise inserted after the key's other clauses), or removes it; the family's
+//!   parameters (`back(3)`) stay when the family does.
 //! - **extrapolation**: writes the statement's `extrapolate …` clause (replaced when written,
-//!   otherwise appended to the statement), or removes it for constant on both sides; other
+//!   otherwise appended to the statement), or removes it for constant on both sides; a side
+//!   whose mode stays keeps its number as written (`cycle 3`, `sloped 0.5`); other
 //!   statements keying the same channels that already have a clause get the same one (the
 //!   key lists of a channel form one curve with one extrapolation).
 
@@ -82,8 +87,6 @@ pub enum EditError {
     BadEasing(String),
     /// The extrapolation name is not one of the language's.
     BadExtrapolation(String),
-    /// Handles of a key of several channels (the clause would shape them all).
-    VectorHandles(usize),
     /// The key's handles cannot be edited (not constant, or not a Bézier key).
     NotEditable {
         /// The statement.
@@ -116,10 +119,6 @@ impl fmt::Display for EditError {
                 script::EXTRAPOLATIONS.join(", ")
             ),
             EditError::BadHandleType(h) => write!(f, "unknown handle type `{h}`"),
-            EditError::VectorHandles(s) => write!(
-                f,
-                "key statement #{s} keys several channels: its handles shape them all; key the channel on its own to give it handles"
-            ),
             EditError::NotEditable { stmt, key } => {
                 write!(f, "the handles of key #{key} of statement #{stmt} are not editable")
             }
@@ -140,6 +139,8 @@ pub struct StmtKey {
     pub frame_span: (usize, usize),
     /// Byte ranges of the value terms (one, shared, or one per channel).
     pub value_spans: Vec<(usize, usize)>,
+    /// Byte range of the whole value text (a parenthesised vector included).
+    pub values_span: (usize, usize),
     /// The key's `handles` clause, when written.
     pub handles: Option<HandleClause>,
     /// The key's `ease` clause, when written.
@@ -153,6 +154,10 @@ pub struct StmtKey {
 pub struct EaseClause {
     /// The family name.
     pub family: String,
+    /// The family's parameters as written, parentheses included (`(2.5)`), or empty.
+    pub args_text: String,
+    /// The Penner parameters (`None` when a parameter is not constant or not accepted).
+    pub params: Option<curves::PennerParams>,
     /// The mode word (`in`, `out`, `inout`), `inout` when none is written.
     pub mode: String,
     /// Byte range of the whole clause.
@@ -166,26 +171,53 @@ pub struct ExtrapolateClause {
     pub pre: String,
     /// After the last key.
     pub post: String,
+    /// The mode before the first key as written, with its number (`cycle 3`).
+    pub pre_text: String,
+    /// The mode after the last key as written.
+    pub post_text: String,
+    /// The extrapolations (`None` when a number is not constant or not accepted).
+    pub modes: Option<(curves::Extrapolation, curves::Extrapolation)>,
     /// Byte range of the whole clause.
     pub span: (usize, usize),
 }
 
 impl ExtrapolateClause {
-    fn read(x: &KeyExtrapolate) -> ExtrapolateClause {
-        let name = |i: &Option<script::ast::Ident>| i.as_ref().map(|i| i.name.to_string());
-        let both = name(&x.both);
-        let side = |i| name(i).or_else(|| both.clone()).unwrap_or_else(|| "constant".into());
+    fn read(x: &KeyExtrapolate, text: &str, lets: &HashMap<String, f64>) -> ExtrapolateClause {
+        type Side<'a> = (&'a Option<script::ast::Ident>, &'a Option<Expr>);
+        // Name, text as written, and the extrapolation of one side.
+        let side = |(i, a): Side, (bi, ba): Side| {
+            let (i, a) = if i.is_some() { (i, a) } else { (bi, ba) };
+            let Some(i) = i else {
+                return ("constant".to_string(), "constant".to_string(), Some(Default::default()));
+            };
+            let end = a.as_ref().map_or(i.span.end, |a| a.span.end) as usize;
+            let written = text.get(i.span.start as usize..end).unwrap_or(&i.name).to_string();
+            let arg = match a {
+                Some(a) => match const_eval(a, lets) {
+                    Some(v) => Some(v),
+                    None => return (i.name.to_string(), written, None),
+                },
+                None => None,
+            };
+            (i.name.to_string(), written, script::extrapolation_with(&i.name, arg).ok())
+        };
+        let (pre, pre_text, p) = side((&x.pre, &x.pre_arg), (&x.both, &x.both_arg));
+        let (post, post_text, q) = side((&x.post, &x.post_arg), (&x.both, &x.both_arg));
         ExtrapolateClause {
-            pre: side(&x.pre),
-            post: side(&x.post),
+            pre,
+            post,
+            pre_text,
+            post_text,
+            modes: p.zip(q),
             span: (x.span.start as usize, x.span.end as usize),
         }
     }
 }
 
-/// The `handles` clause of a key as written.
+/// One part of a key's `handles` clause as written: the part shared by every channel, or the
+/// part of one channel (`y aligned (-2, 1) (2, -1)`).
 #[derive(Clone, Debug, PartialEq)]
-pub struct HandleClause {
+pub struct HandlePart {
     /// The type names (none, one for both sides, or left and right).
     pub types: Vec<String>,
     /// Byte ranges of the type names.
@@ -195,28 +227,27 @@ pub struct HandleClause {
     pub offsets: Option<[Option<DVec2>; 2]>,
     /// Byte ranges of the two offsets, parentheses included.
     pub offset_spans: Option<[(usize, usize); 2]>,
-    /// Byte range of the whole clause.
+    /// Byte range of the part (the axis word included for a channel's part).
     pub span: (usize, usize),
 }
 
-impl HandleClause {
-    fn read(h: &KeyHandles, lets: &HashMap<String, f64>) -> HandleClause {
-        HandleClause {
-            types: h.types.iter().map(|t| t.name.to_string()).collect(),
-            type_spans: h
-                .types
-                .iter()
-                .map(|t| (t.span.start as usize, t.span.end as usize))
-                .collect(),
-            offsets: h.offsets.as_ref().map(|o| {
+impl HandlePart {
+    fn read(
+        types: &[script::ast::Ident],
+        offsets: Option<&[script::ast::HandleOffset; 2]>,
+        span: (usize, usize),
+        lets: &HashMap<String, f64>,
+    ) -> HandlePart {
+        let ss = |s: scene::Span| (s.start as usize, s.end as usize);
+        HandlePart {
+            types: types.iter().map(|t| t.name.to_string()).collect(),
+            type_spans: types.iter().map(|t| ss(t.span)).collect(),
+            offsets: offsets.map(|o| {
                 o.each_ref()
                     .map(|o| Some(DVec2::new(const_eval(&o.dt, lets)?, const_eval(&o.dv, lets)?)))
             }),
-            offset_spans: h
-                .offsets
-                .as_ref()
-                .map(|o| o.each_ref().map(|o| (o.span.start as usize, o.span.end as usize))),
-            span: (h.span.start as usize, h.span.end as usize),
+            offset_spans: offsets.map(|o| o.each_ref().map(|o| ss(o.span))),
+            span,
         }
     }
 
@@ -224,6 +255,71 @@ impl HandleClause {
     fn constant(&self) -> bool {
         self.types.iter().all(|t| script::handle_type(t).is_some())
             && self.offsets.is_none_or(|o| o.iter().all(Option::is_some))
+    }
+
+    /// The handles this part gives (the compiler's rules: free with offsets and no types,
+    /// one type for both sides).
+    fn shape(&self) -> KeyShape {
+        let types: Vec<HandleType> =
+            self.types.iter().map(|t| script::handle_type(t).unwrap_or_default()).collect();
+        let (left, right) = match types.as_slice() {
+            [] => (HandleType::Free, HandleType::Free),
+            [t] => (*t, *t),
+            [l, r, ..] => (*l, *r),
+        };
+        let offsets = self.offsets.and_then(|o| Some([o[0]?, o[1]?]));
+        KeyShape { left, right, offsets }
+    }
+}
+
+/// The `handles` clause of a key as written.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HandleClause {
+    /// The part shared by every channel, when written.
+    pub shared: Option<HandlePart>,
+    /// The parts of single channels: the channel's index in the statement, its axis word and
+    /// the part (`None` for the index when the axis is not one of the target's).
+    pub channels: Vec<(Option<usize>, String, HandlePart)>,
+    /// Byte range of the whole clause.
+    pub span: (usize, usize),
+}
+
+impl HandleClause {
+    fn read(h: &KeyHandles, axes: &[&str], lets: &HashMap<String, f64>) -> HandleClause {
+        let ss = |s: scene::Span| (s.start as usize, s.end as usize);
+        let shared = h.has_shared().then(|| {
+            let first = h.types.first().map(|t| t.span).or(h.offsets.as_ref().map(|o| o[0].span));
+            let last = h.offsets.as_ref().map(|o| o[1].span).or(h.types.last().map(|t| t.span));
+            let span = match (first, last) {
+                (Some(a), Some(b)) => (a.start as usize, b.end as usize),
+                _ => ss(h.span),
+            };
+            HandlePart::read(&h.types, h.offsets.as_deref(), span, lets)
+        });
+        let channels = h
+            .channels
+            .iter()
+            .map(|g| {
+                (
+                    axes.iter().position(|a| *a == g.axis.name.as_str()),
+                    g.axis.name.to_string(),
+                    HandlePart::read(&g.types, g.offsets.as_deref(), ss(g.span), lets),
+                )
+            })
+            .collect();
+        HandleClause { shared, channels, span: ss(h.span) }
+    }
+
+    /// Whether every part's types are known, its offsets constant and its axis the
+    /// target's.
+    fn constant(&self) -> bool {
+        self.shared.as_ref().is_none_or(HandlePart::constant)
+            && self.channels.iter().all(|(i, _, p)| i.is_some() && p.constant())
+    }
+
+    /// The part of channel `comp`, when written.
+    fn part_of(&self, comp: usize) -> Option<&HandlePart> {
+        self.channels.iter().find(|(i, _, _)| *i == Some(comp)).map(|(_, _, p)| p)
     }
 }
 
@@ -240,36 +336,31 @@ pub struct KeyShape {
 }
 
 impl StmtKey {
-    /// The key's handles as the compiler reads them.
-    pub fn shape(&self) -> KeyShape {
-        let Some(h) = &self.handles else {
-            return KeyShape {
+    /// The handles of channel `comp` of the key as the compiler reads them: the channel's
+    /// part, else the shared part, else auto-clamped.
+    pub fn shape(&self, comp: usize) -> KeyShape {
+        match self.handles.as_ref().and_then(|h| h.part_of(comp).or(h.shared.as_ref())) {
+            Some(p) => p.shape(),
+            None => KeyShape {
                 left: HandleType::AutoClamped,
                 right: HandleType::AutoClamped,
                 offsets: None,
-            };
-        };
-        let types: Vec<HandleType> =
-            h.types.iter().map(|t| script::handle_type(t).unwrap_or_default()).collect();
-        let (left, right) = match types.as_slice() {
-            [] => (HandleType::Free, HandleType::Free),
-            [t] => (*t, *t),
-            [l, r, ..] => (*l, *r),
-        };
-        let offsets = h.offsets.and_then(|o| Some([o[0]?, o[1]?]));
-        KeyShape { left, right, offsets }
+            },
+        }
     }
 
     /// The curve key of channel `comp`, as the compiler builds it.
     fn curve_key(&self, comp: usize, ip: curves::Interpolation) -> Option<curves::Key> {
         let (f, v) = (self.frame?, (*self.values.get(comp)?)?);
-        let sh = self.shape();
+        let sh = self.shape(comp);
         let mut k =
             curves::Key::new(f, v).with_interpolation(ip).with_handle_types(sh.left, sh.right);
         if let Some(e) = &self.ease
             && let Some(family) = script::ease_family(&e.family)
         {
-            k = k.with_ease(family, script::ease_mode(Some(&e.mode)).unwrap_or_default());
+            k = k
+                .with_ease(family, script::ease_mode(Some(&e.mode)).unwrap_or_default())
+                .with_params(e.params.unwrap_or_default());
         }
         Some(match sh.offsets {
             Some([l, r]) => k.with_handles(DVec2::new(f, v) + l, DVec2::new(f, v) + r),
@@ -299,9 +390,8 @@ pub fn channel_curve(stmts: &[KeyStatement], channel: &str) -> Option<curves::Ch
         let Some(comp) = st.channels.iter().position(|c| c == channel) else { continue };
         let ip = interpolation(&st.interp);
         keys.extend(st.keys.iter().filter_map(|k| k.curve_key(comp, ip)));
-        if let Some(x) = &st.extrapolate {
-            let e = |n: &str| script::extrapolation(n).unwrap_or_default();
-            options = options.with_pre(e(&x.pre)).with_post(e(&x.post));
+        if let Some((pre, post)) = st.extrapolate.as_ref().and_then(|x| x.modes) {
+            options = script::channel_options(pre, post);
         }
     }
     if keys.is_empty() {
@@ -320,6 +410,9 @@ pub struct KeyStatement {
     pub editable: bool,
     /// The scene channels it keys, in value order.
     pub channels: Vec<String>,
+    /// The axis word of each channel in a `handles` clause (`x y z`; empty for a one-channel
+    /// target named by its channel).
+    pub axes: Vec<String>,
     /// Its keys.
     pub keys: Vec<StmtKey>,
     /// The interpolation name (`linear` when none is written).
@@ -372,6 +465,8 @@ pub enum KeyEdit {
         stmt: usize,
         /// The key.
         key: usize,
+        /// The channel within the statement.
+        comp: usize,
         /// Which handle.
         side: Side,
         /// The frame of the handle.
@@ -399,12 +494,14 @@ pub enum KeyEdit {
         /// After the last key.
         post: String,
     },
-    /// Set both handle types of a key.
+    /// Set both handle types of a key (of one channel of it).
     HandleType {
         /// The statement.
         stmt: usize,
         /// The key.
         key: usize,
+        /// The channel within the statement.
+        comp: usize,
         /// A name of [`script::HANDLE_TYPES`].
         name: String,
     },
@@ -487,11 +584,12 @@ pub fn key_statements(text: &str, scene: &Scene) -> Result<Vec<KeyStatement>, Ed
         }
     }
     let mut out = Vec::new();
-    collect(&items, scene, &lets, true, &mut out);
+    collect(text, &items, scene, &lets, true, &mut out);
     Ok(out)
 }
 
 fn collect(
+    text: &str,
     items: &[Item],
     scene: &Scene,
     lets: &HashMap<String, f64>,
@@ -504,6 +602,7 @@ fn collect(
                 let channels =
                     target_channels(scene, &target.object.name, &target.what).unwrap_or_default();
                 let n = channels.len();
+                let axes = target.what.axis_names();
                 let mut editable = top && n > 0;
                 let mut ks = Vec::new();
                 for (i, (vals, f)) in keys.iter().enumerate() {
@@ -511,12 +610,21 @@ fn collect(
                     let handles = handles
                         .get(i)
                         .and_then(Option::as_ref)
-                        .map(|h| HandleClause::read(h, lets));
+                        .map(|h| HandleClause::read(h, &axes, lets));
                     if handles.as_ref().is_some_and(|h| !h.constant()) {
                         editable = false;
                     }
                     let ease = eases.get(i).and_then(Option::as_ref).map(|e| EaseClause {
                         family: e.family.name.to_string(),
+                        args_text: e.args_span.map_or_else(String::new, |a| {
+                            text.get(a.start as usize..a.end as usize).unwrap_or("").to_string()
+                        }),
+                        params: e
+                            .args
+                            .iter()
+                            .map(|a| const_eval(a, lets))
+                            .collect::<Option<Vec<f64>>>()
+                            .and_then(|a| script::ease_params(&e.family.name, &a).ok()),
                         mode: e
                             .mode
                             .as_ref()
@@ -531,10 +639,24 @@ fn collect(
                         .into_iter()
                         .flatten()
                         .fold(sp(f).1, usize::max);
+                    let values_span = match (vals.first(), vals.last()) {
+                        (Some(a), Some(b)) => (sp(a).0, sp(b).1),
+                        _ => (sp(f).0, sp(f).0),
+                    };
+                    // A parenthesised vector of the statement's channels (`(0, 10)` for
+                    // `rotation [z, x]`): its items are the values.
+                    let vals: Vec<&Expr> = match vals.as_slice() {
+                        [Expr { kind: ExprKind::Vector(items), .. }]
+                            if n > 1 && items.len() == n =>
+                        {
+                            items.iter().collect()
+                        }
+                        _ => vals.iter().collect(),
+                    };
                     let values: Vec<Option<f64>> = if vals.len() == n {
                         vals.iter().map(|v| const_eval(v, lets)).collect()
                     } else if vals.len() == 1 {
-                        vec![const_eval(&vals[0], lets); n]
+                        vec![const_eval(vals[0], lets); n]
                     } else {
                         vec![None; n]
                     };
@@ -545,7 +667,8 @@ fn collect(
                         frame,
                         values,
                         frame_span: sp(f),
-                        value_spans: vals.iter().map(sp).collect(),
+                        value_spans: vals.iter().map(|v| sp(v)).collect(),
+                        values_span,
                         handles,
                         ease,
                         end,
@@ -555,6 +678,7 @@ fn collect(
                     index: out.len(),
                     editable,
                     channels,
+                    axes: axes.iter().map(|a| a.to_string()).collect(),
                     keys: ks,
                     interp: interp
                         .as_ref()
@@ -562,12 +686,14 @@ fn collect(
                     interp_span: interp
                         .as_ref()
                         .map(|i| (i.span.start as usize, i.span.end as usize)),
-                    extrapolate: extrapolate.as_ref().map(ExtrapolateClause::read),
+                    extrapolate: extrapolate
+                        .as_ref()
+                        .map(|x| ExtrapolateClause::read(x, text, lets)),
                     target_span: (target.span.start as usize, target.span.end as usize),
                     span: (span.start as usize, span.end as usize),
                 });
             }
-            Item::Repeat { body, .. } => collect(body, scene, lets, false, out),
+            Item::Repeat { body, .. } => collect(text, body, scene, lets, false, out),
             _ => {}
         }
     }
@@ -590,8 +716,7 @@ fn finite(v: f64, what: &'static str) -> Result<f64, EditError> {
 
 /// The byte range removing key `k` of `st` from its list (`, v at f` or `v at f, `).
 fn key_removal(st: &KeyStatement, k: usize) -> (usize, usize) {
-    let start_of =
-        |i: usize| st.keys[i].value_spans.first().map_or(st.keys[i].frame_span.0, |s| s.0);
+    let start_of = |i: usize| st.keys[i].values_span.0;
     if k > 0 { (st.keys[k - 1].end, st.keys[k].end) } else { (start_of(0), start_of(1)) }
 }
 
@@ -688,8 +813,8 @@ pub fn apply(
             }
             let k = key.unwrap_or(0);
             let kk = &st.keys[k];
-            let vals = match (kk.value_spans.first(), kk.value_spans.last()) {
-                (Some(a), Some(b)) => &text[a.0..b.1],
+            let vals = match kk.values_span {
+                (a, b) if a < b => &text[a..b],
                 _ => "0",
             };
             let line = format!(
@@ -702,12 +827,12 @@ pub fn apply(
             let (a, b) = key_removal(st, k);
             Ok(splice(text, vec![(a, b, String::new()), (st.span.1, st.span.1, line)]))
         }
-        KeyEdit::Handle { stmt, key, side, t, v } => {
+        KeyEdit::Handle { stmt, key, comp, side, t, v } => {
             let st = get(*stmt)?;
             let k = key_of(st, *key)?;
             let (t, v) = (finite(*t, "handle frame")?, finite(*v, "handle value")?);
-            let ck = current_key(&stmts, st, *key)?;
-            let sh = k.shape();
+            let ck = current_key(&stmts, st, *key, *comp)?;
+            let sh = k.shape(*comp);
             let p = ck.point();
             let mut off = [ck.handle_left - p, ck.handle_right - p];
             let mut types = [sh.left, sh.right];
@@ -736,27 +861,19 @@ pub fn apply(
                     off[other] = (-d * (lo / lm)).map(round12);
                 }
             }
-            Ok(splice(text, handle_edits(k, types, off)))
+            Ok(splice(text, handle_edits(st, k, *comp, types, Some(off))))
         }
-        KeyEdit::HandleType { stmt, key, name } => {
+        KeyEdit::HandleType { stmt, key, comp, name } => {
             let Some(h) = script::handle_type(name) else {
                 return Err(EditError::BadHandleType(name.clone()));
             };
             let st = get(*stmt)?;
             let k = key_of(st, *key)?;
-            let ck = current_key(&stmts, st, *key)?;
+            let ck = current_key(&stmts, st, *key, *comp)?;
             let p = ck.point();
             let off = [(ck.handle_left - p).map(round12), (ck.handle_right - p).map(round12)];
-            let edits = if matches!(h, HandleType::Free | HandleType::Aligned) {
-                handle_edits(k, [h, h], off)
-            } else {
-                let clause = format!("handles {name}");
-                match &k.handles {
-                    Some(c) => vec![(c.span.0, c.span.1, clause)],
-                    None => vec![(k.frame_span.1, k.frame_span.1, format!(" {clause}"))],
-                }
-            };
-            Ok(splice(text, edits))
+            let off = matches!(h, HandleType::Free | HandleType::Aligned).then_some(off);
+            Ok(splice(text, handle_edits(st, k, *comp, [h, h], off)))
         }
         KeyEdit::Ease { stmt, key, ease } => {
             let st = get(*stmt)?;
@@ -771,7 +888,12 @@ pub fn apply(
                     {
                         return Err(EditError::BadEasing(format!("{family} {mode}")));
                     }
-                    let clause = format!("ease {family} {mode}");
+                    // The family's parameters stay when the family does.
+                    let args = match old {
+                        Some(c) if c.family == *family => c.args_text.as_str(),
+                        _ => "",
+                    };
+                    let clause = format!("ease {family}{args} {mode}");
                     match old {
                         Some(c) => (c.span.0, c.span.1, clause),
                         None => (k.end, k.end, format!(" {clause}")),
@@ -784,11 +906,15 @@ pub fn apply(
         }
         KeyEdit::Extrapolate { stmt, pre, post } => {
             let st = get(*stmt)?;
-            for n in [pre, post] {
-                if script::extrapolation(n).is_none() {
-                    return Err(EditError::BadExtrapolation(n.clone()));
-                }
-            }
+            // A side whose mode stays keeps its number as written (`cycle 3`, `sloped 0.5`).
+            let side = |n: &String, written: Option<(&String, &String)>| match written {
+                Some((name, text)) if name == n => Ok(text.clone()),
+                _ if script::extrapolation(n).is_some() => Ok(n.clone()),
+                _ => Err(EditError::BadExtrapolation(n.clone())),
+            };
+            let x = st.extrapolate.as_ref();
+            let pre = side(pre, x.map(|x| (&x.pre, &x.pre_text)))?;
+            let post = side(post, x.map(|x| (&x.post, &x.post_text)))?;
             let clause = match (pre.as_str(), post.as_str()) {
                 ("constant", "constant") => None,
                 (a, b) if a == b => Some(format!("extrapolate {a}")),
@@ -857,35 +983,43 @@ fn round12(x: f64) -> f64 {
     format!("{x:.11e}").parse().unwrap_or(x)
 }
 
-/// The key `key` of `st` with its handles as the compiler computes them (for a one-channel,
+/// Channel `comp` of key `key` of `st` with its handles as the compiler computes them (for an
 /// editable Bézier key).
 fn current_key(
     stmts: &[KeyStatement],
     st: &KeyStatement,
     key: usize,
+    comp: usize,
 ) -> Result<curves::Key, EditError> {
     let not = EditError::NotEditable { stmt: st.index, key };
-    if st.channels.len() != 1 {
-        return Err(EditError::VectorHandles(st.index));
-    }
+    let Some(channel) = st.channels.get(comp) else {
+        return Err(EditError::NoComponent { stmt: st.index, comp });
+    };
     if !st.editable {
         return Err(not);
     }
     let frame = st.keys[key].frame.ok_or(not.clone())?;
-    let ch = channel_curve(stmts, &st.channels[0]).ok_or(not.clone())?;
+    let ch = channel_curve(stmts, channel).ok_or(not.clone())?;
     ch.keys().iter().find(|k| k.time == frame).copied().ok_or(not)
 }
 
-/// The text edits that give key `k` the handle types and offsets: the offset and type terms
-/// of a written clause, the whole clause when it has no offsets, or a new clause after the
-/// frame.
+/// The text edits that give channel `comp` of key `k` the handle types, with offsets when
+/// `off` is given (a computed type without them).
+///
+/// The part edited is the channel's own part when written, else (on a one-channel key) the
+/// shared part: its offset and type terms are rewritten when it has offsets, the whole part
+/// otherwise. Without such a part, a new one is written: on a key of several channels a
+/// channel part (` y …`) appended to the clause, or a clause (` handles …`, ` handles y …`)
+/// inserted after the frame.
 fn handle_edits(
+    st: &KeyStatement,
     k: &StmtKey,
+    comp: usize,
     types: [HandleType; 2],
-    off: [DVec2; 2],
+    off: Option<[DVec2; 2]>,
 ) -> Vec<(usize, usize, String)> {
     let name = |h: HandleType| h.name().to_ascii_lowercase();
-    let names: Vec<String> = if types == [HandleType::Free; 2] {
+    let names: Vec<String> = if types == [HandleType::Free; 2] && off.is_some() {
         Vec::new()
     } else if types[0] == types[1] {
         vec![name(types[0])]
@@ -893,29 +1027,42 @@ fn handle_edits(
         vec![name(types[0]), name(types[1])]
     };
     let offset = |d: DVec2| format!("({}, {})", number(d.x), number(d.y));
-    let clause = || {
-        let mut c = "handles".to_string();
-        for n in &names {
-            c.push(' ');
-            c.push_str(n);
+    // The text of a part: the types, then the offsets.
+    let body = || {
+        let mut parts = names.clone();
+        if let Some(o) = off {
+            parts.extend(o.map(offset));
         }
-        format!("{c} {} {}", offset(off[0]), offset(off[1]))
+        parts.join(" ")
     };
-    let Some(h) = &k.handles else {
-        return vec![(k.frame_span.1, k.frame_span.1, format!(" {}", clause()))];
+    let several = st.channels.len() > 1;
+    let axis = st.axes.get(comp).cloned().unwrap_or_default();
+    let (part, prefix) = match &k.handles {
+        Some(h) => match h.part_of(comp) {
+            Some(p) => (Some(p), format!("{axis} ")),
+            None if !several => (h.shared.as_ref(), String::new()),
+            None => (None, format!("{axis} ")),
+        },
+        None => (None, if several { format!("{axis} ") } else { String::new() }),
     };
-    let Some(os) = h.offset_spans else {
-        return vec![(h.span.0, h.span.1, clause())];
+    let Some(p) = part else {
+        return match &k.handles {
+            Some(h) => vec![(h.span.1, h.span.1, format!(" {prefix}{}", body()))],
+            None => vec![(k.frame_span.1, k.frame_span.1, format!(" handles {prefix}{}", body()))],
+        };
+    };
+    let (Some(os), Some(off)) = (p.offset_spans, off) else {
+        return vec![(p.span.0, p.span.1, format!("{prefix}{}", body()))];
     };
     let mut edits = vec![(os[0].0, os[0].1, offset(off[0])), (os[1].0, os[1].1, offset(off[1]))];
     // The types, only when they read differently.
-    let same = match (h.types.as_slice(), names.as_slice()) {
+    let same = match (p.types.as_slice(), names.as_slice()) {
         (a, b) if a == b => true,
         ([a, b], [c]) => a == c && b == c,
         _ => false,
     };
     if !same {
-        match (h.type_spans.first(), h.type_spans.last()) {
+        match (p.type_spans.first(), p.type_spans.last()) {
             (Some(a), Some(b)) if !names.is_empty() => edits.push((a.0, b.1, names.join(" "))),
             (Some(a), Some(_)) => edits.push((a.0, os[0].0, String::new())),
             _ => edits.push((os[0].0, os[0].0, format!("{} ", names.join(" ")))),
@@ -1081,6 +1228,46 @@ mod tests {
     }
 
     /// Edits at the end of a key list go after the last key's clauses.
+    /// Ease parameters and extrapolation numbers: the editor's curve is the compiler's, and
+    /// panel edits keep the numbers of what they do not change.
+    #[test]
+    fn parameters_and_counts_survive_panel_edits() {
+        let src = "object a\nkey a.tx 0 at 0 ease back(3) in, 10 at 10 ease elastic(12, 2.5) out, 4 at 20 extrapolate pre sloped -0.5 post cycle_offset 2  # note\n";
+        let s = scene(src);
+        let st = key_statements(src, &s).unwrap();
+        let curve = channel_curve(&st, "a.tx").unwrap();
+        for i in 0..=140 {
+            let f = -15.0 + i as f64 * 0.5;
+            assert_eq!(eval(src, "a.tx", f), curve.eval(f), "frame {f}");
+        }
+        let run = |e: KeyEdit| apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        let ease = |key: usize, f: &str, m: &str| KeyEdit::Ease {
+            stmt: 0,
+            key,
+            ease: Some((f.to_string(), m.to_string())),
+        };
+        assert_eq!(run(ease(0, "back", "out")), src.replace("back(3) in", "back(3) out"));
+        assert_eq!(run(ease(1, "quad", "in")), src.replace("elastic(12, 2.5) out", "quad in"));
+        let ex = |pre: &str, post: &str| KeyEdit::Extrapolate {
+            stmt: 0,
+            pre: pre.to_string(),
+            post: post.to_string(),
+        };
+        assert_eq!(
+            run(ex("sloped", "oscillate")),
+            src.replace("post cycle_offset 2", "post oscillate")
+        );
+        assert_eq!(
+            run(ex("constant", "cycle_offset")),
+            src.replace("pre sloped -0.5 post cycle_offset 2", "post cycle_offset 2")
+        );
+        // `sloped` needs its slope: only a side that is already sloped can stay so.
+        assert_eq!(
+            apply(src, &s, &ex("cycle", "sloped"), &|_, _| 0.0),
+            Err(EditError::BadExtrapolation("sloped".into()))
+        );
+    }
+
     #[test]
     fn list_edits_keep_clauses_with_their_keys() {
         let src = "object a\nkey a.tx 0 at 0 ease quad in, 1 at 4 handles vector ease sine out, 3 at 9 ease cubic\n";
@@ -1150,7 +1337,8 @@ mod tests {
     fn handles_at(text: &str, ch: &str, frame: f64) -> (DVec2, DVec2, HandleType, HandleType) {
         let s = scene(text);
         let st = key_statements(text, &s).unwrap();
-        let c = channel_curve(&st, ch).unwrap();
+        let c =
+            channel_curve(&st, ch).unwrap_or_else(|| panic!("no curve {ch} in\n{text}\n{st:?}"));
         let k = c.keys().iter().find(|k| k.time == frame).unwrap();
         (k.handle_left, k.handle_right, k.handle_left_type, k.handle_right_type)
     }
@@ -1177,7 +1365,14 @@ mod tests {
                 let (f, v) = (k.frame.unwrap(), k.values[0].unwrap());
                 for (side, dir) in [(Side::Left, -1.0), (Side::Right, 1.0)] {
                     let to = DVec2::new(f + dir * 2.5, v + 1.25 * dir);
-                    let e = KeyEdit::Handle { stmt: st.index, key: ki, side, t: to.x, v: to.y };
+                    let e = KeyEdit::Handle {
+                        stmt: st.index,
+                        key: ki,
+                        comp: 0,
+                        side,
+                        t: to.x,
+                        v: to.y,
+                    };
                     let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
                     let (hl, hr, tl, tr) = handles_at(&out, ch, f);
                     let (got, other) = if dir < 0.0 { (hl, hr) } else { (hr, hl) };
@@ -1194,7 +1389,7 @@ mod tests {
                         assert_eq!(eval(&out, ch, t), curve.eval(t), "{ch} at {t}\n{out}");
                     }
                     // Outside the key's terms and clause the bytes are the same.
-                    let first = k.value_spans[0].0;
+                    let first = k.values_span.0;
                     let last = k.handles.as_ref().map_or(k.frame_span.1, |h| h.span.1);
                     assert_eq!(&out[..first], &src[..first]);
                     let tail = src.len() - last;
@@ -1206,6 +1401,127 @@ mod tests {
         assert_eq!(n, 16);
     }
 
+    /// Every handle of every channel of vector keys (no clause, a shared part with channel
+    /// parts, only channel parts, rotation axes, `let` names) dragged: that channel's handle
+    /// is where it was dropped, every other channel's handles are what they were, the
+    /// evaluator runs the curves crate's curve, and the text differs from the original only
+    /// between the key's first term and the end of its clause (or frame).
+    #[test]
+    fn every_channel_handle_drag_is_lossless_and_takes_effect() {
+        let src = "# vector keys\nobject b  # trailing\nlet w = 2\n\n\
+                   key b.position (0, 0, 0) at 1,   (4, 2, 1) at 10 handles auto z vector , \
+                   (1, 1, 1) at 20 handles y (-w, 1) (3, 0.5)   interp smooth # spaced\n\
+                   key b.rotation [z, x] (0, 10) at 1 handles x aligned (-1, 2) (2, -3), (90, 0) at 9 interp smooth\n";
+        let s = scene(src);
+        let stmts = key_statements(src, &s).unwrap();
+        let mut n = 0;
+        for st in &stmts {
+            for (ki, k) in st.keys.iter().enumerate() {
+                let f = k.frame.unwrap();
+                for (comp, ch) in st.channels.iter().enumerate() {
+                    let v = k.values[comp].unwrap();
+                    for (side, dir) in [(Side::Left, -1.0), (Side::Right, 1.0)] {
+                        let to = DVec2::new(f + dir * 2.5, v + 1.25 * dir);
+                        let e = KeyEdit::Handle {
+                            stmt: st.index,
+                            key: ki,
+                            comp,
+                            side,
+                            t: to.x,
+                            v: to.y,
+                        };
+                        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+                        let (hl, hr, _, _) = handles_at(&out, ch, f);
+                        let got = if dir < 0.0 { hl } else { hr };
+                        assert!((got - to).length() < 1e-9, "{ch}: {got} vs {to}\n{out}");
+                        // The other channels of the scene keep their handles.
+                        for o in &stmts {
+                            for (oc, och) in o.channels.iter().enumerate() {
+                                if och == ch {
+                                    continue;
+                                }
+                                for ok in &o.keys {
+                                    let of = ok.frame.unwrap();
+                                    assert_eq!(
+                                        handles_at(&out, och, of),
+                                        handles_at(src, och, of),
+                                        "{och} at {of} (comp {oc}) after dragging {ch}\n{out}"
+                                    );
+                                }
+                            }
+                        }
+                        let curve = channel_curve(&key_statements(&out, &scene(&out)).unwrap(), ch)
+                            .unwrap();
+                        // From the first key on (before it, the rest value).
+                        for i in 0..=30 {
+                            let t = 1.0 + i as f64 * 0.7;
+                            assert_eq!(eval(&out, ch, t), curve.eval(t), "{ch} at {t}\n{out}");
+                        }
+                        let first = k.values_span.0;
+                        let last = k.handles.as_ref().map_or(k.frame_span.1, |h| h.span.1);
+                        assert_eq!(&out[..first], &src[..first]);
+                        let tail = src.len() - last;
+                        assert_eq!(&out[out.len() - tail..], &src[last..], "{out}");
+                        n += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(n, 2 * 3 * 3 + 2 * 2 * 2);
+    }
+
+    #[test]
+    fn channel_parts_are_written_and_rewritten_in_place() {
+        let src = "object b\nkey b.position 0 at 1, (4, 2, 1) at 10 handles auto z vector, 0 at 20 interp smooth\n";
+        let s = scene(src);
+        // ty of the middle key: its auto handles become aligned, in a part of its own.
+        let e = KeyEdit::Handle { stmt: 0, key: 1, comp: 1, side: Side::Right, t: 12.0, v: 3.0 };
+        let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        let (hl, _, tl, tr) = handles_at(src, "b.ty", 10.0);
+        let l = (hl - DVec2::new(10.0, 2.0)).length() / 5f64.sqrt();
+        let want = format!(
+            "handles auto z vector y aligned ({}, {}) (2, 1), 0 at 20",
+            number(round12(-2.0 * l)),
+            number(round12(-l))
+        );
+        assert_eq!((tl, tr), (HandleType::Auto, HandleType::Auto));
+        assert!(out.contains(&want), "{want}\n{out}");
+        // The same handle again: only the offsets of that part change.
+        let s2 = scene(&out);
+        let e = KeyEdit::Handle { stmt: 0, key: 1, comp: 1, side: Side::Right, t: 13.0, v: 3.0 };
+        let out2 = apply(&out, &s2, &e, &|_, _| 0.0).unwrap();
+        assert!(out2.contains("y aligned (") && out2.contains(") (3, 1), 0 at 20"), "{out2}");
+        assert_eq!(out2.matches("handles").count(), 1, "{out2}");
+        // tz's vector handle becomes free in its own part; the shared part stays.
+        let e = KeyEdit::Handle { stmt: 0, key: 1, comp: 2, side: Side::Left, t: 8.0, v: 0.5 };
+        let out3 = apply(&out2, &scene(&out2), &e, &|_, _| 0.0).unwrap();
+        assert!(out3.contains("handles auto z free vector (-2, -0.5) ("), "{out3}");
+        // A key without a clause gets one naming the channel.
+        let e = KeyEdit::Handle { stmt: 0, key: 0, comp: 0, side: Side::Right, t: 3.0, v: 1.0 };
+        let out4 = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        assert!(out4.starts_with("object b\nkey b.position 0 at 1 handles x aligned ("), "{out4}");
+        assert!(
+            out4.ends_with(
+                ") (2, 1), (4, 2, 1) at 10 handles auto z vector, 0 at 20 interp smooth\n"
+            ),
+            "{out4}"
+        );
+        // Handle types of one channel: computed types replace the part, free and aligned
+        // take the computed handles.
+        let e = KeyEdit::HandleType { stmt: 0, key: 1, comp: 2, name: "flat".into() };
+        let out5 = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        assert_eq!(out5, src.replace("z vector", "z flat"));
+        let e = KeyEdit::HandleType { stmt: 0, key: 1, comp: 0, name: "flat".into() };
+        let out6 = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        assert_eq!(out6, src.replace("z vector", "z vector x flat"));
+        let e = KeyEdit::HandleType { stmt: 0, key: 1, comp: 2, name: "free".into() };
+        let out7 = apply(src, &s, &e, &|_, _| 0.0).unwrap();
+        let (a, b, ta, tb) = handles_at(&out7, "b.tz", 10.0);
+        let (a0, b0, _, _) = handles_at(src, "b.tz", 10.0);
+        assert_eq!((ta, tb), (HandleType::Free, HandleType::Free), "{out7}");
+        assert!((a - a0).length() < 1e-9 && (b - b0).length() < 1e-9, "{out7}");
+    }
+
     #[test]
     fn handle_drag_follows_blenders_type_rules() {
         let src = "object a\nkey a.tx 0 at 1, 4 at 10 handles vector, 0 at 20 interp smooth\n";
@@ -1213,7 +1529,7 @@ mod tests {
         // An auto-clamped key (no clause): both handles become aligned, the left one turned
         // to oppose the dragged one, keeping its length (3: the first key's flat handle
         // reaches a third of the way to the next key).
-        let e = KeyEdit::Handle { stmt: 0, key: 0, side: Side::Right, t: 3.0, v: 2.0 };
+        let e = KeyEdit::Handle { stmt: 0, key: 0, comp: 0, side: Side::Right, t: 3.0, v: 2.0 };
         let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
         let l = 3.0 / 2f64.sqrt();
         assert!(
@@ -1225,7 +1541,7 @@ mod tests {
             "{out}"
         );
         // A vector handle becomes free; the other stays vector.
-        let e = KeyEdit::Handle { stmt: 0, key: 1, side: Side::Left, t: 8.0, v: 5.0 };
+        let e = KeyEdit::Handle { stmt: 0, key: 1, comp: 0, side: Side::Left, t: 8.0, v: 5.0 };
         let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
         let (hl, hr, tl, tr) = handles_at(&out, "a.tx", 10.0);
         assert_eq!((tl, tr), (HandleType::Free, HandleType::Vector), "{out}");
@@ -1234,25 +1550,27 @@ mod tests {
         assert_eq!(hr, handles_at(src, "a.tx", 10.0).1);
         assert!(out.contains("4 at 10 handles free vector (-2, 1) ("), "{out}");
         // A left handle dragged past its key stays at the key's frame.
-        let e = KeyEdit::Handle { stmt: 0, key: 2, side: Side::Left, t: 25.0, v: 1.0 };
+        let e = KeyEdit::Handle { stmt: 0, key: 2, comp: 0, side: Side::Left, t: 25.0, v: 1.0 };
         let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
         assert!(out.contains("0 at 20 handles aligned (0, 1) (0, -"), "{out}");
         // Type edits: free/aligned take the computed handles, the others drop the offsets.
-        let e = KeyEdit::HandleType { stmt: 0, key: 1, name: "free".into() };
+        let e = KeyEdit::HandleType { stmt: 0, key: 1, comp: 0, name: "free".into() };
         let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
         let (hl0, hr0, _, _) = handles_at(src, "a.tx", 10.0);
         let (hl1, hr1, tl, tr) = handles_at(&out, "a.tx", 10.0);
         assert_eq!((tl, tr), (HandleType::Free, HandleType::Free), "{out}");
         assert!((hl1 - hl0).length() < 1e-9 && (hr1 - hr0).length() < 1e-9, "{out}");
-        let e = KeyEdit::HandleType { stmt: 0, key: 1, name: "auto".into() };
+        let e = KeyEdit::HandleType { stmt: 0, key: 1, comp: 0, name: "auto".into() };
         let out = apply(src, &s, &e, &|_, _| 0.0).unwrap();
         assert_eq!(out, src.replace("handles vector", "handles auto"));
-        let bad = KeyEdit::HandleType { stmt: 0, key: 1, name: "wobbly".into() };
+        let bad = KeyEdit::HandleType { stmt: 0, key: 1, comp: 0, name: "wobbly".into() };
         assert!(matches!(apply(src, &s, &bad, &|_, _| 0.0), Err(EditError::BadHandleType(_))));
-        // A vector key's handles are refused.
-        let v = "object a\nkey a.position 0 at 1, 1 at 9 interp smooth\n";
-        let e = KeyEdit::Handle { stmt: 0, key: 0, side: Side::Right, t: 3.0, v: 2.0 };
-        assert_eq!(apply(v, &scene(v), &e, &|_, _| 0.0), Err(EditError::VectorHandles(0)));
+        // A channel the statement does not key.
+        let e = KeyEdit::Handle { stmt: 0, key: 0, comp: 1, side: Side::Right, t: 3.0, v: 2.0 };
+        assert_eq!(
+            apply(src, &s, &e, &|_, _| 0.0),
+            Err(EditError::NoComponent { stmt: 0, comp: 1 })
+        );
     }
 
     #[test]

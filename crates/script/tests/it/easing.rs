@@ -183,3 +183,166 @@ fn easing_doc_examples_load() {
     let v = eval_at(src, "a.tz", &[30.0]);
     test_support::assert_close!(v[0], 3.0, 1e-12);
 }
+
+/// `back(s)` and `elastic(a, p)` parameters against Blender 4.2's formulas
+/// (`BLI_easing_back_ease_in/out`, `BLI_easing_elastic_ease_out`), written out here, over a
+/// segment from 0 at frame 0 to 10 at frame 10 (`u = f/10`).
+#[test]
+fn back_and_elastic_parameters_match_the_closed_forms() {
+    use std::f64::consts::PI;
+    let src = "object a\n\
+               key a.tx 0 at 0 ease back(3) in, 10 at 10\n\
+               key a.ty 0 at 0 ease back(2.5) out, 10 at 10\n\
+               key a.tz 0 at 0 ease elastic(12, 2.5) out, 10 at 10\n\
+               change a.sx by 10 from 0 to 10 ease back(0.5) in\n";
+    let mut ev = scene::Evaluator::new(load_ok(src).scene);
+    for u in [0.05, 0.25, 0.5, 0.73, 0.9] {
+        let f = 10.0 * u;
+        // back in: c·u²((s+1)u − s); back out: c·(w²((s+1)w + s) + 1), w = u − 1.
+        let back_in = |s: f64| 10.0 * u * u * ((s + 1.0) * u - s);
+        let w = u - 1.0;
+        test_support::assert_close!(value(&mut ev, "a.tx", f), back_in(3.0), 1e-12);
+        test_support::assert_close!(
+            value(&mut ev, "a.ty", f),
+            10.0 * (w * w * (3.5 * w + 2.5) + 1.0),
+            1e-12
+        );
+        // elastic out with amplitude a ≥ |c|: b + c − a·2^(−10u)·sin((u·d + s)·2π/p),
+        // s = p/(2π)·asin(c/a).
+        let (a, p) = (12.0, 2.5);
+        let s = p / (2.0 * PI) * (10.0f64 / a).asin();
+        let el = 10.0 - a * (-10.0 * u).exp2() * ((u * 10.0 + s) * 2.0 * PI / p).sin();
+        test_support::assert_close!(value(&mut ev, "a.tz", f), el, 1e-12);
+        // On top of the rest scale 1.
+        test_support::assert_close!(value(&mut ev, "a.sx", f), 1.0 + back_in(0.5), 1e-12);
+    }
+    // The doc's example: back(3) in at the middle is 10·¼·(2 − 3) = −2.5.
+    test_support::assert_close!(value(&mut ev, "a.tx", 5.0), -2.5, 1e-12);
+    // The default overshoot differs: the parameter is used.
+    let plain = eval_at("object a\nkey a.tx 0 at 0 ease back in, 10 at 10\n", "a.tx", &[5.0]);
+    test_support::assert_close!(plain[0], 10.0 * 0.25 * (2.70158 * 0.5 - 1.70158), 1e-12);
+}
+
+/// An elastic with an amplitude below the change (Blender fades the oscillation in) and a
+/// default period, equal to the curves crate's channel with those parameters.
+#[test]
+fn elastic_parameters_equal_the_curves_crate() {
+    use curves::{EaseMode, Key, PennerFamily, PennerParams};
+    let src = "object a\nkey a.tx 0 at 0 ease elastic(4) in, 10 at 10 ease elastic(20, 0) inout, 0 at 30\n";
+    let ch = curves::Channel::from_keys(vec![
+        Key::new(0.0, 0.0)
+            .with_ease(PennerFamily::Elastic, EaseMode::In)
+            .with_params(PennerParams { amplitude: 4.0, ..PennerParams::DEFAULT }),
+        Key::new(10.0, 10.0)
+            .with_ease(PennerFamily::Elastic, EaseMode::InOut)
+            .with_params(PennerParams { amplitude: 20.0, period: 0.0, ..PennerParams::DEFAULT }),
+        Key::new(30.0, 0.0),
+    ])
+    .expect("channel");
+    let mut ev = scene::Evaluator::new(load_ok(src).scene);
+    for i in 0..=120 {
+        let f = i as f64 * 0.25;
+        assert_eq!(value(&mut ev, "a.tx", f), ch.eval(f), "frame {f}");
+    }
+}
+
+/// Counted cycles (Blender's Cycles modifier counts) and `sloped`, against closed forms on a
+/// linear key list from 0 at frame 0 to 1 at frame 10.
+#[test]
+fn counted_cycles_and_sloped_match_closed_forms() {
+    let src = "object a\n\
+               key a.tx 0 at 0, 1 at 10 extrapolate post cycle 2\n\
+               key a.ty 0 at 0, 1 at 10 extrapolate pre cycle_offset 1 post oscillate 1\n\
+               key a.tz 0 at 0, 1 at 10 extrapolate pre sloped -0.5 post sloped (1/4)\n\
+               key a.sx 0 at 0, 1 at 10 interp linear extrapolate pre sloped -0.5 post cycle_offset 2\n\
+               key a.sy 0 at 0, 1 at 10 extrapolate oscillate 0\n";
+    let mut ev = scene::Evaluator::new(load_ok(src).scene);
+    let mut at = |ch: &str, f: f64| value(&mut ev, ch, f);
+    // Two repetitions after frame 10 (u = (f mod 10)/10), then the last key's value.
+    for (f, v) in [(13.0, 0.3), (25.0, 0.5), (30.0, 1.0), (31.0, 1.0), (60.0, 1.0)] {
+        test_support::assert_close!(at("a.tx", f), v, 1e-12);
+    }
+    // Before: one repetition shifted down by the range's change, then the first key's value;
+    // after: one backward pass, then the last key's value (Blender: plain extrapolation).
+    for (f, v) in [(-3.0, -0.3), (-10.0, -1.0), (-11.0, 0.0), (-40.0, 0.0)] {
+        test_support::assert_close!(at("a.ty", f), v, 1e-12);
+    }
+    for (f, v) in [(12.0, 0.8), (19.0, 0.1), (21.0, 1.0), (50.0, 1.0)] {
+        test_support::assert_close!(at("a.ty", f), v, 1e-12);
+    }
+    // Lines through the end keys: v = −0.5·f before 0, 1 + (f − 10)/4 after 10.
+    for f in [-7.0, -0.5] {
+        test_support::assert_close!(at("a.tz", f), -0.5 * f, 1e-12);
+    }
+    for f in [10.5, 14.0, 100.0] {
+        test_support::assert_close!(at("a.tz", f), 1.0 + (f - 10.0) / 4.0, 1e-12);
+    }
+    // The doc's example.
+    for (f, v) in [(-5.0, 2.5), (15.0, 1.5), (25.0, 2.5), (30.0, 3.0), (30.5, 1.0)] {
+        test_support::assert_close!(at("a.sx", f), v, 1e-12);
+    }
+    // A count of 0 is forever.
+    test_support::assert_close!(at("a.sy", 1013.0), 0.7, 1e-9);
+}
+
+/// Counted cycles equal the curves crate's channel with Blender's Cycles modifier, smooth
+/// keys included (auto handles at the end keys are flat, as with constant extrapolation).
+#[test]
+fn counted_cycles_equal_the_curves_crate() {
+    use curves::{ChannelOptions, CycleMode, Extrapolation, Interpolation, Key, Modifier};
+    let src = "object a\nkey a.tx 0 at 0, 4 at 6, 1 at 10 interp smooth extrapolate pre oscillate 3 post linear\n";
+    let keys = vec![
+        Key::new(0.0, 0.0).with_interpolation(Interpolation::Bezier),
+        Key::new(6.0, 4.0).with_interpolation(Interpolation::Bezier),
+        Key::new(10.0, 1.0).with_interpolation(Interpolation::Bezier),
+    ];
+    let options =
+        ChannelOptions::DEFAULT.with_post(Extrapolation::Linear).with_modifier(Modifier::Cycles {
+            before: CycleMode::Mirror,
+            after: CycleMode::None,
+            count_before: 3,
+            count_after: 0,
+        });
+    let ch = curves::Channel::new(keys, options).expect("channel");
+    let mut ev = scene::Evaluator::new(load_ok(src).scene);
+    for i in 0..=200 {
+        let f = -40.0 + i as f64 * 0.3;
+        assert_eq!(value(&mut ev, "a.tx", f), ch.eval(f), "frame {f}");
+    }
+}
+
+#[test]
+fn parameter_and_count_errors_name_the_place() {
+    let r = fail("object a\nkey a.tx 0 at 1 ease quad(2) in, 1 at 9\n");
+    assert!(r.contains("e.inb:2:26") && r.contains("`quad` takes no parameters"), "{r}");
+    let r = fail("object a\nkey a.tx 0 at 1 ease back(-1), 1 at 9\n");
+    assert!(r.contains("e.inb:2:26") && r.contains("overshoot of `back` must be"), "{r}");
+    let r = fail("object a\nkey a.tx 0 at 1 ease elastic(1, 2, 3), 1 at 9\n");
+    assert!(r.contains("e.inb:2:29") && r.contains("at most two parameters"), "{r}");
+    let r = fail("object a\nchange a.tx by 1 from 1 to 9 ease back(1, 2) in\n");
+    assert!(r.contains("e.inb:2:35") && r.contains("`back` takes one parameter"), "{r}");
+    let r = fail("object a\nkey a.tx 0 at 1, 1 at 9 extrapolate cycle 2.5\n");
+    assert!(r.contains("e.inb:2:43") && r.contains("whole number"), "{r}");
+    let r = fail("object a\nkey a.tx 0 at 1, 1 at 9 extrapolate post sloped\n");
+    assert!(r.contains("e.inb:2:42") && r.contains("`sloped` needs its slope"), "{r}");
+    let r = fail("object a\nkey a.tx 0 at 1, 1 at 9 extrapolate pre linear 2 post cycle\n");
+    assert!(r.contains("e.inb:2:48") && r.contains("`linear` takes no number"), "{r}");
+}
+
+/// The parameter and count examples of `docs/language.md` load and give the stated values.
+#[test]
+fn parameter_doc_examples_load() {
+    let lines = [
+        "key a.ty 0 at 1 ease back(3) in, 10 at 11 ease elastic(12, 2.5) out, 0 at 21",
+        "key a.sx 0 at 0, 1 at 10 interp linear extrapolate pre sloped -0.5 post cycle_offset 2",
+    ];
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/language.md"),
+    )
+    .expect("language.md");
+    for l in lines {
+        assert!(doc.contains(l), "{l}");
+    }
+    let src = format!("object a\n{}\n{}\n", lines[0], lines[1]);
+    test_support::assert_close!(eval_at(&src, "a.ty", &[6.0])[0], -2.5, 1e-12);
+}

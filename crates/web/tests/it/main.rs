@@ -409,13 +409,31 @@ fn handle_edits_through_the_api() {
         edit(SCENE, json!({"op": "handle_type", "stmt": 0, "key": 1, "name": "bent"})).status,
         422
     );
+    // A vector key: the drag writes the part of the dragged channel (`comp`), the other
+    // channels keep their handles.
     let vec_scene = "object ball\nkey ball.position 0 at 1, 1 at 9 interp smooth\n";
     let r = edit(
         vec_scene,
-        json!({"op": "handle", "stmt": 0, "key": 0, "side": "right", "t": 3, "v": 1}),
+        json!({"op": "handle", "stmt": 0, "key": 0, "comp": 1, "side": "right", "t": 3, "v": 1}),
+    );
+    assert_eq!(r.status, 200);
+    let text = r.body_json()["text"].as_str().unwrap().to_string();
+    assert!(
+        text.starts_with("object ball\nkey ball.position 0 at 1 handles y aligned ("),
+        "{text}"
+    );
+    assert!(text.ends_with(") (2, 1), 1 at 9 interp smooth\n"), "{text}");
+    let s = script::load("v.inb", &text, &scene::NoAssets).unwrap().scene;
+    let (tx, ty) = (s.channel("ball.tx").unwrap(), s.channel("ball.ty").unwrap());
+    let mut ev = scene::Evaluator::new(s);
+    let f = ev.evaluate(3.0).unwrap();
+    assert!(f.value(ty) > f.value(tx), "ty rises along its dragged handle");
+    let r = edit(
+        vec_scene,
+        json!({"op": "handle", "stmt": 0, "key": 0, "comp": 3, "side": "right", "t": 3, "v": 1}),
     );
     assert_eq!(r.status, 422);
-    assert!(r.body_json()["error"].as_str().unwrap().contains("several channels"));
+    assert!(r.body_json()["error"].as_str().unwrap().contains("has no channel #3"));
 }
 
 /// A scene with a lattice node loads in the editor (the node types of `inbetween eval`), and
