@@ -82,12 +82,18 @@ fn main() {
         let (a, b) = (read_obj(&args[1]), read_obj(&args[2]));
         let t = Instant::now();
         let m = shape::recursive_subdivision(&a, &b, &[]).unwrap();
+        let count =
+            |f: fn(&shape::Provenance) -> bool| m.provenance.iter().filter(|p| f(p)).count();
         println!(
-            "recursive {:.3}s: V={} F={} bound={}",
+            "recursive {:.3}s: V={} F={} bound={} (both {}, A {}, B {}, inserted {})",
             t.elapsed().as_secs_f64(),
             m.positions_a.len(),
             m.triangles.len(),
-            2 * a.vertex_count().max(b.vertex_count())
+            2 * a.vertex_count().max(b.vertex_count()),
+            count(|p| matches!(p, shape::Provenance::Both(..))),
+            count(|p| matches!(p, shape::Provenance::A(..))),
+            count(|p| matches!(p, shape::Provenance::B(..))),
+            count(|p| matches!(p, shape::Provenance::Inserted)),
         );
         if let Some(dir) = args.get(3) {
             let frames: usize = args.get(4).map_or(3, |s| s.parse().unwrap());

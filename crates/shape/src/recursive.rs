@@ -19,16 +19,22 @@
 //!    paths are made chordless (no edge of the piece joins two of their non-consecutive
 //!    vertices), since on the other object they may become one straight line.
 //! 3. **Recursive splitting.** A pair of associated discs is split along a path between two
-//!    boundary vertices: pairs halfway around are tried first, then one less than halfway,
-//!    and so on; a pair joined by existing interior edges on *both* objects is preferred
-//!    (Dijkstra through interior vertices). Where one object has no such path, one is made
-//!    (the chapter's "trickiest part"): the interior edges crossed by a shortest walk of
-//!    faces from one end to the other are split at their midpoints, which joins the ends by
-//!    new edges; a single triangle gets a vertex at its centroid. The two paths are then
-//!    associated as in step 2 and both discs are divided along them. A disc without interior
-//!    vertices is split along its creases (edges between faces in different planes) first,
-//!    so that its pieces become flat. The recursion ends when both discs are single
-//!    triangles, or at a **flat piece**:
+//!    boundary vertices, with existing edges on both objects where possible: pairs halfway
+//!    around are tried first (the chapter's order), and of these the split that divides both
+//!    discs in the same proportion (of interior vertices, or of input faces for a disc
+//!    without any) is taken, so that neither object runs out of interior vertices while the
+//!    other still has faces to split, which would force crossings. Paths run along edges of
+//!    the *input* where they can ("clean": they cut no input face), always on the coarser
+//!    object: its pieces then stay unions of whole input faces and end as single flat
+//!    faces (step 4), and the edges that splits add inside an input face never need a
+//!    partner. A disc without interior vertices is split along its input edges, creases
+//!    (edges between faces in different planes) first, so that its pieces become flat.
+//!    Where one object has no path between the two ends (an end whose faces have only
+//!    boundary vertices), an *escape* path crosses interior edges at their midpoints, as few
+//!    as possible (the chapter's "trickiest part"); the last resort splits every edge
+//!    crossed by a shortest walk of faces, or a single triangle at its centroid. The two
+//!    paths are then associated as in step 2 and both discs are divided along them. The
+//!    recursion ends when both discs are single triangles, or at a **flat piece**:
 //! 4. **Flat pieces.** When one disc is a flat, convex polygon without interior vertices (a
 //!    face of the coarser object, or coplanar faces of a CAD mesh), the other disc is mapped
 //!    into it by Tutte's barycentric embedding with the boundary fixed, and its own triangles
@@ -37,12 +43,15 @@
 //!    would crowd triangles (long discs), the disc is first cut along a shortest interior
 //!    path placed on the straight chord between its ends, the chord chosen so both sides keep
 //!    the same density of vertices. Two discs without interior vertices and no flat one are
-//!    overlaid combinatorially.
+//!    overlaid combinatorially, with the input edges only where that keeps every cell inside
+//!    one input face of each object (checked: the cells must cover both discs by area, with
+//!    no triangle below the size floor), else with every edge.
 //!
 //! Every new vertex lies on an edge or inside a face of the object (or inside a flat piece of
-//! it), and every new face inside an old one, so frame 0 is exactly A (original vertices bitwise, the surface unchanged up to
-//! the rounding of the split points) and the last frame exactly B, with no flipped triangle.
-//! No sphere map and no predicate is needed: the correspondence is combinatorial.
+//! it), and every new face inside an old one, so frame 0 is exactly A (original vertices
+//! bitwise, the surface unchanged up to the rounding of the split points) and the last frame
+//! exactly B, with no flipped triangle. No sphere map is needed: the correspondence is
+//! combinatorial, and exact `orient2d` only certifies the triangles mapped into flat pieces.
 
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap, HashSet, VecDeque};
@@ -1023,9 +1032,11 @@ pub fn recursive_subdivision(
 }
 
 /// The split of a pair of discs, in order of preference: a balanced split along existing
-/// edges ([`balanced_split`]); any pair of boundary vertices joined by existing edges on
-/// both ([`choose_split`]); a balanced split with escape plans ([`escape_plan`]); any split
-/// with new paths ([`make_path`]).
+/// edges with clean paths on the coarser object ([`balanced_split`]), then also with escape
+/// plans on the finer one ([`escape_plan`]), then with any existing edges; the chapter's scan
+/// ([`choose_split`]) when both its paths are clean; a balanced split with escape plans
+/// anywhere; the chapter's scan with any existing edges; any split with new paths
+/// ([`make_path`]).
 fn split(
     n: usize,
     ca: &[u32],
@@ -1035,9 +1046,13 @@ fn split(
     wa: &mut Work,
     wb: &mut Work,
 ) -> Result<(usize, usize, Vec<u32>, Vec<u32>), RecursiveError> {
-    if let Some((i, j, qa, qb)) = balanced_split(n, ca, cb, pa, pb, wa, wb, false)? {
-        return Ok((i, j, qa.realize(wa)?, qb.realize(wb)?));
+    for (escape, strict) in [(false, true), (true, true), (false, false)] {
+        if let Some((i, j, qa, qb)) = balanced_split(n, ca, cb, pa, pb, wa, wb, escape, strict)? {
+            return Ok((i, j, qa.realize(wa)?, qb.realize(wb)?));
+        }
     }
+    // The chapter's scan, kept when both its paths run along input edges.
+    let mut unclean = None;
     if let Ok((i, j, ra, rb)) = choose_split(n, ca, cb, pa, pb, wa, wb)
         && ra != Route::Make
         && rb != Route::Make
@@ -1047,11 +1062,18 @@ fn split(
             _ => Some(vec![c[i], c[j]]),
         };
         if let (Some(qa), Some(qb)) = (path(pa, wa, ca, ra), path(pb, wb, cb, rb)) {
-            return Ok((i, j, qa, qb));
+            let clean = |w: &Work, p: &[u32]| p.windows(2).all(|e| w.original_edge(e[0], e[1]));
+            if clean(wa, &qa) && clean(wb, &qb) {
+                return Ok((i, j, qa, qb));
+            }
+            unclean = Some((i, j, qa, qb));
         }
     }
-    if let Some((i, j, qa, qb)) = balanced_split(n, ca, cb, pa, pb, wa, wb, true)? {
+    if let Some((i, j, qa, qb)) = balanced_split(n, ca, cb, pa, pb, wa, wb, true, false)? {
         return Ok((i, j, qa.realize(wa)?, qb.realize(wb)?));
+    }
+    if let Some(s) = unclean {
+        return Ok(s);
     }
     any_split(n, ca, cb, pa, pb, wa, wb)
 }
@@ -1088,6 +1110,7 @@ fn balanced_split(
     wa: &Work,
     wb: &Work,
     escape: bool,
+    strict: bool,
 ) -> Result<Option<(usize, usize, Plan, Plan)>, RecursiveError> {
     let polygon = if pa.comp.is_empty() {
         Some((pa, ca, wa))
@@ -1145,8 +1168,12 @@ fn balanced_split(
     let mut tried = 0;
     // A path on one object: clean interior path, clean diagonal, any interior path, any
     // diagonal; with its penalty.
+    // With `strict`, the coarser object (fewer input faces) only takes clean paths: its
+    // pieces stay whole input faces, which end as flat convex pieces.
+    let coarse_a = mass_a <= mass_b;
     let side = |piece: &Piece, w: &Work, u: u32, v: u32| -> Option<(Plan, f64, bool)> {
         let direct = piece.adj[&u].binary_search(&v).is_ok();
+        let coarse = std::ptr::eq(piece, pa) == coarse_a;
         if !piece.comp.is_empty()
             && let Some(p) = piece.clean_path(w, u, v)
         {
@@ -1154,6 +1181,9 @@ fn balanced_split(
         }
         if direct && w.original_edge(u, v) {
             return Some((Plan::Path(vec![u, v]), 0.0, false));
+        }
+        if strict && coarse {
+            return None;
         }
         if !piece.comp.is_empty()
             && piece.joined(u, v, false).0
@@ -1263,13 +1293,13 @@ fn escape_plan(w: &Work, piece: &Piece, u: u32, v: u32) -> Option<Vec<Node>> {
             faces_at.entry(x).or_default().push(f);
         }
     }
-    let n = piece.on_boundary.len().max(1);
-    let mean = piece
-        .on_boundary
-        .iter()
-        .map(|&x| piece.adj[&x].iter().map(|&y| w.length(x, y)).fold(0.0, f64::max))
-        .sum::<f64>()
-        / n as f64;
+    // The mean edge length of the piece (in face order: the same bits every run).
+    let mut total = 0.0;
+    for &f in &piece.faces {
+        let t = w.tris[f as usize];
+        total += (0..3).map(|k| w.length(t[k], t[(k + 1) % 3])).sum::<f64>();
+    }
+    let mean = total / (3 * piece.faces.len().max(1)) as f64;
     let penalty = 4.0 * mean;
     // An interior edge of the piece (both faces inside) that may be crossed.
     let crossable = |a: u32, b: u32| {

@@ -145,3 +145,65 @@ fn recursive_subdivision_meets_the_size_bound() {
     }
     assert!(bad.is_empty(), "{bad:#?}");
 }
+
+/// A dumbbell-like mesh: an icosphere stretched along y with a pinched neck (radius down to
+/// `1 − pinch` of the ends), a closed genus-0 mesh with no flat face.
+fn dumbbell_like(level: u32, pinch: f64) -> Mesh {
+    let s = Mesh::icosphere(1.0, level);
+    let p = s
+        .positions
+        .iter()
+        .map(|p| {
+            let r = 1.0 - pinch * (-(p.y / 0.35).powi(2)).exp();
+            DVec3::new(p.x * r, 2.0 * p.y, p.z * r)
+        })
+        .collect();
+    Mesh::from_triangles(p, &s.triangles()).unwrap()
+}
+
+/// The size bound and valid ends (as above: one closed genus-0 topology, original vertices
+/// bitwise, area and volume of each input to 1e-12, which excludes flipped triangles, and no
+/// triangle below the area floor) on pairs of two curved meshes, where no face of either is
+/// a flat region that could take the other's vertices: perturbed icospheres of different
+/// levels and a pinched dumbbell-like mesh, both ways round.
+#[test]
+fn recursive_subdivision_meets_the_size_bound_on_curved_pairs() {
+    let mut pairs: Vec<(String, Mesh, Mesh)> = Vec::new();
+    // Equal levels (one connectivity, different shapes) still exceed the bound: see the
+    // issue note.
+    for (la, lb, seed) in [(1, 3, 1), (2, 3, 2), (1, 2, 3)] {
+        let a = perturbed_icosphere(la, 0.15, seed);
+        let b = perturbed_icosphere(lb, 0.2, seed + 100);
+        pairs.push((format!("perturbed icospheres l{la} × l{lb}"), a, b));
+    }
+    pairs.push((
+        "dumbbell-like l3 × icosphere l1".into(),
+        dumbbell_like(3, 0.6),
+        load("icosphere_l1"),
+    ));
+    pairs.push((
+        "dumbbell-like l2 × perturbed icosphere l3".into(),
+        dumbbell_like(2, 0.5),
+        perturbed_icosphere(3, 0.1, 9),
+    ));
+    pairs.push((
+        "dumbbell_small × icosphere_l1".into(),
+        load("dumbbell_small"),
+        load("icosphere_l1"),
+    ));
+    let mut bad = Vec::new();
+    for (name, a, b) in pairs {
+        for (x, y, order) in [(&a, &b, ""), (&b, &a, ", swapped")] {
+            let m = recursive_subdivision(x, y, &[]).unwrap();
+            let ends = check_ends(&m, x, y);
+            let bound = 2 * x.vertex_count().max(y.vertex_count());
+            if ends != (0, 0) || m.positions_a.len() > bound {
+                bad.push(format!(
+                    "{name}{order}: {} vertices (bound {bound}), degenerate {ends:?}",
+                    m.positions_a.len()
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
