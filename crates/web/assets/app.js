@@ -146,7 +146,7 @@ async function loadGltf() {
   try {
     if (!preview) {
       const m = await import('./preview.js');
-      preview = new m.Preview($('view3d'));
+      preview = new m.Preview($('view3d'), (node, point, delta) => sceneEdit({ op: 'lattice_point', node, point, delta }));
     }
     const text = lastOkText;
     const buf = await post('/api/gltf', { path: doc.path, text }, 'buffer');
@@ -200,7 +200,11 @@ async function sceneEdit(edit) {
     // The key panel shows the edited clauses.
     if (r.ok) sceneProps(sceneCurves.selectedKeys());
     scheduleGltf();
-  } catch (e) { status(e.message, 'error'); }
+  } catch (e) {
+    status(e.message, 'error');
+    // A refused control-point drag: the cage goes back to the scene's.
+    if (preview) preview.setFrame(preview.frame);
+  }
 }
 
 function sceneProps(keys) {

@@ -1,13 +1,15 @@
 // The 3D preview: the glTF of the evaluated scene (exported by the Rust server, the same
 // code as `inbetween render --format gltf`), an orbit camera, scrubbing and playback, and the
-// cages of the lattices that deform the objects (toggleable).
+// cages of the lattices that deform the objects (toggleable), whose control points are dragged
+// in the plane facing the camera (the edit is reported through `onCagePoint`).
 import * as THREE from './vendor/three.module.min.js';
 import { OrbitControls } from './vendor/addons/controls/OrbitControls.js';
 import { GLTFLoader } from './vendor/addons/loaders/GLTFLoader.js';
 
 export class Preview {
-  constructor(canvas) {
+  constructor(canvas, onCagePoint) {
     this.canvas = canvas;
+    this.onCagePoint = onCagePoint;
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, preserveDrawingBuffer: true });
     this.renderer.setSize(canvas.width, canvas.height, false);
     this.scene = new THREE.Scene();
@@ -22,7 +24,67 @@ export class Preview {
     this.root = null; this.mixer = null; this.fps = 24; this.start = 1; this.frame = 1;
     this.cages = []; this.cageFrames = []; this.cagesVisible = true;
     this.loader = new GLTFLoader();
+    this.pick = null; // the dragged control point
+    // Capture phase: a press on a control point is the point's, not the orbit camera's.
+    canvas.addEventListener('pointerdown', (e) => this.down(e), true);
+    canvas.addEventListener('pointermove', (e) => this.move(e));
+    canvas.addEventListener('pointerup', (e) => this.up(e));
     this.render();
+  }
+
+  // The canvas point of a pointer event in normalized device coordinates.
+  ndc(e) {
+    const r = this.canvas.getBoundingClientRect();
+    return new THREE.Vector2(((e.clientX - r.left) / r.width) * 2 - 1, -((e.clientY - r.top) / r.height) * 2 + 1);
+  }
+
+  // The control point of a visible cage within 8 pixels of the pointer (the nearest).
+  down(e) {
+    if (e.button !== 0 || !this.cagesVisible) return;
+    const r = this.canvas.getBoundingClientRect();
+    let best = null, bd = 8;
+    for (const c of this.cages) {
+      c.line.updateWorldMatrix(true, false);
+      const a = c.line.geometry.getAttribute('position');
+      for (let i = 0; i < a.count; i++) {
+        const w = c.line.localToWorld(new THREE.Vector3(a.getX(i), a.getY(i), a.getZ(i)));
+        const p = w.clone().project(this.camera);
+        const d = Math.hypot((p.x + 1) / 2 * r.width - (e.clientX - r.left), (1 - p.y) / 2 * r.height - (e.clientY - r.top));
+        if (p.z < 1 && d < bd) { bd = d; best = { cage: c, index: i, world: w, local: new THREE.Vector3(a.getX(i), a.getY(i), a.getZ(i)) }; }
+      }
+    }
+    if (!best) return;
+    e.stopImmediatePropagation(); e.preventDefault();
+    this.controls.enabled = false;
+    this.canvas.setPointerCapture(e.pointerId);
+    const n = this.camera.getWorldDirection(new THREE.Vector3());
+    best.plane = new THREE.Plane().setFromNormalAndCoplanarPoint(n, best.world);
+    best.to = best.local.clone();
+    this.pick = best;
+  }
+
+  move(e) {
+    const k = this.pick;
+    if (!k) return;
+    const ray = new THREE.Raycaster();
+    ray.setFromCamera(this.ndc(e), this.camera);
+    const hit = ray.ray.intersectPlane(k.plane, new THREE.Vector3());
+    if (!hit) return;
+    k.to = k.cage.line.worldToLocal(hit);
+    const a = k.cage.line.geometry.getAttribute('position');
+    a.setXYZ(k.index, k.to.x, k.to.y, k.to.z);
+    a.needsUpdate = true;
+    this.render();
+  }
+
+  up(e) {
+    const k = this.pick;
+    if (!k) return;
+    this.pick = null;
+    this.controls.enabled = true;
+    if (this.canvas.hasPointerCapture(e.pointerId)) this.canvas.releasePointerCapture(e.pointerId);
+    const d = k.to.clone().sub(k.local);
+    if (d.length() > 1e-9 && this.onCagePoint) this.onCagePoint(k.cage.name, k.index, [d.x, d.y, d.z]);
   }
 
   load(buffer, settings) {

@@ -5,7 +5,7 @@
 // scene and check what `inbetween eval` reports after saving; drag a handle of one channel of a vector key and check
 // `inbetween eval` against the Bézier of the written handle; set an .inb key's easing and extrapolation from the panel
 // and check `inbetween eval` against the closed forms; drag a handle of a curve file and check `inbetween
-// curve eval`; see a lattice's cage in the 3D preview move; type a script error and see it inline; draw a feature line in the morph
+// curve eval`; see a lattice's cage in the 3D preview move and drag one of its control points; type a script error and see it inline; draw a feature line in the morph
 // panel and see the preview; drag a grid point and add and remove grid columns and rows; add and remove keys of an animated project; compare a screenshot with a committed reference (tolerance);
 // assert zero console errors; measure first paint and the drag round trips.
 //
@@ -422,6 +422,34 @@ try {
   await page.click('#show-cages');
   check(await page.evaluate(() => window.__editor.preview().cages.every((c) => !c.line.visible)), 'the cage toggle hides it');
   await page.click('#show-cages');
+  // Drag the cage's control point 0 (the corner at min, (−1.5, −1.5, −1.5)) at frame 1: the
+  // node gets `p_0_0_0: (…)` and the server's cage puts the point at min plus that offset.
+  const latText = await page.evaluate(() => window.__editor.doc.text);
+  await page.fill('#timeline', '1');
+  await page.dispatchEvent('#timeline', 'input');
+  const cp = await page.evaluate(() => {
+    const p = window.__editor.preview();
+    const c = p.cages[0].line;
+    c.updateWorldMatrix(true, false);
+    const a = c.geometry.getAttribute('position');
+    const w = c.localToWorld(new c.position.constructor(a.getX(0), a.getY(0), a.getZ(0))).project(p.camera);
+    const r = p.canvas.getBoundingClientRect();
+    return [r.left + (w.x + 1) / 2 * r.width, r.top + (1 - w.y) / 2 * r.height];
+  });
+  await page.evaluate(() => { window.__previewReady = false; });
+  await drag(cp, [cp[0] + 40, cp[1] - 30], 8);
+  const latRe = /, p_0_0_0: \(([-\d.e]+), ([-\d.e]+), ([-\d.e]+)\)\)/;
+  await page.waitForFunction((re) => new RegExp(re).test(window.__editor.doc.text) && window.__previewReady === true
+    && window.__editor.preview().cages.length === 1, latRe.source, { timeout: 20000 }).catch(() => {});
+  const lt = await page.evaluate(() => ({ text: window.__editor.doc.text, p0: window.__editor.preview().cages[0].points[0].slice(0, 3) }));
+  const lm = lt.text.match(latRe);
+  const off = lm ? [1, 2, 3].map((i) => Number(lm[i])) : [0, 0, 0];
+  check(!!lm && lt.text === latText.replace('p_1_1_1: (0, 0.1 * (frame - 1), 0))', `p_1_1_1: (0, 0.1 * (frame - 1), 0)${lm[0].slice(0, -1)})`),
+    `control point dragged: only its offset argument was added ("${lm ? lm[0].slice(2, -1) : 'none'}")`);
+  check(Math.hypot(...off) > 0.1 && near(lt.p0, off.map((d) => -1.5 + d)),
+    `the server's cage puts point 0 at min + offset: ${lt.p0.map((x) => x.toFixed(4))}`);
+  await save();
+  check(fs.readFileSync(path.join(dir, 'lattice.inb'), 'utf8') === lt.text, 'the lattice scene saved with the offset');
   const cageShot = await page.locator('#view3d').screenshot();
   fs.writeFileSync(path.join(here, 'out', 'lattice.png'), cageShot);
 

@@ -413,6 +413,18 @@ fn key_edit(v: &Value) -> Result<KeyEdit, Response> {
             comp: v.get("comp").and_then(Value::as_u64).unwrap_or(0) as usize,
             name: str_field(v, "name")?.to_string(),
         },
+        "lattice_point" => KeyEdit::LatticePoint {
+            node: str_field(v, "node")?.to_string(),
+            point: idx_field(v, "point")?,
+            delta: {
+                let d = v.get("delta").and_then(Value::as_array);
+                let c = |i: usize| d.and_then(|d| d.get(i)).and_then(Value::as_f64);
+                match (d.map(Vec::len), c(0), c(1), c(2)) {
+                    (Some(3), Some(x), Some(y), Some(z)) => [x, y, z],
+                    _ => return Err(bad("`delta`: expected 3 numbers")),
+                }
+            },
+        },
         "add" => KeyEdit::Add {
             channel: str_field(v, "channel")?.to_string(),
             frame: num_field(v, "frame")?,

@@ -42,6 +42,10 @@
 //!   whose mode stays keeps its number as written (`cycle 3`, `sloped 0.5`); other
 //!   statements keying the same channels that already have a clause get the same one (the
 //!   key lists of a channel form one curve with one extrapolation).
+//! - **lattice control point** (dragged in the 3D preview): the `lattice` node's `p_I_J_K`
+//!   argument, when it is a constant vector, gets the displacement added to its numbers;
+//!   otherwise `, p_I_J_K: (dx, dy, dz)` is written after the node's last argument. An
+//!   animated or computed offset is refused (it belongs to the script).
 
 use std::collections::HashMap;
 use std::fmt;
@@ -87,6 +91,17 @@ pub enum EditError {
     BadEasing(String),
     /// The extrapolation name is not one of the language's.
     BadExtrapolation(String),
+    /// No `lattice` node of that name (the part after the object in a cage name).
+    NoLattice(String),
+    /// The lattice has no control point of that index.
+    NoControlPoint {
+        /// The node.
+        node: String,
+        /// The index.
+        point: usize,
+    },
+    /// The control point's offset is written as an expression of other things.
+    NotConstantOffset(String),
     /// The key's handles cannot be edited (not constant, or not a Bézier key).
     NotEditable {
         /// The statement.
@@ -119,6 +134,14 @@ impl fmt::Display for EditError {
                 script::EXTRAPOLATIONS.join(", ")
             ),
             EditError::BadHandleType(h) => write!(f, "unknown handle type `{h}`"),
+            EditError::NoLattice(n) => write!(f, "no `lattice` node `{n}` at the top level"),
+            EditError::NoControlPoint { node, point } => {
+                write!(f, "lattice `{node}` has no control point #{point}")
+            }
+            EditError::NotConstantOffset(a) => write!(
+                f,
+                "`{a}` is not a constant vector (it is animated or computed): edit it in the script"
+            ),
             EditError::NotEditable { stmt, key } => {
                 write!(f, "the handles of key #{key} of statement #{stmt} are not editable")
             }
@@ -505,6 +528,16 @@ pub enum KeyEdit {
         /// A name of [`script::HANDLE_TYPES`].
         name: String,
     },
+    /// Move a control point of a lattice node by a vector (in the lattice's space, that of
+    /// the object it deforms): the node's `p_I_J_K` argument is rewritten, or added.
+    LatticePoint {
+        /// The node's name (a cage's name `OBJECT.NODE` is accepted).
+        node: String,
+        /// The control point: `I + nx·(J + ny·K)`, the order of the cage's points.
+        point: usize,
+        /// The displacement.
+        delta: [f64; 3],
+    },
     /// Add a key to a channel at a frame.
     Add {
         /// The channel name (`ball.tx`).
@@ -752,6 +785,7 @@ pub fn apply(
         st.keys.get(k).ok_or(EditError::NoKey { stmt: st.index, key: k })
     }
     match edit {
+        KeyEdit::LatticePoint { node, point, delta } => lattice_point(text, node, *point, *delta),
         KeyEdit::Move { stmt, key, comp, frame, value } => {
             let st = get(*stmt)?;
             let k = key_of(st, *key)?;
@@ -968,6 +1002,79 @@ pub fn apply(
             }
         }
     }
+}
+
+/// Moves control point `point` of lattice `node` by `delta`: the node's `p_I_J_K: (x, y, z)`
+/// argument gets the sum (its vector's text replaced), or `, p_I_J_K: (dx, dy, dz)` is
+/// written after the last argument. `I J K` come from the point's index and the node's
+/// resolution (`"3x3x3"`, its third argument, or `"2x2x2"`).
+fn lattice_point(
+    text: &str,
+    node: &str,
+    point: usize,
+    delta: [f64; 3],
+) -> Result<String, EditError> {
+    let node = node.rsplit_once('.').map_or(node, |(_, n)| n);
+    let (items, errors) = script::parser::parse(text, 0);
+    if !errors.is_empty() {
+        return Err(EditError::Syntax);
+    }
+    let mut lets = HashMap::new();
+    for it in &items {
+        if let Item::Let(name, e, _) = it
+            && let Some(v) = const_eval(e, &lets)
+        {
+            lets.insert(name.name.to_string(), v);
+        }
+    }
+    let Some(args) = items.iter().find_map(|it| match it {
+        Item::Node(n, ty, args, _) if n.name == node && ty.name == "lattice" => Some(args),
+        _ => None,
+    }) else {
+        return Err(EditError::NoLattice(node.to_string()));
+    };
+    for d in delta {
+        finite(d, "control point displacement")?;
+    }
+    let positional: Vec<&Expr> =
+        args.iter().filter(|a| !matches!(a.kind, ExprKind::Named(..))).collect();
+    let res = match positional.get(2).map(|e| &e.kind) {
+        Some(ExprKind::Str(r)) => r.clone(),
+        _ => "2x2x2".to_string(),
+    };
+    let dims: Vec<usize> = res.split('x').filter_map(|d| d.trim().parse().ok()).collect();
+    let no = || EditError::NoControlPoint { node: node.to_string(), point };
+    let [nx, ny, nz] = dims.as_slice() else { return Err(no()) };
+    if point >= nx * ny * nz {
+        return Err(no());
+    }
+    let (i, j, k) = (point % nx, (point / nx) % ny, point / (nx * ny));
+    let name = format!("p_{i}_{j}_{k}");
+    let vec = |v: [f64; 3]| format!("({}, {}, {})", number(v[0]), number(v[1]), number(v[2]));
+    let moved = |v: [f64; 3]| [0, 1, 2].map(|c| round12(v[c] + delta[c]));
+    let written = args.iter().find_map(|a| match &a.kind {
+        ExprKind::Named(n, v) if n.name == name.as_str() => Some(v),
+        _ => None,
+    });
+    let edit = match written {
+        Some(v) => {
+            let old = match &v.kind {
+                ExprKind::Vector(c) if c.len() == 3 => {
+                    let c: Option<Vec<f64>> = c.iter().map(|x| const_eval(x, &lets)).collect();
+                    c.map(|c| [c[0], c[1], c[2]])
+                }
+                _ => None,
+            };
+            let old = old.ok_or_else(|| EditError::NotConstantOffset(name.clone()))?;
+            let (a, b) = sp(v);
+            (a, b, vec(moved(old)))
+        }
+        None => {
+            let end = args.last().map_or(0, |a| sp(a).1);
+            (end, end, format!(", {name}: {}", vec(moved([0.0; 3]))))
+        }
+    };
+    Ok(splice(text, vec![edit]))
 }
 
 /// The start of the range removing a clause at `span`: the clause and the blanks before it.
@@ -1266,6 +1373,58 @@ mod tests {
             apply(src, &s, &ex("cycle", "sloped"), &|_, _| 0.0),
             Err(EditError::BadExtrapolation("sloped".into()))
         );
+    }
+
+    /// A lattice's control point moved: its offset argument added or rewritten, the cage
+    /// point where the rest grid plus the offset puts it, the rest of the text unchanged.
+    #[test]
+    fn lattice_points_move_losslessly() {
+        let src = "# lattice\nnode s = icosphere(radius: 1, detail: 1)\nlet h = 0.25\n\
+                   node lat = lattice(s, \"bernstein\", \"2x3x2\", min: (-1, -1, -1), max: (1, 2, 1), p_1_2_1: (0, h, 0))  # cage\n\
+                   object blob { geometry lat }\n";
+        let registry = nodes::registry();
+        let cage_point = |text: &str, n: usize| -> [f64; 3] {
+            let l = script::load_with("t.inb", text, &scene::NoAssets, &registry).unwrap();
+            let mut ev = scene::Evaluator::new(l.scene);
+            let f = ev.evaluate(1.0).unwrap();
+            let (_, scene::Value::Lines(c)) =
+                f.outputs.iter().find(|(k, _)| k == "blob.lat").unwrap()
+            else {
+                panic!("no cage")
+            };
+            let p = c.points[n];
+            [p.x, p.y, p.z]
+        };
+        let run = |text: &str, point: usize, delta: [f64; 3]| {
+            let s = script::load_with("t.inb", text, &scene::NoAssets, &registry).unwrap().scene;
+            let e = KeyEdit::LatticePoint { node: "blob.lat".into(), point, delta };
+            apply(text, &s, &e, &|_, _| 0.0)
+        };
+        // Point 0 = (0, 0, 0): added, at the rest corner plus the offset.
+        let out = run(src, 0, [0.5, -0.25, 0.0]).unwrap();
+        assert_eq!(out, src.replace("(0, h, 0))", "(0, h, 0), p_0_0_0: (0.5, -0.25, 0))"));
+        assert_eq!(cage_point(&out, 0), [-0.5, -1.25, -1.0]);
+        // Point 11 = (1, 2, 1): the written (0, h, 0) plus the displacement; rest (1, 2, 1).
+        let out = run(src, 11, [0.0, 0.5, 1.0]).unwrap();
+        assert_eq!(out, src.replace("(0, h, 0))", "(0, 0.75, 1))"));
+        assert_eq!(cage_point(&out, 11), [1.0, 2.75, 2.0]);
+        // Point 3 = (1, 1, 0): rest (1, 0.5, -1).
+        let out = run(src, 3, [-1.0, 0.0, 0.0]).unwrap();
+        assert_eq!(cage_point(&out, 3), [0.0, 0.5, -1.0]);
+        assert_eq!(
+            run(src, 12, [0.0; 3]),
+            Err(EditError::NoControlPoint { node: "lat".into(), point: 12 })
+        );
+        assert_eq!(
+            run(src, 0, [f64::NAN, 0.0, 0.0]),
+            Err(EditError::NotFinite("control point displacement"))
+        );
+        let e = KeyEdit::LatticePoint { node: "blob.s".into(), point: 0, delta: [0.0; 3] };
+        let s = script::load_with("t.inb", src, &scene::NoAssets, &registry).unwrap().scene;
+        assert_eq!(apply(src, &s, &e, &|_, _| 0.0), Err(EditError::NoLattice("s".into())));
+        // An animated offset is the script's.
+        let anim = src.replace("(0, h, 0)", "(0, 0.1 * frame, 0)");
+        assert_eq!(run(&anim, 11, [0.0; 3]), Err(EditError::NotConstantOffset("p_1_2_1".into())));
     }
 
     #[test]

@@ -466,4 +466,24 @@ fn lattice_cages_through_the_api() {
         assert_eq!(p[0..3], [-1.0, -1.0, -1.0]);
     }
     assert_eq!(a.handle(&get("/api/cages")).status, 405);
+    // A control point moved through the edit API: its offset written, the cage moved; an
+    // animated offset and a bad displacement refused.
+    let edit = |point: usize, delta: Value| {
+        let e = json!({"op": "lattice_point", "node": "blob.lat", "point": point, "delta": delta});
+        a.handle(&post("/api/scene/edit", &json!({"path": "lat.inb", "text": text, "edit": e})))
+    };
+    let r = edit(4, json!([0.5, 0, -0.25])).body_json();
+    let moved = r["text"].as_str().unwrap();
+    assert_eq!(moved, text.replace("(0, frame, 0))", "(0, frame, 0), p_0_0_1: (0.5, 0, -0.25))"));
+    let c = a.handle(&post("/api/cages", &json!({"path": "lat.inb", "text": moved}))).body_json();
+    let p4: Vec<f64> = c["cages"][0]["points"][0].as_array().unwrap()[12..15]
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(p4, [-0.5, -1.0, 0.75]);
+    let r = edit(7, json!([1, 0, 0]));
+    assert_eq!(r.status, 422);
+    assert!(r.body_json()["error"].as_str().unwrap().contains("not a constant vector"));
+    assert_eq!(edit(0, json!([1, 0])).status, 400);
+    assert_eq!(edit(8, json!([1, 0, 0])).status, 422);
 }
