@@ -14,9 +14,10 @@
 use crate::grid::{Strided, resample_px};
 
 /// The instruction set a kernel is compiled for.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub(crate) enum Isa {
     /// Baseline target features only.
+    #[default]
     Portable,
     /// AVX2 (x86-64).
     #[cfg(target_arch = "x86_64")]
@@ -167,9 +168,11 @@ impl Taps {
 /// Computes the taps of output pixels `i = 0..lo.len()` whose mapped intervals are
 /// `[lo[i], hi[i]]` on a source line of `1 ≤ n ≤ MAX_VECTOR_LINE` pixels: exactly the arithmetic
 /// of [`resample_px`] and its three-tap case, for a whole batch (vectorisable, no branches).
-/// The clamped taps lie in `0..n` whatever the input (also for [`SPECIAL`] pixels).
+/// The clamped taps lie in `0..n` whatever the input (also for [`SPECIAL`] pixels). Returns
+/// whether some pixel is [`SPECIAL`] (so that the sums of the usual case need no test per
+/// pixel).
 #[inline(always)]
-pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) {
+pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) -> bool {
     const BIG: f64 = crate::grid::BIG;
     const OFF: f64 = 8192.0; // a ≥ −½ − BIG: a + ½ + OFF > 0, so truncation is the floor
     let len = lo.len();
@@ -181,6 +184,7 @@ pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) {
     let last = n as i32 - 1;
     let nf = n as f64;
     let (lim_lo, lim_hi) = (-0.5 - BIG, nf - 0.5 + BIG);
+    let mut special = false;
     for i in 0..len {
         let (l, h) = (lo[i], hi[i]);
         let m = 0.5 * (l + h);
@@ -200,10 +204,12 @@ pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) {
         w1[i] = ((b.min(e1 + 1.0) - a.max(e1)).max(0.0) * inv) as f32;
         w2[i] = ((b.min(e2 + 1.0) - a.max(e2)).max(0.0) * inv) as f32;
         j[i] = if ok { ja } else { SPECIAL };
+        special |= !ok;
         t0[i] = ja.max(0).min(last);
         t1[i] = (ja + 1).max(0).min(last);
         t2[i] = (ja + 2).max(0).min(last);
     }
+    special
 }
 
 /// `Σₖ wₖ · p[k]` over three pixels, in the order of [`resample_px`]'s accumulation.
@@ -235,9 +241,20 @@ pub(crate) fn resample_line(
         }
         return;
     }
-    taps(&bounds[..len], &bounds[1..=len], n, wmin, t);
+    let special = taps(&bounds[..len], &bounds[1..=len], n, wmin, t);
     let (j, w0, w1, w2) = (&t.j[..len], &t.w0[..len], &t.w1[..len], &t.w2[..len]);
     let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
+    if !special {
+        // The usual case: no scalar call in the loop, so its pointers stay in registers.
+        for i in 0..len {
+            let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
+            // SAFETY: `taps` clamped the taps to 0..n.
+            let (p0, p1, p2) =
+                unsafe { (src.get_unchecked(i0), src.get_unchecked(i1), src.get_unchecked(i2)) };
+            out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
+        }
+        return;
+    }
     for i in 0..len {
         let ja = j[i];
         if ja == SPECIAL {
@@ -281,9 +298,27 @@ pub(crate) fn resample_columns(
         }
         return;
     }
-    taps(&lo[..len], &hi[..len], n, wmin, t);
+    let special = taps(&lo[..len], &hi[..len], n, wmin, t);
     let (j, w0, w1, w2) = (&t.j[..len], &t.w0[..len], &t.w1[..len], &t.w2[..len]);
     let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
+    if !special {
+        // The usual case: no scalar call in the loop, so its pointers stay in registers.
+        let img = &img[x0..];
+        for i in 0..len {
+            let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
+            // SAFETY: rows clamped to 0..n by `taps` and x0 + i < stride, with
+            // img.len() ≥ stride · n (asserted).
+            let (p0, p1, p2) = unsafe {
+                (
+                    img.get_unchecked(i0 * stride + i),
+                    img.get_unchecked(i1 * stride + i),
+                    img.get_unchecked(i2 * stride + i),
+                )
+            };
+            out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
+        }
+        return;
+    }
     for i in 0..len {
         let x = x0 + i;
         let ja = j[i];
