@@ -7,7 +7,13 @@
 //! * [`align_sphere_map`]: B's sphere points are rotated by the rotation that best matches
 //!   corresponding sphere points (landmarks, or every sampled B vertex with its nearest A vertex
 //!   after the affine alignment): Kabsch's problem, solved by the polar factor of
-//!   `Σ a bᵀ`. Then each B landmark is *dragged* onto its A landmark by small smooth local
+//!   `Σ a bᵀ`. With 4 or more landmarks, B's map is then warped by the map of the sphere that
+//!   is linear on each triangle of the landmarks' spherical triangulation (the convex hull of
+//!   either point set, when it is positive at both; an extra pair opposite the means when all
+//!   lie in one hemisphere; else all landmarks but one) and carries B's landmarks onto A's; it
+//!   moves whole regions at once, so it works on Tutte maps that squeeze parts of the object
+//!   into tiny regions. The landmarks it does not place are each *dragged* onto their A
+//!   landmark by small smooth local
 //!   rotations (support radius below the distance to every other landmark, so placed ones stay;
 //!   step below half the radius, so each step is injective), every step re-checked with exact
 //!   orientation signs, and finally copied bitwise onto the A point. The result passes the full
@@ -226,7 +232,35 @@ pub fn align_sphere_map(
             points = rotated;
         }
     }
-    // 2. Landmarks dragged into place, one after the other.
+    // 2. With 4 or more landmarks, a piecewise-linear warp of the sphere carrying B's landmarks
+    // onto A's (exact on the landmarks, certified afterwards): with all of them, else with all
+    // but one. Landmarks it does not place are then dragged into place one after the other.
+    let mut placed = vec![false; landmarks.len()];
+    if landmarks.len() >= 4 {
+        let n = landmarks.len();
+        let subsets = std::iter::once(None).chain((0..n).rev().map(Some));
+        for skip in subsets {
+            if n - usize::from(skip.is_some()) < 4 {
+                continue;
+            }
+            let used: Vec<usize> = (0..n).filter(|&k| Some(k) != skip).collect();
+            let src: Vec<DVec3> =
+                used.iter().map(|&k| unit(points[landmarks[k].1 as usize])).collect();
+            let dst: Vec<DVec3> =
+                used.iter().map(|&k| map_a.points[landmarks[k].0 as usize]).collect();
+            let Some(mut warped) = landmark_warp(&points, &src, &dst) else { continue };
+            for &k in &used {
+                let (ia, jb) = landmarks[k];
+                warped[jb as usize] = map_a.points[ia as usize];
+            }
+            if certify_embedding(&warped, &map_b.triangles).is_ok() {
+                points = warped;
+                used.iter().for_each(|&k| placed[k] = true);
+                break;
+            }
+        }
+    }
+    // Landmarks dragged into place, one after the other.
     let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); points.len()];
     for (f, t) in map_b.triangles.iter().enumerate() {
         for &v in t {
@@ -234,6 +268,9 @@ pub fn align_sphere_map(
         }
     }
     for (k, &(ia, jb)) in landmarks.iter().enumerate() {
+        if placed[k] {
+            continue;
+        }
         let target = unit(map_a.points[ia as usize]);
         let others: Vec<DVec3> = landmarks
             .iter()
@@ -300,4 +337,102 @@ pub fn align_sphere_map(
     }
     certify_embedding(&points, &map_b.triangles).map_err(LandmarkError::Certificate)?;
     Ok(SphereMap { points, triangles: map_b.triangles.clone(), method: map_b.method })
+}
+
+/// The triangles of the convex hull of sphere points `d` (all of its faces seen positively from
+/// the origin), when the hull contains the origin strictly and no four points are co-circular
+/// on a hull face: then it is a triangulation of the sphere with the points as vertices
+/// (`2n − 4` faces). `None` otherwise.
+fn spherical_hull(d: &[DVec3]) -> Option<Vec<[u32; 3]>> {
+    let n = d.len();
+    let mut faces = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            for k in j + 1..n {
+                for t in [[i, j, k], [i, k, j]] {
+                    let [a, b, c] = t.map(|x| d[x]);
+                    if det3_sign(a, b, c) <= 0 {
+                        continue;
+                    }
+                    let hull = (0..n)
+                        .filter(|m| !t.contains(m))
+                        .all(|m| geom::predicates::orient3d(a, b, c, d[m]) > 0.0);
+                    if hull {
+                        faces.push(t.map(|x| x as u32));
+                    }
+                }
+            }
+        }
+    }
+    (faces.len() == 2 * n - 4).then_some(faces)
+}
+
+/// Step 2 of [`align_sphere_map`]: the map of the sphere that is linear on each triangle of the
+/// spherical triangulation of the landmark points `src` (B's) and carries it onto the same
+/// triangulation of `dst` (A's), applied to `points`.
+///
+/// On a triangle with corners `s` and images `d` the map is `p ↦ [d][s]⁻¹ p`: it sends the
+/// corners to the images, great arcs to great arcs and (with both triangles positive)
+/// keeps every orientation sign, so B's faces inside one landmark triangle stay positive;
+/// faces across landmark arcs are checked by the certificate of the caller. Neighbouring
+/// pieces agree on their common arc, so the warp is a homeomorphism. Unlike dragging
+/// landmarks one by one, it moves whole regions at once, so it also works on Tutte maps that
+/// squeeze parts of the object into tiny regions (where dragging has no room).
+///
+/// `None` if the landmarks do not triangulate the sphere (all in one hemisphere, co-circular
+/// quadruples) or the triangulation of `dst` is not positively oriented at `src`.
+fn landmark_warp(points: &[DVec3], src: &[DVec3], dst: &[DVec3]) -> Option<Vec<DVec3>> {
+    let mut src: Vec<DVec3> = src.iter().map(|p| p.normalize()).collect();
+    let mut dst: Vec<DVec3> = dst.iter().map(|p| p.normalize()).collect();
+    // The hull of either point set, if it is positively oriented at the other one too.
+    let compatible = |src: &[DVec3], dst: &[DVec3]| {
+        let valid = |faces: &[[u32; 3]], p: &[DVec3]| {
+            faces
+                .iter()
+                .all(|f| det3_sign(p[f[0] as usize], p[f[1] as usize], p[f[2] as usize]) > 0)
+                && certify_embedding(p, faces).is_ok()
+        };
+        [spherical_hull(dst), spherical_hull(src)]
+            .into_iter()
+            .flatten()
+            .find(|f| valid(f, src) && valid(f, dst))
+    };
+    let mut faces = compatible(&src, &dst);
+    if faces.is_none() {
+        // Landmarks within one hemisphere: one more corresponding pair, opposite their means.
+        let ms = -src.iter().sum::<DVec3>().normalize_or_zero();
+        let md = -dst.iter().sum::<DVec3>().normalize_or_zero();
+        if ms != DVec3::ZERO && md != DVec3::ZERO {
+            src.push(ms);
+            dst.push(md);
+            faces = compatible(&src, &dst);
+        }
+    }
+    let faces = faces?;
+    let dst_unit = dst;
+    let maps: Vec<DMat3> = faces
+        .iter()
+        .map(|f| {
+            let [a, b, c] = f.map(|i| src[i as usize]);
+            let [x, y, z] = f.map(|i| dst_unit[i as usize]);
+            DMat3::from_cols(x, y, z) * DMat3::from_cols(a, b, c).inverse()
+        })
+        .collect();
+    let mut last = 0usize;
+    let mut out = Vec::with_capacity(points.len());
+    for &p in points {
+        let inside = |f: &[u32; 3]| {
+            let [a, b, c] = f.map(|i| src[i as usize]);
+            det3_sign(a, b, p) >= 0 && det3_sign(b, c, p) >= 0 && det3_sign(c, a, p) >= 0
+        };
+        if !inside(&faces[last]) {
+            last = faces.iter().position(inside)?;
+        }
+        let q = maps[last] * p;
+        if !q.is_finite() || q == DVec3::ZERO {
+            return None;
+        }
+        out.push(q);
+    }
+    Some(out)
 }

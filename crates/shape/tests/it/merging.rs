@@ -335,3 +335,58 @@ fn tutte_merges_have_no_needles_at_the_ends() {
         assert!(below * 100 < m.triangles.len(), "{below} triangles below 1°");
     }
 }
+
+/// Landmarks on a strongly squeezed sphere map: B's map is a certified map pressed by 10⁻⁶
+/// along one axis (a linear map keeps every orientation sign), so B's landmarks sit within
+/// 10⁻⁶ of a great circle, like the bulbs of a dumbbell in its Tutte map. The six extreme
+/// vertices of A are paired with B's nearest vertices. The piecewise-linear warp through the
+/// landmarks' spherical triangulation places them all at once; the map stays certified, and
+/// each pair is one shared vertex of an exact merge. (The full-size dumbbell of
+/// `make_meshes.py` against `icosphere_l3` with its six extremes works the same way.)
+#[test]
+fn landmarks_are_placed_on_squeezed_maps() {
+    use shape::{align_sphere_map, certify_embedding};
+    let (a, b) = (load("icosphere_l3"), load("icosphere_l1"));
+    let sa = SphereMap::new(&a, SphereMapOptions::DEFAULT).unwrap();
+    let mut sb = SphereMap::new(&b, SphereMapOptions::DEFAULT).unwrap();
+    let q = DQuat::from_axis_angle(DVec3::new(0.2, 0.9, -0.3).normalize(), 0.4);
+    for p in &mut sb.points {
+        let r = q * *p;
+        *p = DVec3::new(r.x, r.y * 1e-6, r.z);
+    }
+    certify_embedding(&sb.points, &sb.triangles).unwrap();
+    let extreme = |f: &dyn Fn(DVec3) -> f64| {
+        (0..a.vertex_count() as u32)
+            .max_by(|&u, &v| f(a.positions[u as usize]).total_cmp(&f(a.positions[v as usize])))
+            .unwrap()
+    };
+    let corners = [
+        extreme(&|p| p.x),
+        extreme(&|p| -p.x),
+        extreme(&|p| p.y),
+        extreme(&|p| -p.y),
+        extreme(&|p| p.z),
+        extreme(&|p| -p.z),
+    ];
+    let pairs: Vec<(u32, u32)> = corners
+        .iter()
+        .map(|&i| {
+            let p = a.positions[i as usize];
+            let j = (0..b.vertex_count())
+                .min_by(|&u, &v| b.positions[u].distance(p).total_cmp(&b.positions[v].distance(p)))
+                .unwrap();
+            (i, j as u32)
+        })
+        .collect();
+    let sb = align_sphere_map(&sa, &a, &sb, &b.positions, &pairs).unwrap();
+    certify_embedding(&sb.points, &sb.triangles).unwrap();
+    for &(i, j) in &pairs {
+        assert_eq!(sb.points[j as usize], sa.points[i as usize], "landmark ({i}, {j})");
+    }
+    let m = merge(&a, &sa, &b, &sb).unwrap();
+    check_ends(&m, &a, &b);
+    for &(i, j) in &pairs {
+        let n = m.provenance.iter().filter(|p| **p == Provenance::Both(i, j)).count();
+        assert_eq!(n, 1, "landmark ({i}, {j}) is one shared vertex");
+    }
+}
