@@ -191,7 +191,11 @@ function occupied(k, t) {
   return !!st && st.keys.some((o, i) => i !== k.key && o.frame === t);
 }
 
+// Edits from the panels (and the 3D preview) in flight: `busy()` until their result is shown
+// and the panel rebuilt.
+let editsBusy = 0;
 async function sceneEdit(edit) {
+  editsBusy++;
   try {
     const prev = doc.text;
     const r = await post('/api/scene/edit', { path: doc.path, text: doc.text, edit, channels: [...visible] });
@@ -204,7 +208,7 @@ async function sceneEdit(edit) {
     status(e.message, 'error');
     // A refused control-point drag: the cage goes back to the scene's.
     if (preview) preview.setFrame(preview.frame);
-  }
+  } finally { editsBusy--; }
 }
 
 function sceneProps(keys) {
@@ -489,5 +493,5 @@ async function main() {
 }
 
 window.__editor = { doc, undo: doUndo, redo: doRedo, save, open, sceneCurves: () => sceneCurves, curveEditor: () => curveEd, preview: () => preview,
-  busy: () => dragBusy || dragPending !== null || dragBase !== null || evalBusy };
+  busy: () => dragBusy || dragPending !== null || dragBase !== null || evalBusy || editsBusy > 0 };
 main().catch((e) => status(e.message, 'error'));

@@ -231,8 +231,11 @@ try {
   const k1at = await at('scene', 1, 0);
   await page.mouse.click(k1at[0], k1at[1]);
   await page.selectOption('#key-ease', 'quad');
+  // The mode is chosen on the panel rebuilt for the quad easing (the old one's family is none).
+  await page.waitForFunction(() => document.getElementById('key-ease').value === 'quad' && window.__editor.doc.text.includes('0 at 1 ease quad inout,'), null, { timeout: 5000 }).catch(() => {});
   await idle();
   await page.selectOption('#key-ease-mode', 'in');
+  await page.waitForFunction(() => window.__editor.doc.text.includes('0 at 1 ease quad in,'), null, { timeout: 5000 }).catch(() => {});
   await idle();
   await page.selectOption('#key-extrap-post', 'cycle');
   // The panel's edit may start after `idle()` first looks: wait for its text, then for the
