@@ -213,13 +213,40 @@ pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) ->
 }
 
 /// `Σₖ wₖ · p[k]` over three pixels, in the order of [`resample_px`]'s accumulation.
+///
+/// On x86-64 the four channels are one SSE vector (SSE is baseline there): the same
+/// operations in the same order, so the same bits, and the loops around it are not
+/// re-vectorised across pixels (the compiler's channel-by-channel gathers cost twice as many
+/// instructions).
 #[inline(always)]
 fn sum3(p0: &[f32; 4], p1: &[f32; 4], p2: &[f32; 4], w0: f32, w1: f32, w2: f32) -> [f32; 4] {
-    let mut acc = [0.0f32; 4];
-    for c in 0..4 {
-        acc[c] = ((0.0 + p0[c] * w0) + p1[c] * w1) + p2[c] * w2;
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{
+            _mm_add_ps, _mm_loadu_ps, _mm_mul_ps, _mm_set1_ps, _mm_setzero_ps, _mm_storeu_ps,
+        };
+        let mut acc = [0.0f32; 4];
+        // SAFETY: each pointer addresses 4 readable (or, for `acc`, writable) f32; SSE is
+        // baseline on x86-64.
+        unsafe {
+            let s = _mm_add_ps(
+                _mm_setzero_ps(),
+                _mm_mul_ps(_mm_loadu_ps(p0.as_ptr()), _mm_set1_ps(w0)),
+            );
+            let s = _mm_add_ps(s, _mm_mul_ps(_mm_loadu_ps(p1.as_ptr()), _mm_set1_ps(w1)));
+            let s = _mm_add_ps(s, _mm_mul_ps(_mm_loadu_ps(p2.as_ptr()), _mm_set1_ps(w2)));
+            _mm_storeu_ps(acc.as_mut_ptr(), s);
+        }
+        acc
     }
-    acc
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let mut acc = [0.0f32; 4];
+        for c in 0..4 {
+            acc[c] = ((0.0 + p0[c] * w0) + p1[c] * w1) + p2[c] * w2;
+        }
+        acc
+    }
 }
 
 /// Resamples one contiguous line `src` (`src.len() ≤ MAX_VECTOR_LINE`): output pixel `k`
