@@ -17,8 +17,9 @@ fn main() {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
     let (a, b) = (image(1920, 1080, 0.0), image(1920, 1080, 1.0));
     let hash = std::env::var("HASH").is_ok_and(|v| v == "1");
-    let show = |name: &str, r: &geom::Raster| {
+    let show = |name: &str, f: &(dyn Fn() -> geom::Raster + Sync)| {
         if hash && name.contains(&filter) {
+            let r = pool.install(f);
             let mut h = 0xcbf29ce484222325u64;
             for v in r.pixels().iter().flatten() {
                 for b in v.to_bits().to_le_bytes() {
@@ -40,19 +41,19 @@ fn main() {
         );
     };
     let mm = mesh(1920, 1080);
-    show("mesh_1080p_8x8", &pool.install(|| mm.frame(&a, &b, 0.5).expect("frame").image));
+    show("mesh_1080p_8x8", &|| mm.frame(&a, &b, 0.5).expect("frame").image);
     time("mesh_1080p_8x8", &mut || {
         std::hint::black_box(mm.frame(&a, &b, 0.5).expect("frame"));
     });
     let m = feature(1920, 1080, 10);
-    show("bn_1080p_100lines", &pool.install(|| m.frame(&a, &b, 0.5).expect("frame").image));
+    show("bn_1080p_100lines", &|| m.frame(&a, &b, 0.5).expect("frame").image);
     time("bn_1080p_100lines", &mut || {
         std::hint::black_box(m.frame(&a, &b, 0.5).expect("frame"));
     });
     let (a5, b5) = (image(512, 512, 0.0), image(512, 512, 1.0));
     let mut m20 = feature(512, 512, 5);
     m20.pairs.truncate(20);
-    show("bn_512_20lines", &pool.install(|| m20.frame(&a5, &b5, 0.5).expect("frame").image));
+    show("bn_512_20lines", &|| m20.frame(&a5, &b5, 0.5).expect("frame").image);
     time("bn_512_20lines", &mut || {
         std::hint::black_box(m20.frame(&a5, &b5, 0.5).expect("frame"));
     });

@@ -54,6 +54,7 @@ use rayon::prelude::*;
 
 use crate::line::{FeatureLine, LineError, LineIssue, LineWeights};
 use crate::sample::{Border, Sampling, Texture};
+use crate::scan::Isa;
 
 /// Anti-aliasing of the warp.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -363,12 +364,12 @@ impl FieldWarp {
         }
         let tex = Texture::new(img, self.options.border);
         let w = tex.w;
-        let mut out = img.clone();
-        out.pixels_mut()
-            .par_chunks_mut(w)
+        // A zeroed buffer (fresh pages, no copy on one thread), every pixel written below.
+        let mut out = vec![[0.0f32; 4]; img.pixels().len()];
+        out.par_chunks_mut(w)
             .enumerate()
             .for_each_init(|| RowScratch::new(w), |s, (row, o)| self.warp_row(&tex, row, o, s));
-        out
+        Raster::from_pixels(img.width(), img.height(), out).expect("the size of the input")
     }
 
     /// Warps one output row `row` of the frame into `out` (one pixel per column).
@@ -390,9 +391,7 @@ impl FieldWarp {
                 s.xs.clear();
                 s.xs.extend((0..w).map(|j| j as f32));
                 self.map_row_into(row as f32, s);
-                for (j, o) in out.iter_mut().enumerate() {
-                    *o = tex.sample(sampling, s.mx[j], s.my[j]);
-                }
+                tex.sample_row(s.isa, sampling, &s.mx, &s.my, out);
             }
             Antialias::Supersample(n) => {
                 let n = n as usize;
@@ -458,6 +457,8 @@ const CHUNK: usize = 512;
 /// Per-thread buffers of the row kernel.
 #[derive(Debug, Default)]
 pub(crate) struct RowScratch {
+    /// The instruction set of the row sampler.
+    isa: Isa,
     pub(crate) xs: Vec<f32>,
     pub(crate) mx: Vec<f32>,
     pub(crate) my: Vec<f32>,
@@ -469,6 +470,7 @@ pub(crate) struct RowScratch {
 impl RowScratch {
     pub(crate) fn new(w: usize) -> RowScratch {
         RowScratch {
+            isa: Isa::detect(),
             xs: Vec::with_capacity(w + 1),
             mx: Vec::with_capacity(w + 1),
             my: Vec::with_capacity(w + 1),

@@ -154,8 +154,9 @@ fn blend_warps(
     }
     let ta = Texture::new(a, wa.options().border);
     let tb = Texture::new(b, wb.options().border);
-    let mut out = a.clone();
-    out.pixels_mut().par_chunks_mut(w).enumerate().for_each_init(
+    // A zeroed buffer (fresh pages, no copy of A on one thread), every pixel written below.
+    let mut out = vec![[0.0f32; 4]; a.pixels().len()];
+    out.par_chunks_mut(w).enumerate().for_each_init(
         || (RowScratch::new(w), vec![[0.0f32; 4]; w], vec![0.0f32; w]),
         |(s, rowb, al), (row, o)| {
             wa.warp_row(&ta, row, o, s);
@@ -164,7 +165,7 @@ fn blend_warps(
             blend_row(o, rowb, al, d.space);
         },
     );
-    out
+    Raster::from_pixels(a.width(), a.height(), out).expect("the size of A")
 }
 
 /// Blends two already warped images with a dissolve at time `t` (into the first).

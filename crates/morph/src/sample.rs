@@ -5,6 +5,8 @@
 
 use geom::Raster;
 
+use crate::scan::{Isa, isa_dispatch};
+
 /// What is seen outside the image.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub enum Border {
@@ -143,6 +145,93 @@ impl<'a> Texture<'a> {
     }
 }
 
+/// Pixels whose bilinear cells are computed at once by [`bilinear_clamp_row`].
+const CELLS: usize = 64;
+
+/// [`Texture::sample_row`] for bilinear sampling with [`Border::Clamp`] on an image of at
+/// most `i32::MAX` pixels: the cells of [`CELLS`] pixels at a time in a vector loop (the
+/// arithmetic of `cell`), then [`lerp2`] of their four texels. The same bits as
+/// [`Texture::bilinear`] pixel by pixel.
+#[inline(always)]
+fn bilinear_clamp_row_body(tex: &Texture<'_>, xs: &[f32], ys: &[f32], out: &mut [[f32; 4]]) {
+    let (w, h) = (tex.w, tex.h);
+    let (hi_x, hi_y) = ((w - 1) as f32, (h - 1) as f32);
+    let (x0max, y0max) = (w.saturating_sub(2) as i32, h.saturating_sub(2) as i32);
+    let (xlast, ylast, wi) = (w as i32 - 1, h as i32 - 1, w as i32);
+    let (mut base, mut dx, mut dyw) = ([0u32; CELLS], [0u32; CELLS], [0u32; CELLS]);
+    let (mut fx, mut fy) = ([0f32; CELLS], [0f32; CELLS]);
+    let px = &tex.px[..w * h];
+    for ((xs, ys), out) in xs.chunks(CELLS).zip(ys.chunks(CELLS)).zip(out.chunks_mut(CELLS)) {
+        let n = xs.len().min(ys.len()).min(out.len());
+        for k in 0..n {
+            let (x, y) = (xs[k], ys[k]);
+            // NaN goes to 0 (the comparison is false).
+            let xc = if x > 0.0 { if x < hi_x { x } else { hi_x } } else { 0.0 };
+            let yc = if y > 0.0 { if y < hi_y { y } else { hi_y } } else { 0.0 };
+            // SAFETY: 0 ≤ xc ≤ w − 1 and 0 ≤ yc ≤ h − 1, both below 2³¹ (w · h ≤ i32::MAX).
+            let (x0, y0) = unsafe { (xc.to_int_unchecked::<i32>(), yc.to_int_unchecked::<i32>()) };
+            let (x0, y0) = (x0.min(x0max), y0.min(y0max));
+            let (x1, y1) = ((x0 + 1).min(xlast), (y0 + 1).min(ylast));
+            fx[k] = xc - x0 as f32;
+            fy[k] = yc - y0 as f32;
+            // y0 · w + x0 < w · h ≤ i32::MAX.
+            base[k] = (y0 * wi + x0) as u32;
+            dx[k] = (x1 - x0) as u32;
+            dyw[k] = ((y1 - y0) * wi) as u32;
+        }
+        for k in 0..n {
+            let (b, dx, dyw) = (base[k] as usize, dx[k] as usize, dyw[k] as usize);
+            // SAFETY: x0, x1 ∈ [0, w − 1] and y0, y1 ∈ [0, h − 1] (clamped above), so the four
+            // texels y·w + x lie in 0..w · h = px.len().
+            let (a, bb, c, d) = unsafe {
+                (
+                    *px.get_unchecked(b),
+                    *px.get_unchecked(b + dx),
+                    *px.get_unchecked(b + dyw),
+                    *px.get_unchecked(b + dyw + dx),
+                )
+            };
+            out[k] = lerp2(a, bb, c, d, fx[k], fy[k]);
+        }
+    }
+}
+
+isa_dispatch! {
+    /// [`bilinear_clamp_row_body`] compiled for `isa`.
+    fn bilinear_clamp_row(tex: &Texture<'_>, xs: &[f32], ys: &[f32], out: &mut [[f32; 4]]) -> () =
+        bilinear_clamp_row_body
+}
+
+impl Texture<'_> {
+    /// Samples `(xs[i], ys[i])` into `out[i]` for every `i < out.len()` (`xs` and `ys` at least
+    /// as long): the bits of [`Texture::sample`] pixel by pixel, with bilinear sampling of a
+    /// clamped border in vector loops compiled for `isa`.
+    pub(crate) fn sample_row(
+        &self,
+        isa: Isa,
+        sampling: Sampling,
+        xs: &[f32],
+        ys: &[f32],
+        out: &mut [[f32; 4]],
+    ) {
+        let n = out.len();
+        let (xs, ys) = (&xs[..n], &ys[..n]);
+        let small = self.w >= 1
+            && self.h >= 1
+            && self
+                .w
+                .checked_mul(self.h)
+                .is_some_and(|p| p <= i32::MAX as usize && p <= self.px.len());
+        if sampling == Sampling::Bilinear && matches!(self.border, Border::Clamp) && small {
+            bilinear_clamp_row(isa, self, xs, ys, out);
+            return;
+        }
+        for ((o, &x), &y) in out.iter_mut().zip(xs).zip(ys) {
+            *o = self.sample(sampling, x, y);
+        }
+    }
+}
+
 /// Keys' cubic convolution weights (a = −½) for the four taps at offsets −1, 0, 1, 2 of a
 /// fractional position `f ∈ [0, 1)`.
 #[inline]
@@ -223,6 +312,55 @@ mod tests {
         assert_eq!(t.bicubic(3.0, 4.0), img.get(3, 4).unwrap());
         let w = keys_weights(0.3);
         assert_close!(w.iter().sum::<f32>(), 1.0, 1e-6);
+    }
+
+    #[test]
+    fn row_sampler_gives_the_bits_of_the_pixel_sampler() {
+        // Inside, on the last centres, outside, NaN and infinities, for thin images too; on
+        // rows longer than a chunk of cells, for every instruction set of the CPU.
+        let mut st = 11u64;
+        let mut r = move || {
+            st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (st >> 11) as f32 / (1u64 << 53) as f32
+        };
+        for (w, h) in [(1u32, 1u32), (1, 5), (6, 1), (9, 7), (33, 20)] {
+            let px = (0..w * h).map(|_| [r(), r() - 0.5, r(), 1.0]).collect();
+            let img = Raster::from_pixels(w, h, px).unwrap();
+            let n = 150;
+            let xs: Vec<f32> = (0..n)
+                .map(|i| match i % 17 {
+                    3 => f32::NAN,
+                    5 => f32::INFINITY,
+                    6 => f32::NEG_INFINITY,
+                    7 => (w - 1) as f32,
+                    8 => 1e9,
+                    _ => (w as f32 + 4.0) * r() - 2.0,
+                })
+                .collect();
+            let ys: Vec<f32> = (0..n)
+                .map(|i| match i % 13 {
+                    2 => f32::NAN,
+                    4 => (h - 1) as f32,
+                    9 => -1e9,
+                    _ => (h as f32 + 4.0) * r() - 2.0,
+                })
+                .collect();
+            for border in [Border::Clamp, Border::Constant([0.25, 0.5, 0.0, 1.0])] {
+                let t = Texture::new(&img, border);
+                for sampling in [Sampling::Bilinear, Sampling::Bicubic] {
+                    let want: Vec<[f32; 4]> =
+                        xs.iter().zip(&ys).map(|(&x, &y)| t.sample(sampling, x, y)).collect();
+                    for isa in Isa::available() {
+                        let mut got = vec![[0.0f32; 4]; n];
+                        t.sample_row(isa, sampling, &xs, &ys, &mut got);
+                        let bits = |v: &[[f32; 4]]| {
+                            v.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(&got), bits(&want), "{w}×{h} {isa:?} {sampling:?}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]
