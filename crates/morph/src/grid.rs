@@ -1120,9 +1120,9 @@ impl GridWarp {
         let ntiles = w.div_ceil(TILE);
         // Every pixel pass 2 reads is written by pass 1 (the columns past `w` of the last
         // tile are neither written nor read): no need to clear a reused buffer.
+        // (A new buffer is zeroed fresh pages, not a fill on one thread: `vec!` of zeros.)
         if tmp.len() != ntiles * h * TILE {
-            tmp.clear();
-            tmp.resize(ntiles * h * TILE, [0.0; 4]);
+            *tmp = vec![[0.0; 4]; ntiles * h * TILE];
         }
         // Pass 1, fused with its maps: one scanline at a time, then into the tiles.
         let bad1: usize = {
