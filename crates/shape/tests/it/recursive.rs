@@ -66,6 +66,24 @@ fn landmarks_are_corners_of_the_first_split_and_shared_vertices() {
     assert!(bad.to_string().contains("out of range"), "{bad}");
 }
 
+/// Three landmark pairs on cube × octahedron (the CLI's example): exact ends, each pair one
+/// shared vertex.
+#[test]
+fn landmarks_on_cube_and_octahedron() {
+    let (a, b) = (Mesh::unit_cube().triangulated(), load("octahedron"));
+    let pairs = [(0u32, 0u32), (6, 1), (3, 4)];
+    let m = recursive_subdivision(&a, &b, &pairs).unwrap();
+    assert_eq!(check_ends(&m, &a, &b), (0, 0));
+    for &(i, j) in &pairs {
+        let shared = m
+            .provenance
+            .iter()
+            .filter(|p| matches!(p, shape::Provenance::Both(x, y) if (*x, *y) == (i, j)))
+            .count();
+        assert_eq!(shared, 1, "landmark ({i}, {j}) is one shared vertex");
+    }
+}
+
 #[test]
 fn recursive_subdivision_refuses_a_torus() {
     let t = Mesh::torus(1.0, 0.4, 12, 8).triangulated();
