@@ -140,14 +140,15 @@ fn recursive_subdivision_meets_the_size_bound() {
         ("u_tube_small × l_block".into(), load("u_tube_small"), load("l_block")),
         ("hand_small × l_block".into(), load("hand_small"), load("l_block")),
     ];
-    for level in 2..4 {
-        for boxes in 0..3 {
-            let a = perturbed_icosphere(level, 0.15, u64::from(7 * level + boxes));
-            let b = subdivided_box(DVec3::new(1.0, 0.7, 2.0), boxes);
-            let name = format!("perturbed icosphere l{level} × box l{boxes}");
-            pairs.push((name.clone(), a.clone(), b.clone()));
-            pairs.push((format!("{name}, swapped"), b, a));
-        }
+    for (level, boxes, seed) in (1..4)
+        .flat_map(|l| (0..3).map(move |b| (l, b, u64::from(7 * l + b))))
+        .chain([(2, 2, 1), (2, 2, 2), (1, 1, 1)])
+    {
+        let a = perturbed_icosphere(level, 0.15, seed);
+        let b = subdivided_box(DVec3::new(1.0, 0.7, 2.0), boxes);
+        let name = format!("perturbed icosphere l{level} (seed {seed}) × box l{boxes}");
+        pairs.push((name.clone(), a.clone(), b.clone()));
+        pairs.push((format!("{name}, swapped"), b, a));
     }
     let mut bad = Vec::new();
     for (name, a, b) in &pairs {
