@@ -280,71 +280,124 @@ pub(crate) fn run(args: MorphArgs, ctx: &Ctx) -> Result<(), Failure> {
     }
     let n = times.len();
     let mut warned = false;
-    for (k, &t) in times.iter().enumerate() {
-        let frame = k as u32;
-        let a = read_image(&frame_image_path(&args.a, frame))?;
-        let b = read_image(&frame_image_path(&args.b, frame))?;
-        let b = morph::fit_to(&b, a.width(), a.height(), fit)
-            .map_err(|e| Failure::input(format!("{}: {e}", args.b)))?;
-        if let Some((w, h)) = project.size
-            && (w, h) != (a.width(), a.height())
-            && !warned
-        {
-            ctx.info(format!(
-                "warning: {} declares {w}×{h} but the images are {}×{}",
-                spec_path.display(),
-                a.width(),
-                a.height()
-            ));
-        }
-        let image = if let Some(mut m) = project.feature_morph(frame as f64) {
-            m.dissolve.map = delay_map.clone();
-            let f = m.frame(&a, &b, t).map_err(|e| Failure::input(e.to_string()))?;
-            if !warned {
-                for issue in &f.issues {
-                    ctx.info(format!("warning: {issue}"));
-                }
-            }
-            f.image
-        } else {
-            let mut m =
-                project.grid_morph(frame as f64).map_err(|e| Failure::input(e.to_string()))?;
-            m.dissolve.map = delay_map.clone();
-            if !warned {
-                for (name, g) in [("A", &m.a), ("B", &m.b)] {
-                    let folds = g.folded_cells();
-                    if !folds.is_empty() {
-                        ctx.info(format!(
-                            "warning: mesh {name} folds in {} cell(s), first at {:?}",
-                            folds.len(),
-                            folds[0]
-                        ));
-                    }
-                }
-            }
-            let f = m.frame(&a, &b, t).map_err(|e| Failure::input(e.to_string()))?;
-            if !warned {
-                for issue in &f.issues {
-                    ctx.info(format!("warning: {issue}"));
-                }
-            }
-            f.image
-        };
-        warned = true;
-        if single {
-            inbetween_io::image::write(&args.output, &image)?;
-        } else {
-            for f in formats.iter().filter(|f| f.per_frame()) {
-                let ext = if *f == FrameFormat::Png { "png" } else { "jpg" };
-                let path = args.output.join(format!("frame_{:04}.{ext}", k + 1));
+    // Frames are encoded and written on a second thread while the next one is computed (at
+    // most two waiting: memory stays O(width × height)); the first write error stops the loop.
+    let (tx, rx) = std::sync::mpsc::sync_channel::<(PathBuf, Raster)>(2);
+    std::thread::scope(|scope| -> Result<(), Failure> {
+        let writer = scope.spawn(move || -> Result<(), Failure> {
+            for (path, image) in rx {
                 inbetween_io::image::write(&path, &image)?;
-                ctx.debug(format!("frame {}/{n} t={t:.4}: wrote {}", k + 1, path.display()));
             }
-        }
-        if keep_images {
-            images.push(image);
-        }
-    }
+            Ok(())
+        });
+        let computed = (|| -> Result<(), Failure> {
+            // A still image given for every frame is read (and fitted) once.
+            let mut last_a: Option<(PathBuf, Raster)> = None;
+            let mut last_b: Option<(PathBuf, Raster)> = None;
+            for (k, &t) in times.iter().enumerate() {
+                let frame = k as u32;
+                let pa = frame_image_path(&args.a, frame);
+                if last_a.as_ref().is_none_or(|(p, _)| *p != pa) {
+                    let image = read_image(&pa)?;
+                    last_a = Some((pa, image));
+                    last_b = None;
+                }
+                let a = &last_a.as_ref().expect("read above").1;
+                let pb = frame_image_path(&args.b, frame);
+                if last_b.as_ref().is_none_or(|(p, _)| *p != pb) {
+                    let b = read_image(&pb)?;
+                    let b = morph::fit_to(&b, a.width(), a.height(), fit)
+                        .map_err(|e| Failure::input(format!("{}: {e}", args.b)))?;
+                    last_b = Some((pb, b));
+                }
+                let b = &last_b.as_ref().expect("read above").1;
+                if let Some((w, h)) = project.size
+                    && (w, h) != (a.width(), a.height())
+                    && !warned
+                {
+                    ctx.info(format!(
+                        "warning: {} declares {w}×{h} but the images are {}×{}",
+                        spec_path.display(),
+                        a.width(),
+                        a.height()
+                    ));
+                }
+                let image = if let Some(mut m) = project.feature_morph(frame as f64) {
+                    m.dissolve.map = delay_map.clone();
+                    let f = m.frame(a, b, t).map_err(|e| Failure::input(e.to_string()))?;
+                    if !warned {
+                        for issue in &f.issues {
+                            ctx.info(format!("warning: {issue}"));
+                        }
+                    }
+                    f.image
+                } else {
+                    let mut m = project
+                        .grid_morph(frame as f64)
+                        .map_err(|e| Failure::input(e.to_string()))?;
+                    m.dissolve.map = delay_map.clone();
+                    if !warned {
+                        for (name, g) in [("A", &m.a), ("B", &m.b)] {
+                            let folds = g.folded_cells();
+                            if !folds.is_empty() {
+                                ctx.info(format!(
+                                    "warning: mesh {name} folds in {} cell(s), first at {:?}",
+                                    folds.len(),
+                                    folds[0]
+                                ));
+                            }
+                        }
+                    }
+                    let f = m.frame(a, b, t).map_err(|e| Failure::input(e.to_string()))?;
+                    if !warned {
+                        for issue in &f.issues {
+                            ctx.info(format!("warning: {issue}"));
+                        }
+                    }
+                    f.image
+                };
+                warned = true;
+                if single {
+                    inbetween_io::image::write(&args.output, &image)?;
+                } else {
+                    let paths: Vec<PathBuf> = formats
+                        .iter()
+                        .filter(|f| f.per_frame())
+                        .map(|f| {
+                            let ext = if *f == FrameFormat::Png { "png" } else { "jpg" };
+                            args.output.join(format!("frame_{:04}.{ext}", k + 1))
+                        })
+                        .collect();
+                    // The last file of the frame takes the image itself (unless it is kept).
+                    let mut image = Some(image);
+                    let mut paths = paths.into_iter().peekable();
+                    while let Some(path) = paths.next() {
+                        ctx.debug(format!("frame {}/{n} t={t:.4}: {}", k + 1, path.display()));
+                        let img = match image.take() {
+                            Some(im) if paths.peek().is_none() && !keep_images => im,
+                            Some(im) => image.insert(im).clone(),
+                            None => break,
+                        };
+                        if tx.send((path, img)).is_err() {
+                            // The writer stopped on an error, which its join reports.
+                            return Ok(());
+                        }
+                    }
+                    if let (true, Some(image)) = (keep_images, image) {
+                        images.push(image);
+                    }
+                    continue;
+                }
+                if keep_images {
+                    images.push(image);
+                }
+            }
+            Ok(())
+        })();
+        drop(tx);
+        let written = writer.join().map_err(|_| Failure::internal("the frame writer panicked"))?;
+        computed.and(written)
+    })?;
     let export_err =
         |p: &Path, e: export::ExportError| Failure::input(format!("{}: {e}", p.display()));
     for f in &formats {
