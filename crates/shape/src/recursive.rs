@@ -275,45 +275,62 @@ fn dijkstra(
     ok: impl Fn(u32) -> bool,
     edge_ok: impl Fn(u32, u32) -> bool,
 ) -> Option<Vec<u32>> {
-    #[derive(PartialEq)]
-    struct Item(f64, u32);
-    impl Eq for Item {}
-    impl PartialOrd for Item {
-        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-            Some(self.cmp(o))
-        }
-    }
-    impl Ord for Item {
-        fn cmp(&self, o: &Self) -> Ordering {
-            o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-        }
-    }
-    let mut dist: HashMap<u32, (f64, u32)> = HashMap::from([(from, (0.0, u32::MAX))]);
-    let mut heap = BinaryHeap::from([Item(0.0, from)]);
-    while let Some(Item(d, v)) = heap.pop() {
-        if v == to {
-            let mut path = vec![to];
-            let mut cur = to;
-            while cur != from {
-                cur = dist[&cur].1;
-                path.push(cur);
-            }
-            path.reverse();
-            return Some(path);
-        }
-        if dist.get(&v).is_some_and(|x| x.0 < d) {
-            continue;
-        }
+    shortest_path(from, to, |v, d, next| {
         for &u in adj.get(&v).map_or(&[][..], |x| x.as_slice()) {
             if (u != to && !ok(u)) || (forbid_direct && v == from && u == to) || !edge_ok(v, u) {
                 continue;
             }
             // Edges inside flat regions cost double: paths keep to creases where they can,
             // so that flat faces stay whole and convex (flat pieces, see the module docs).
-            let nd = d + w.length(v, u) * if crease(w, v, u) { 1.0 } else { 2.0 };
-            if dist.get(&u).is_none_or(|x| nd < x.0) {
-                dist.insert(u, (nd, v));
-                heap.push(Item(nd, u));
+            next.push((u, d + w.length(v, u) * if crease(w, v, u) { 1.0 } else { 2.0 }));
+        }
+    })
+}
+
+/// Dijkstra from `start` to `goal`: `next(x, d, out)` pushes each neighbour of `x` with its
+/// distance through `x` (`x` at distance `d`). Ties go to the smaller node, so the path is the
+/// same every run.
+fn shortest_path<N: Copy + Ord + std::hash::Hash>(
+    start: N,
+    goal: N,
+    mut next: impl FnMut(N, f64, &mut Vec<(N, f64)>),
+) -> Option<Vec<N>> {
+    #[derive(PartialEq)]
+    struct Item<N>(f64, N);
+    impl<N: Ord> Eq for Item<N> {}
+    impl<N: Ord> PartialOrd for Item<N> {
+        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl<N: Ord> Ord for Item<N> {
+        fn cmp(&self, o: &Self) -> Ordering {
+            o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+        }
+    }
+    let mut dist: HashMap<N, (f64, N)> = HashMap::from([(start, (0.0, start))]);
+    let mut heap = BinaryHeap::from([Item(0.0, start)]);
+    let mut out = Vec::new();
+    while let Some(Item(d, x)) = heap.pop() {
+        if x == goal {
+            let mut path = vec![goal];
+            let mut cur = goal;
+            while cur != start {
+                cur = dist[&cur].1;
+                path.push(cur);
+            }
+            path.reverse();
+            return Some(path);
+        }
+        if dist.get(&x).is_some_and(|e| e.0 < d) {
+            continue;
+        }
+        out.clear();
+        next(x, d, &mut out);
+        for &(y, nd) in &out {
+            if dist.get(&y).is_none_or(|e| nd < e.0) {
+                dist.insert(y, (nd, x));
+                heap.push(Item(nd, y));
             }
         }
     }
@@ -1316,37 +1333,7 @@ fn escape_plan(w: &Work, piece: &Piece, u: u32, v: u32) -> Option<Vec<Node>> {
         Node::E(a, b) => w.pos[a as usize].lerp(w.pos[b as usize], 0.5),
     };
     let edge = |a: u32, b: u32| Node::E(a.min(b), a.max(b));
-    #[derive(PartialEq)]
-    struct Item(f64, Node);
-    impl Eq for Item {}
-    impl PartialOrd for Item {
-        fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
-            Some(self.cmp(o))
-        }
-    }
-    impl Ord for Item {
-        fn cmp(&self, o: &Self) -> Ordering {
-            o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
-        }
-    }
-    let start = Node::V(u);
-    let goal = Node::V(v);
-    let mut dist: HashMap<Node, (f64, Node)> = HashMap::from([(start, (0.0, start))]);
-    let mut heap = BinaryHeap::from([Item(0.0, start)]);
-    while let Some(Item(d, x)) = heap.pop() {
-        if x == goal {
-            let mut out = vec![goal];
-            let mut cur = goal;
-            while cur != start {
-                cur = dist[&cur].1;
-                out.push(cur);
-            }
-            out.reverse();
-            return Some(out);
-        }
-        if dist.get(&x).is_some_and(|e| e.0 < d) {
-            continue;
-        }
+    shortest_path(Node::V(u), Node::V(v), |x, d, out| {
         let mut next: Vec<Node> = Vec::new();
         match x {
             Node::V(a) => {
@@ -1381,14 +1368,9 @@ fn escape_plan(w: &Work, piece: &Piece, u: u32, v: u32) -> Option<Vec<Node>> {
         }
         for y in next {
             let extra = if matches!(y, Node::E(..)) { penalty } else { 0.0 };
-            let nd = d + at(x).distance(at(y)) + extra;
-            if dist.get(&y).is_none_or(|e| nd < e.0) {
-                dist.insert(y, (nd, x));
-                heap.push(Item(nd, y));
-            }
+            out.push((y, d + at(x).distance(at(y)) + extra));
         }
-    }
-    None
+    })
 }
 
 /// The share of the first half of a cut disc: of its interior vertices (what later paths
