@@ -10,11 +10,11 @@ Usage (from the repository root, with the anchors' Python that has bpy and numpy
 What is timed (file I/O and scene setup excluded everywhere):
   * Blender: the evaluated modifier's own execution_time (anchors/deform/blender_lattice.py and
     blender_simpledeform.py, --repeat re-evaluations, median), all CPUs the process may use.
-  * PyGeM: PyGeM's FFD algorithm (its loop over control points, one numpy operation on all
-    points per control point, float64, one thread) re-implemented here line for line because
-    the pygem package is not installed in the anchors environment; its output is checked
-    against the anchors' ref_formulas.bernstein_ffd (PyGeM-exact to 5e-9). If `pygem` is
-    importable it is timed instead.
+  * PyGeM: PyGeM 2.0's FFD algorithm (its loop over control points, numpy operations on all
+    points per control point, float64, one thread) re-implemented operation for operation
+    (`pygem_like_ffd`), because PyGeM is not on PyPI (the `pygem` there is another project);
+    its output is checked against the anchors' ref_formulas.bernstein_ffd (PyGeM-exact to
+    5e-9). If `pygem` is importable it is timed instead.
   * Ours: `cargo bench -p inbetween-benches --bench deform` (criterion, 2 threads); the medians
     are read from target/criterion/deform_1M_2threads/*/new/estimates.json.
 Prints one table and writes it as JSON to benches/peers/deform_peers.json.
@@ -39,26 +39,54 @@ def run_json(cmd):
 
 
 def pygem_like_ffd(pts, spec):
-    """PyGeM 2.0 FFD.__call__: map to the unit cube, loop over the control points adding
-    B_i(x) B_j(y) B_k(z) * mu_ijk to every point inside, map back (float64, numpy)."""
-    from scipy.special import comb
+    """PyGeM 2.0's FFD.__call__, operation for operation (float64, numpy, one thread): the
+    affine map to the unit cube fitted by least squares on the box corners, the inside mask,
+    one 1-D Bernstein array per axis and index (np.power twice and a binomial each), then for
+    every (j, k) the product B_j(y) B_k(z) and for every i one product with B_i(x) and three
+    scaled accumulations (x, y, z displacements, each a 1-D array), the map back and the masked
+    copy. An earlier version accumulated into an (n, 3) array through w[:, None] * mu, which is
+    about 1.9x slower than PyGeM's own sequence and overstated the ratio."""
+    from scipy.special import binom
 
-    loc = spec.to_local01(pts)
-    inside = np.all((loc >= 0) & (loc <= 1), axis=1)
+    def fit_affine(src, dst):
+        a = np.hstack([src, np.ones((src.shape[0], 1))])
+        x = np.linalg.lstsq(a, dst, rcond=None)[0]
+        return lambda p: p @ x[:3] + x[3]
+
+    size = np.asarray(spec.size, dtype=float)
+    origin = np.asarray(spec.origin, dtype=float)
+    frame = np.vstack([np.zeros((1, 3)), (spec.R @ np.diag(size)).T])
+    unit = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], dtype=float)
+    loc = fit_affine(frame, unit)(pts - origin)
+    inside = np.all(np.logical_and(loc >= 0.0, loc <= 1.0), axis=1)
     q = loc[inside]
+    n = q.shape[0]
     nx, ny, nz = spec.res
-    bx = [comb(nx - 1, i) * q[:, 0] ** i * (1 - q[:, 0]) ** (nx - 1 - i) for i in range(nx)]
-    by = [comb(ny - 1, j) * q[:, 1] ** j * (1 - q[:, 1]) ** (ny - 1 - j) for j in range(ny)]
-    bz = [comb(nz - 1, k) * q[:, 2] ** k * (1 - q[:, 2]) ** (nz - 1 - k) for k in range(nz)]
-    shift = np.zeros_like(q)
-    for i in range(nx):
-        for j in range(ny):
-            bij = bx[i] * by[j]
-            for k in range(nz):
-                w = bij * bz[k]
-                shift += w[:, None] * spec.mu[i, j, k]
+
+    def bernstein(col, m):
+        b = np.zeros((m, n))
+        for i in range(m):
+            b[i, :] = binom(m - 1, i) * np.multiply(np.power(1 - q[:, col], m - 1 - i), np.power(q[:, col], i))
+        return b
+
+    bx, by, bz = bernstein(0, nx), bernstein(1, ny), bernstein(2, nz)
+    mu = spec.mu
+    sx = sy = sz = 0.0
+    for j in range(ny):
+        for k in range(nz):
+            byz = np.multiply(by[j, :], bz[k, :])
+            for i in range(nx):
+                w = np.multiply(bx[i, :], byz)
+                sx += w * mu[i, j, k, 0]
+                sy += w * mu[i, j, k, 1]
+                sz += w * mu[i, j, k, 2]
+    shift = np.zeros((3, n))
+    shift[0, :] += sx
+    shift[1, :] += sy
+    shift[2, :] += sz
+    moved = fit_affine(unit, frame)(shift.T + q) + origin
     out = pts.copy()
-    out[inside] = spec.origin + ((q + shift) * spec.size) @ spec.R.T
+    out[inside] = moved
     return out
 
 
@@ -122,7 +150,7 @@ def main():
                     ffd = make_ffd(spec)
                     fn, label = (lambda: ffd(verts)), "pygem_2.0"
                 except ImportError:
-                    fn, label = (lambda: pygem_like_ffd(verts, spec)), "pygem_algorithm_numpy"
+                    fn, label = (lambda: pygem_like_ffd(verts, spec)), "pygem_2.0_ops_numpy"
                 times = []
                 out = None
                 for _ in range(max(1, min(a.repeat, 3))):
