@@ -5,27 +5,8 @@ use geom::{DVec3, Mesh};
 /// Reads an OBJ file of `tests/data` (vertices and triangle fans; order kept).
 pub(crate) fn load(name: &str) -> Mesh {
     let path = format!("{}/tests/data/{name}.obj", env!("CARGO_MANIFEST_DIR"));
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
-    let mut v = Vec::new();
-    let mut f = Vec::new();
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f64> = it.take(3).map(|s| s.parse().unwrap()).collect();
-                v.push(DVec3::new(c[0], c[1], c[2]));
-            }
-            Some("f") => {
-                let idx: Vec<u32> =
-                    it.map(|s| s.split('/').next().unwrap().parse::<u32>().unwrap() - 1).collect();
-                for k in 1..idx.len() - 1 {
-                    f.push([idx[0], idx[k], idx[k + 1]]);
-                }
-            }
-            _ => {}
-        }
-    }
-    Mesh::from_triangles(v, &f).unwrap()
+    let m = inbetween_io::read_mesh(std::path::Path::new(&path)).unwrap_or_else(|e| panic!("{e}"));
+    Mesh::from_triangles(m.positions.clone(), &m.triangles()).unwrap()
 }
 
 /// Every committed test mesh.
