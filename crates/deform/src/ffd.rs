@@ -1826,6 +1826,25 @@ mod tests {
         let pools: Vec<rayon::ThreadPool> = [1, 2, 3]
             .map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap())
             .into();
+        // Every vector path and pool gives the bits of the scalar kernel in the input order.
+        let same_bits = |b: &FfdBinding, pts: &[DVec3], w: Option<&[f64]>, what: &str| {
+            let mut k = Kernel::new(&rest, &rp, &pz, &b.options).unwrap();
+            k.simd = Simd::None;
+            let mut expected = vec![DVec3::ZERO; pts.len()];
+            run_chunk(&k, pts, w, &mut expected);
+            for &simd in &available {
+                for pool in &pools {
+                    let mut out = vec![DVec3::splat(f64::NAN); pts.len()];
+                    pool.install(|| b.apply_simd(&pz, &mut out, simd)).unwrap();
+                    let bits = |p: &DVec3| p.to_array().map(f64::to_bits);
+                    assert!(
+                        out.iter().zip(&expected).all(|(a, e)| bits(a) == bits(e)),
+                        "{what}, {} threads",
+                        pool.current_num_threads()
+                    );
+                }
+            }
+        };
         for bases in [[Basis::BSpline; 3], [Basis::Linear, Basis::Cardinal, Basis::CatmullRom]] {
             for outside in
                 [OutsidePolicy::Untouched, OutsidePolicy::Extend, OutsidePolicy::Extrapolate]
@@ -1837,54 +1856,19 @@ mod tests {
                         b = b.with_weights(w.clone()).unwrap();
                     }
                     assert!(b.cells.is_some(), "a scattered order is regrouped by cell");
-                    let mut k = Kernel::new(&rest, &rp, &pz, &o).unwrap();
-                    k.simd = Simd::None;
-                    let mut expected = vec![DVec3::ZERO; pts.len()];
-                    run_chunk(&k, &pts, w.map(|w| &w[..]), &mut expected);
-                    for &simd in &available {
-                        for pool in &pools {
-                            let mut out = vec![DVec3::splat(f64::NAN); pts.len()];
-                            pool.install(|| b.apply_simd(&pz, &mut out, simd)).unwrap();
-                            for (a, e) in out.iter().zip(&expected) {
-                                assert_eq!(
-                                    a.to_array().map(f64::to_bits),
-                                    e.to_array().map(f64::to_bits),
-                                    "{bases:?} {outside:?} {}",
-                                    pool.current_num_threads()
-                                );
-                            }
-                        }
-                    }
+                    same_bits(&b, &pts, w.map(|w| &w[..]), &format!("{bases:?} {outside:?}"));
                 }
             }
         }
         // More than one sorting window: each window is regrouped on its own, the bits stay.
         let many = cloud(local_lanes::ORDER_WINDOW + 7001);
-        let o = FfdOptions::DEFAULT;
-        let b = FfdBinding::with_options(&many, &rest, o).unwrap();
+        let b = FfdBinding::with_options(&many, &rest, FfdOptions::DEFAULT).unwrap();
         let order = &b.cells.as_ref().expect("a scattered order is regrouped by cell").order;
         for (w, slots) in order.chunks(local_lanes::ORDER_WINDOW).enumerate() {
             let lo = (w * local_lanes::ORDER_WINDOW) as u32;
             assert!(slots.iter().all(|&v| v >= lo && v < lo + slots.len() as u32), "window {w}");
         }
-        let mut k = Kernel::new(&rest, &rp, &pz, &o).unwrap();
-        k.simd = Simd::None;
-        let mut expected = vec![DVec3::ZERO; many.len()];
-        run_chunk(&k, &many, None, &mut expected);
-        for &simd in &available {
-            for pool in &pools[..2] {
-                let mut out = vec![DVec3::splat(f64::NAN); many.len()];
-                pool.install(|| b.apply_simd(&pz, &mut out, simd)).unwrap();
-                assert!(
-                    out.iter()
-                        .zip(&expected)
-                        .all(|(a, e)| a.to_array().map(f64::to_bits)
-                            == e.to_array().map(f64::to_bits)),
-                    "{} threads",
-                    pool.current_num_threads()
-                );
-            }
-        }
+        same_bits(&b, &many, None, "two windows");
         // A mesh-like order (runs of neighbouring points) is kept as is.
         let f = Parallelepiped::axis_aligned(DVec3::ZERO, DVec3::ONE).unwrap();
         let coarse = Lattice::new(f, [3, 3, 3]).unwrap();
