@@ -564,6 +564,23 @@ fn sp(e: &Expr) -> (usize, usize) {
     (e.span.start as usize, e.span.end as usize)
 }
 
+/// The statements of `text` (which must parse) and the values of its constant `let`s.
+fn parse_with_lets(text: &str) -> Result<(Vec<Item>, HashMap<String, f64>), EditError> {
+    let (items, errors) = script::parser::parse(text, 0);
+    if !errors.is_empty() {
+        return Err(EditError::Syntax);
+    }
+    let mut lets = HashMap::new();
+    for it in &items {
+        if let Item::Let(name, e, _) = it
+            && let Some(v) = const_eval(e, &lets)
+        {
+            lets.insert(name.name.to_string(), v);
+        }
+    }
+    Ok((items, lets))
+}
+
 fn const_eval(e: &Expr, lets: &HashMap<String, f64>) -> Option<f64> {
     let v = match &e.kind {
         ExprKind::Num(x) => *x,
@@ -604,18 +621,7 @@ fn target_channels(scene: &Scene, object: &str, what: &What) -> Option<Vec<Strin
 /// The key statements of `text` (which must parse; `scene` is the loaded scene, used to
 /// name the channels). Statements inside `repeat` are listed as not editable.
 pub fn key_statements(text: &str, scene: &Scene) -> Result<Vec<KeyStatement>, EditError> {
-    let (items, errors) = script::parser::parse(text, 0);
-    if !errors.is_empty() {
-        return Err(EditError::Syntax);
-    }
-    let mut lets = HashMap::new();
-    for it in &items {
-        if let Item::Let(name, e, _) = it
-            && let Some(v) = const_eval(e, &lets)
-        {
-            lets.insert(name.name.to_string(), v);
-        }
-    }
+    let (items, lets) = parse_with_lets(text)?;
     let mut out = Vec::new();
     collect(text, &items, scene, &lets, true, &mut out);
     Ok(out)
@@ -1015,18 +1021,7 @@ fn lattice_point(
     delta: [f64; 3],
 ) -> Result<String, EditError> {
     let node = node.rsplit_once('.').map_or(node, |(_, n)| n);
-    let (items, errors) = script::parser::parse(text, 0);
-    if !errors.is_empty() {
-        return Err(EditError::Syntax);
-    }
-    let mut lets = HashMap::new();
-    for it in &items {
-        if let Item::Let(name, e, _) = it
-            && let Some(v) = const_eval(e, &lets)
-        {
-            lets.insert(name.name.to_string(), v);
-        }
-    }
+    let (items, lets) = parse_with_lets(text)?;
     let Some(args) = items.iter().find_map(|it| match it {
         Item::Node(n, ty, args, _) if n.name == node && ty.name == "lattice" => Some(args),
         _ => None,
