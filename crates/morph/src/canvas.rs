@@ -137,7 +137,7 @@ fn resample_affine(
     let by: Vec<f64> = (0..=h).map(|k| (k as f64 - oy) / sy - 0.5).collect();
     let mut tmp = vec![[0.0f32; 4]; w * ih];
     tmp.par_chunks_mut(w).zip(img.pixels().par_chunks(iw)).for_each(|(out, src)| {
-        let line = Strided { px: src, base: 0, stride: 1, n: iw };
+        let line = Strided { px: src, base: 0, stride: 1, n: iw, mask: usize::MAX };
         for (k, o) in out.iter_mut().enumerate() {
             *o = resample_px(line, bx[k], bx[k + 1], 1.0);
         }
@@ -145,7 +145,7 @@ fn resample_affine(
     let mut out = vec![[0.0f32; 4]; w * h];
     out.par_chunks_mut(w).enumerate().for_each(|(k, orow)| {
         for (x, o) in orow.iter_mut().enumerate() {
-            let col = Strided { px: &tmp, base: x, stride: w, n: ih };
+            let col = Strided { px: &tmp, base: x, stride: w, n: ih, mask: usize::MAX };
             *o = resample_px(col, by[k], by[k + 1], 1.0);
         }
     });

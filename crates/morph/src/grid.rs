@@ -30,14 +30,18 @@
 //! [`GridOptions::transposed`] runs the column pass first.
 //!
 //! # Implementation
-//! Pass 1 runs per scanline: its map (the inverted curves at the pixel edges, found by
-//! counting samples per edge instead of searching), then the taps and weights of all its
-//! pixels at once (`scan`), then the three-tap sums; it writes the intermediate image in
-//! tiles of 32 columns (non-temporal stores). Pass 2 runs per tile: the maps of its 32
-//! columns into an L2-sized buffer, then its rows in order, reading the tile contiguously.
-//! In a morph, B's pass 2 blends its rows straight into the warped A. Every value is the
-//! one of the per-pixel formulas (`resample_px`, `interp_sorted`, `blend_px`): the unit
-//! tests compare bits, for every instruction set of the CPU.
+//! Pass 2's column maps are computed first, in tiles of 32 columns, with the range of
+//! intermediate rows each output row reads. Then the output rows are produced in order
+//! (in one band of rows per thread): each needs the intermediate rows up to its range's
+//! end, which pass 1 produces on demand, in order, into a ring of rows sized for the
+//! largest range alive at once. So the intermediate image never goes through memory; only
+//! a few dozen of its rows, in the cache, exist at a time. Pass 1 per scanline: its map (the
+//! inverted curves at the pixel edges, found by counting samples per edge instead of
+//! searching), then the taps and weights of all its pixels at once (`scan`), then the
+//! three-tap sums. In a morph, both warps run row by row and each row of B is blended
+//! straight into A's. Every value is the one of the per-pixel formulas (`resample_px`,
+//! `interp_sorted`, `blend_px`): the unit tests compare bits with the two passes by their
+//! definition, for every instruction set of the CPU and several thread counts.
 
 use std::fmt;
 
@@ -551,9 +555,7 @@ struct LineScratch {
     bounds: Vec<f64>,
     slopes: Vec<f64>,
     qs: Vec<u32>,
-    tile: Vec<f64>,
-    chunk: Vec<[f32; 4]>,
-    alpha: Vec<f32>,
+    cols: Vec<f64>,
     taps: Taps,
 }
 
@@ -588,11 +590,12 @@ fn pass1_row_body(
     spline: GridSpline,
     wmin: f64,
     src: &[[f32; 4]],
+    next: &[[f32; 4]],
     out: &mut [[f32; 4]],
     sc: &mut LineScratch,
 ) -> usize {
     let bad = line_map(ks, kd, out.len(), basis, spline, sc);
-    scan::resample_line(src, &sc.bounds, wmin, &mut sc.taps, out);
+    scan::resample_line(src, next, &sc.bounds, wmin, &mut sc.taps, out);
     bad
 }
 
@@ -605,165 +608,294 @@ isa_dispatch! {
         spline: GridSpline,
         wmin: f64,
         src: &[[f32; 4]],
+        next: &[[f32; 4]],
         out: &mut [[f32; 4]],
         sc: &mut LineScratch
     ) -> usize = pass1_row_body
 }
 
-/// Columns per tile of pass 2 (and of the tiled intermediate image).
+/// Columns per tile of pass 2's maps.
 const TILE: usize = 32;
 
-/// A buffer written in disjoint pieces by several threads.
-struct Shared<'a, T> {
-    ptr: *mut T,
-    len: usize,
-    _buf: std::marker::PhantomData<&'a mut [T]>,
+/// Pass 2's column maps of one warp on a `w × h` image, in tiles of [`TILE`] columns: edge
+/// `k − ½` (`k = 0..=h`) of column `t · TILE + dx` at `e[t][k · TILE + dx]`.
+/// Output row `k` reads at most the intermediate rows `need[k][0] ..= need[k][1]`.
+struct ColumnMaps {
+    e: Vec<Vec<f64>>,
+    need: Vec<[u32; 2]>,
+    /// The most intermediate rows alive at once when they are produced in order for output
+    /// rows taken in order: `max_k (max_{k' ≤ k} need[k'][1] − need[k][0] + 1)`.
+    live: usize,
+    /// Samples of the destination curves forced monotone.
+    bad: usize,
 }
 
-// SAFETY: the threads take disjoint pieces (see `Shared::piece`).
-unsafe impl<T: Send> Sync for Shared<'_, T> {}
-
-impl<'a, T> Shared<'a, T> {
-    fn new(buf: &'a mut [T]) -> Shared<'a, T> {
-        Shared { ptr: buf.as_mut_ptr(), len: buf.len(), _buf: std::marker::PhantomData }
+/// A superset of the rows that output pixel `[lo, hi]` of a column of `n` rows reads, both in
+/// [`resample_px`] and in the three-tap kernel (whose taps `j, j + 1, j + 2` may have zero
+/// weight but are read): the window lies in `[min − ½, max + ½]` (`wmin ≤ 1`), so its first
+/// tap is at least `⌊min⌋` and its last at most `⌊max⌋ + 3`; one row of slack on each side
+/// absorbs the rounding of the window's ends (an overflow to infinity clamps both ends to the
+/// same side, or spans the column). A NaN or an infinite edge gives the whole column.
+#[inline(always)]
+fn rows_read(lo: f64, hi: f64, n: usize) -> [u32; 2] {
+    let top = (n - 1) as f64;
+    if !(lo.is_finite() && hi.is_finite()) {
+        return [0, top as u32];
     }
-
-    /// Elements `start .. start + len`.
-    ///
-    /// # Safety
-    /// No other reference to these elements may be alive: pass 1 writes one row of every
-    /// tile per scanline, pass 2 one row of its own tile's columns at a time.
-    #[inline(always)]
-    #[allow(clippy::mut_from_ref, reason = "disjoint pieces of one buffer")]
-    unsafe fn piece(&self, start: usize, len: usize) -> &mut [T] {
-        assert!(start <= self.len && len <= self.len - start, "piece inside the buffer");
-        // SAFETY: in bounds (asserted); exclusive by the caller's contract.
-        unsafe { std::slice::from_raw_parts_mut(self.ptr.add(start), len) }
-    }
+    let first = (lo.min(hi).floor() - 1.0).max(0.0).min(top);
+    let last = (lo.max(hi).floor() + 4.0).max(0.0).min(top);
+    [first as u32, last as u32]
 }
 
-/// Where pass 2 puts its output rows.
-enum Sink<'a> {
-    /// Into the row-major `w`-wide image.
-    Store(&'a Shared<'a, [f32; 4]>),
-    /// Blended into the row-major image (which holds the warped A): the cross-dissolve at
-    /// `t` with this warp's pixels as B.
-    Blend {
-        /// Warped A, then the frame.
-        out: &'a Shared<'a, [f32; 4]>,
-        /// The dissolve.
-        dissolve: &'a Dissolve,
-        /// The time.
-        t: f64,
-    },
-}
-
-impl Sink<'_> {
-    /// Asks the cache for the pixels `x0 .. x0 + len` of row `k` that a blend will read (the
-    /// warped A, written long before: pass 2 walks it down a column tile, a page per row,
-    /// which the hardware prefetchers do not follow).
-    #[inline(always)]
-    fn prefetch(&self, k: usize, x0: usize, w: usize, len: usize) {
-        #[cfg(target_arch = "x86_64")]
-        if let Sink::Blend { out, .. } = self {
-            let start = k * w + x0;
-            if start + len <= out.len {
-                for i in (0..len).step_by(4) {
-                    // SAFETY: the address is inside the buffer; a prefetch reads nothing.
-                    unsafe {
-                        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                            out.ptr.add(start + i).cast::<i8>(),
-                        );
-                    }
-                }
-            }
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        let _ = (k, x0, w, len);
-    }
-
-    /// Takes the pixels `x0 .. x0 + px.len()` of output row `k` (`w` wide).
-    ///
-    /// # Safety
-    /// As [`Shared::piece`]: no other thread touches these pixels meanwhile.
-    #[inline(always)]
-    unsafe fn put(&self, k: usize, x0: usize, w: usize, px: &[[f32; 4]], alpha: &mut [f32]) {
-        match self {
-            Sink::Store(out) => {
-                // SAFETY: forwarded from the caller.
-                scan::stream_copy(unsafe { out.piece(k * w + x0, px.len()) }, px);
-            }
-            Sink::Blend { out, dissolve, t } => {
-                let alpha = &mut alpha[..px.len()];
-                dissolve.alpha_span(*t, k, x0, w, alpha);
-                // SAFETY: forwarded from the caller.
-                let o = unsafe { out.piece(k * w + x0, px.len()) };
-                blend_row_body(o, px, alpha, dissolve.space);
-            }
-        }
-    }
-}
-
-/// Pass 2 on the columns `x0 .. x0 + tw` (`tw ≤ TILE`) of a `w × h` image: their maps into
-/// a tile `e[k · TILE + x − x0]`, `k = 0..=h`, then the output rows of the block, each
-/// averaging `block` (this tile of the intermediate image, `h` rows of `TILE` pixels) over
-/// its mapped rows, to `sink`. Returns the forced samples.
+/// Pass 2's maps of the columns `x0 .. x0 + tw` (`tw ≤ TILE`) of a `w × h` image. Returns the
+/// forced samples, the tile of maps (`(h + 1) · TILE` values, zero past `tw`) and the rows
+/// each output row of these columns reads.
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one call per tile")]
-fn pass2_tile_body(
+fn column_tile_body(
     ya: &[Vec<f64>],
     yd: &[Vec<f64>],
     x0: usize,
     w: usize,
-    block: &[[f32; 4]],
     basis: &Basis,
+    h: usize,
     spline: GridSpline,
-    wmin: f64,
-    sink: &Sink<'_>,
     sc: &mut LineScratch,
-) -> usize {
-    let h = block.len() / TILE;
+) -> (usize, Vec<f64>, Vec<[u32; 2]>) {
     let tw = TILE.min(w - x0);
     let mut bad = 0;
-    // Every value read below is written first (rows 0..=h of columns 0..tw).
-    if sc.tile.len() < (h + 1) * TILE {
-        sc.tile.resize((h + 1) * TILE, 0.0);
-    }
-    for dx in 0..tw {
+    // Per output row: the smallest and largest edge of its pixels and whether one is not
+    // finite (element-wise over the rows, so that it vectorises; `rows_read` is monotone in
+    // both).
+    let (mut mn, mut mx) = (vec![f64::INFINITY; h], vec![f64::NEG_INFINITY; h]);
+    let mut nan = vec![false; h];
+    let hp = h + 1;
+    // The columns' maps one after the other, then transposed into the tile (a scatter of
+    // every value to its row costs far more).
+    let mut cols = std::mem::take(&mut sc.cols);
+    cols.resize(tw * hp, 0.0);
+    for (dx, col) in cols.chunks_exact_mut(hp).enumerate() {
         bad += line_map(&ya[x0 + dx], &yd[x0 + dx], h, basis, spline, sc);
-        for (row, v) in sc.tile.chunks_exact_mut(TILE).zip(&sc.bounds[..=h]) {
-            row[dx] = *v;
+        col.copy_from_slice(&sc.bounds[..hp]);
+        let (lo, hi) = (&col[..h], &col[1..]);
+        let (mn, mx, nan) = (&mut mn[..h], &mut mx[..h], &mut nan[..h]);
+        for k in 0..h {
+            let (l, u) = (lo[k], hi[k]);
+            mn[k] = mn[k].min(l.min(u));
+            mx[k] = mx[k].max(l.max(u));
+            nan[k] |= !(l.is_finite() & u.is_finite());
         }
     }
-    sc.chunk.resize(TILE, [0.0; 4]);
-    sc.alpha.resize(TILE, 0.0);
-    for k in 0..h {
-        let e = &sc.tile[k * TILE..(k + 2) * TILE];
-        let (lo, hi) = (&e[..tw], &e[TILE..TILE + tw]);
-        let chunk = &mut sc.chunk[..tw];
-        scan::resample_columns(block, TILE, h, 0, lo, hi, wmin, &mut sc.taps, chunk);
-        sink.prefetch(k + 6, x0, w, tw);
-        // SAFETY: this tile is the only one with columns x0 .. x0 + tw.
-        unsafe { sink.put(k, x0, w, chunk, &mut sc.alpha) };
+    // Built without a fill first (a fresh tile per call).
+    let mut tile = Vec::with_capacity(hp * TILE);
+    for k in 0..hp {
+        tile.extend((0..TILE).map(|dx| if dx < tw { cols[dx * hp + k] } else { 0.0 }));
     }
-    scan::store_fence();
-    bad
+    sc.cols = cols;
+    let need = (0..h)
+        .map(|k| if nan[k] { rows_read(f64::NAN, 0.0, h) } else { rows_read(mn[k], mx[k], h) })
+        .collect();
+    (bad, tile, need)
 }
 
 isa_dispatch! {
-    /// [`pass2_tile_body`] compiled for `isa`.
-    fn pass2_tile(
+    /// [`column_tile_body`] compiled for `isa`.
+    fn column_tile(
         ya: &[Vec<f64>],
         yd: &[Vec<f64>],
         x0: usize,
         w: usize,
-        block: &[[f32; 4]],
         basis: &Basis,
+        h: usize,
         spline: GridSpline,
-        wmin: f64,
-        sink: &Sink<'_>,
         sc: &mut LineScratch
-    ) -> usize = pass2_tile_body
+    ) -> (usize, Vec<f64>, Vec<[u32; 2]>) = column_tile_body
+}
+
+/// Pass 2 for output row `k` of a `w × h` image: every pixel averages its column of the
+/// intermediate image (row `j` at ring row `j & mask`) over its mapped rows.
+#[inline(always)]
+#[allow(clippy::too_many_arguments, reason = "one call per row")]
+fn pass2_row_body(
+    e: &[Vec<f64>],
+    k: usize,
+    w: usize,
+    h: usize,
+    ring: &[[f32; 4]],
+    mask: usize,
+    wmin: f64,
+    taps: &mut Taps,
+    out: &mut [[f32; 4]],
+) {
+    for (t, o) in out[..w].chunks_mut(TILE).enumerate() {
+        let (e, base, tw) = (&e[t], k * TILE, o.len());
+        // The tiles are more streams than the hardware prefetchers follow: ask for the row
+        // read two rows from now.
+        scan::prefetch(&e[base..(base + 4 * TILE).min(e.len())], 3 * TILE);
+        let (lo, hi) = (&e[base..base + tw], &e[base + TILE..base + TILE + tw]);
+        scan::resample_columns(ring, w, h, t * TILE, mask, lo, hi, wmin, taps, o);
+    }
+}
+
+isa_dispatch! {
+    /// [`pass2_row_body`] compiled for `isa`.
+    fn pass2_row(
+        e: &[Vec<f64>],
+        k: usize,
+        w: usize,
+        h: usize,
+        ring: &[[f32; 4]],
+        mask: usize,
+        wmin: f64,
+        taps: &mut Taps,
+        out: &mut [[f32; 4]]
+    ) -> () = pass2_row_body
+}
+
+isa_dispatch! {
+    /// [`blend_row_body`] compiled for `isa`.
+    fn blend_row_isa(
+        o: &mut [[f32; 4]],
+        b: &[[f32; 4]],
+        alpha: &[f32],
+        space: crate::dissolve::BlendSpace
+    ) -> () = blend_row_body
+}
+
+/// One warp ready to run on a `w × h` image: its curve intercepts and pass 2's maps.
+struct Prepared {
+    plan: Plan,
+    maps: ColumnMaps,
+    w: usize,
+    h: usize,
+    wmin: f64,
+    spline: GridSpline,
+}
+
+impl Prepared {
+    /// The repairs made, with `bad1` samples of the scanline maps forced monotone.
+    fn issues(&self, bad1: usize) -> Vec<GridIssue> {
+        let mut issues = self.plan.issues1.clone();
+        if bad1 > 0 {
+            issues.push(GridIssue { what: "pass-1 scanline map", samples: bad1 });
+        }
+        issues.extend(self.plan.issues2.iter().cloned());
+        if self.maps.bad > 0 {
+            issues.push(GridIssue { what: "pass-2 column map", samples: self.maps.bad });
+        }
+        issues
+    }
+}
+
+/// The output rows `rows` of one warp, in order. The intermediate rows they read are
+/// produced (pass 1) on demand, in order, into a ring that holds the last `mask + 1` of
+/// them, at least [`ColumnMaps::live`]: pass 2 finds every row it reads there, and the ring
+/// stays in the cache instead of a whole intermediate image going through memory.
+struct RowStream<'a> {
+    p: &'a Prepared,
+    src: &'a [[f32; 4]],
+    ring: Vec<[f32; 4]>,
+    mask: usize,
+    /// The first and the next intermediate row produced.
+    first: usize,
+    next: usize,
+    /// The rows whose forced samples this stream counts (once per row whatever the split).
+    owned: std::ops::Range<usize>,
+    bad: usize,
+    sc: LineScratch,
+}
+
+impl<'a> RowStream<'a> {
+    fn new(p: &'a Prepared, src: &'a [[f32; 4]], rows: std::ops::Range<usize>) -> RowStream<'a> {
+        let first = p.maps.need[rows.clone()].iter().map(|r| r[0] as usize).min().unwrap_or(0);
+        let slots = p.maps.live.next_power_of_two();
+        let (n, mask) = if slots >= p.h { (p.h, usize::MAX) } else { (slots, slots - 1) };
+        RowStream {
+            p,
+            src,
+            ring: vec![[0.0; 4]; n * p.w],
+            mask,
+            first,
+            next: first,
+            owned: rows,
+            bad: 0,
+            sc: LineScratch::default(),
+        }
+    }
+
+    /// Output row `k` (the rows after the previous call's) into `out`.
+    #[inline(always)]
+    fn row(&mut self, isa: Isa, k: usize, out: &mut [[f32; 4]]) {
+        let (p, w) = (self.p, self.p.w);
+        let last = p.maps.need[k][1] as usize;
+        while self.next <= last {
+            let y = self.next;
+            let slot = &mut self.ring[(y & self.mask) * w..][..w];
+            let (ks, kd) = (&p.plan.xs_src[y], &p.plan.xs_aux[y]);
+            let (src, next) = self.src[y * w..].split_at(w);
+            let next = &next[..next.len().min(w)];
+            let (basis, sc) = (&p.plan.basis_row, &mut self.sc);
+            let bad = pass1_row(isa, ks, kd, basis, p.spline, p.wmin, src, next, slot, sc);
+            if self.owned.contains(&y) {
+                self.bad += bad;
+            }
+            self.next += 1;
+        }
+        let taps = &mut self.sc.taps;
+        pass2_row(isa, &p.maps.e, k, w, p.h, &self.ring, self.mask, p.wmin, taps, out);
+    }
+
+    /// The forced samples of the owned rows' scanline maps (those not produced here are
+    /// counted now).
+    fn finish(mut self) -> usize {
+        let p = self.p;
+        for y in self.owned.clone() {
+            if y < self.first || y >= self.next {
+                let kd = &p.plan.xs_aux[y];
+                tangents_into(kd, p.spline, &mut self.sc.md);
+                p.plan.basis_row.eval(kd, &self.sc.md, &mut self.sc.xd);
+                self.bad += force_monotone(&mut self.sc.xd);
+            }
+        }
+        self.bad
+    }
+}
+
+/// Runs the prepared warps `parts` (one, or two blended by `blend`: the cross-dissolve at
+/// `t` with the second warp as B) into `out`, in bands of rows (one per thread, so that
+/// few intermediate rows are produced twice); every value is independent of the split.
+/// Returns every part's forced scanline samples.
+fn stream(
+    isa: Isa,
+    parts: &[(&Prepared, &[[f32; 4]])],
+    blend: Option<(&Dissolve, f64)>,
+    out: &mut [[f32; 4]],
+) -> Vec<usize> {
+    let (w, h) = (parts[0].0.w, parts[0].0.h);
+    let live = parts.iter().map(|p| p.0.maps.live).max().unwrap_or(1);
+    let bands = rayon::current_num_threads().min(h / (4 * live).max(1)).max(1);
+    let rows = h.div_ceil(bands);
+    let per_band: Vec<Vec<usize>> = out
+        .par_chunks_mut(rows * w)
+        .enumerate()
+        .map(|(c, band)| {
+            let k0 = c * rows;
+            let k1 = k0 + band.len() / w;
+            let mut st: Vec<RowStream<'_>> =
+                parts.iter().map(|&(p, src)| RowStream::new(p, src, k0..k1)).collect();
+            let (mut buf, mut alpha) = (vec![[0.0f32; 4]; w], vec![0.0f32; w]);
+            for (orow, k) in band.chunks_exact_mut(w).zip(k0..) {
+                st[0].row(isa, k, orow);
+                if let (Some(sb), Some((d, t))) = (st.get_mut(1), blend) {
+                    sb.row(isa, k, &mut buf);
+                    d.alpha_span(t, k, 0, w, &mut alpha);
+                    blend_row_isa(isa, orow, &buf, &alpha, d.space);
+                }
+            }
+            st.into_iter().map(RowStream::finish).collect()
+        })
+        .collect();
+    (0..parts.len()).map(|i| per_band.iter().map(|v| v[i]).sum()).collect()
 }
 
 /// The curve intercepts of one warp on a `w × h` image.
@@ -881,19 +1013,21 @@ fn interp_edges(
     out[k_last..len].fill(fp[n - 1]);
 }
 
-/// Pixel `j` of a line stored with a stride.
+/// Pixel `j` (of `n`) of a line stored with a stride, at `px[base + (j & mask) · stride]`
+/// (`mask` is `usize::MAX`, or one less than the rows of a ring buffer).
 #[derive(Clone, Copy)]
 pub(crate) struct Strided<'a> {
     pub(crate) px: &'a [[f32; 4]],
     pub(crate) base: usize,
     pub(crate) stride: usize,
     pub(crate) n: usize,
+    pub(crate) mask: usize,
 }
 
 impl Strided<'_> {
     #[inline(always)]
     fn get(&self, j: usize) -> &[f32; 4] {
-        &self.px[self.base + j * self.stride]
+        &self.px[self.base + (j & self.mask) * self.stride]
     }
 }
 
@@ -1032,8 +1166,10 @@ impl GridWarp {
         if w == 0 || h == 0 {
             return (img.clone(), Vec::new());
         }
+        let p = self.prepare(w, h, isa);
         let mut out_px = vec![[0.0f32; 4]; w * h];
-        let issues = self.run(img, isa, &mut Vec::new(), &Sink::Store(&Shared::new(&mut out_px)));
+        let bad = stream(isa, &[(&p, img.pixels())], None, &mut out_px);
+        let issues = p.issues(bad[0]);
         let out = Raster::from_pixels(w as u32, h as u32, out_px).expect("same size as the input");
         (out, issues)
     }
@@ -1103,80 +1239,36 @@ impl GridWarp {
         }
     }
 
-    /// Both passes on `img` (rows first, the grids differ), pass 2's output rows to `sink`;
-    /// `tmp` holds the intermediate image, in tiles of `TILE` columns (`h` rows of `TILE`
-    /// pixels each, so that pass 2 reads it in order). Returns the repairs made.
-    fn run(
-        &self,
-        img: &Raster,
-        isa: Isa,
-        tmp: &mut Vec<[f32; 4]>,
-        sink: &Sink<'_>,
-    ) -> Vec<GridIssue> {
-        let (w, h) = (img.width() as usize, img.height() as usize);
+    /// The intercepts and pass 2's maps of this warp on a `w × h` image (rows first, the
+    /// grids differ).
+    fn prepare(&self, w: usize, h: usize, isa: Isa) -> Prepared {
         let plan = self.plan(w, h);
         let o = &self.options;
         let wmin = if o.filter == CoverageFilter::Linear { 1.0 } else { 0.0 };
-        let ntiles = w.div_ceil(TILE);
-        // Every pixel pass 2 reads is written by pass 1 (the columns past `w` of the last
-        // tile are neither written nor read): no need to clear a reused buffer.
-        // (A new buffer is zeroed fresh pages, not a fill on one thread: `vec!` of zeros.)
-        if tmp.len() != ntiles * h * TILE {
-            *tmp = vec![[0.0; 4]; ntiles * h * TILE];
-        }
-        // Pass 1, fused with its maps: one scanline at a time, then into the tiles.
-        let bad1: usize = {
-            let tiles = Shared::new(tmp);
-            img.pixels()
-                .par_chunks(w)
-                .enumerate()
-                .map_init(
-                    || (LineScratch::default(), vec![[0.0f32; 4]; w]),
-                    |(sc, row), (y, src)| {
-                        let (ks, kd) = (&plan.xs_src[y], &plan.xs_aux[y]);
-                        let bad =
-                            pass1_row(isa, ks, kd, &plan.basis_row, o.spline, wmin, src, row, sc);
-                        for (t, px) in row.chunks(TILE).enumerate() {
-                            // SAFETY: row y of tile t is written by this scanline only.
-                            let piece = unsafe { tiles.piece((t * h + y) * TILE, px.len()) };
-                            scan::stream_copy(piece, px);
-                        }
-                        scan::store_fence();
-                        bad
-                    },
-                )
-                .sum()
-        };
-        // Pass 2, tile by tile: the column maps, then the tile's rows.
-        let bad2: usize = tmp
-            .par_chunks(h * TILE)
-            .enumerate()
-            .map_init(LineScratch::default, |sc, (t, block)| {
-                let (ya, yd) = (&plan.ya, &plan.yd);
-                pass2_tile(
-                    isa,
-                    ya,
-                    yd,
-                    t * TILE,
-                    w,
-                    block,
-                    &plan.basis_col,
-                    o.spline,
-                    wmin,
-                    sink,
-                    sc,
-                )
+        let tiles: Vec<(usize, Vec<f64>, Vec<[u32; 2]>)> = (0..w.div_ceil(TILE))
+            .into_par_iter()
+            .map_init(LineScratch::default, |sc, t| {
+                let (ya, yd, basis) = (&plan.ya, &plan.yd, &plan.basis_col);
+                column_tile(isa, ya, yd, t * TILE, w, basis, h, o.spline, sc)
             })
-            .sum();
-        let mut issues = plan.issues1;
-        if bad1 > 0 {
-            issues.push(GridIssue { what: "pass-1 scanline map", samples: bad1 });
+            .collect();
+        let mut need = vec![[u32::MAX, 0]; h];
+        let mut bad = 0;
+        let mut e = Vec::with_capacity(tiles.len());
+        for (b, tile, rows) in tiles {
+            bad += b;
+            e.push(tile);
+            for (n, r) in need.iter_mut().zip(&rows) {
+                *n = [n[0].min(r[0]), n[1].max(r[1])];
+            }
         }
-        issues.extend(plan.issues2);
-        if bad2 > 0 {
-            issues.push(GridIssue { what: "pass-2 column map", samples: bad2 });
+        let (mut top, mut live) = (0usize, 1usize);
+        for r in &need {
+            top = top.max(r[1] as usize);
+            live = live.max(top + 1 - r[0] as usize);
         }
-        issues
+        let maps = ColumnMaps { e, need, live, bad };
+        Prepared { plan, maps, w, h, wmin, spline: o.spline }
     }
 }
 
@@ -1299,15 +1391,15 @@ impl GridMorph {
             issues.extend(ib_issues);
             return Ok(GridFrame { image: blend_images(ia, &ib, &self.dissolve, t), issues });
         }
-        // Warp A into the frame, then warp B with its output rows blended straight into it:
-        // the same pixels as `blend_images(warp A, warp B)` without B's image in memory, and
-        // one intermediate buffer for both.
+        // Both warps row by row, each output row of B blended straight into A's: the same
+        // pixels as `blend_images(warp A, warp B)` without either warped image in memory.
         let isa = Isa::detect();
-        let mut tmp = Vec::new();
+        let (pa, pb) = rayon::join(|| wa.prepare(w, h, isa), || wb.prepare(w, h, isa));
         let mut out = vec![[0.0f32; 4]; w * h];
-        let mut issues = wa.run(a, isa, &mut tmp, &Sink::Store(&Shared::new(&mut out)));
-        let (shared, dissolve) = (Shared::new(&mut out), &self.dissolve);
-        issues.extend(wb.run(b, isa, &mut tmp, &Sink::Blend { out: &shared, dissolve, t }));
+        let parts = [(&pa, a.pixels()), (&pb, b.pixels())];
+        let bad = stream(isa, &parts, Some((&self.dissolve, t)), &mut out);
+        let mut issues = pa.issues(bad[0]);
+        issues.extend(pb.issues(bad[1]));
         let image = Raster::from_pixels(w as u32, h as u32, out).expect("same size as the input");
         Ok(GridFrame { image, issues })
     }
@@ -1426,6 +1518,161 @@ mod tests {
                     assert_eq!(bits(&got), bits(&want), "{isa:?} {filter:?} {transposed}");
                     assert_eq!(issues, want_issues);
                 }
+            }
+        }
+    }
+
+    /// The two passes by their definition: every pixel of a whole intermediate image by
+    /// `resample_px`, then every pixel of the output.
+    fn two_pass_by_definition(warp: &GridWarp, img: &Raster) -> Vec<[f32; 4]> {
+        let (w, h) = (img.width() as usize, img.height() as usize);
+        let plan = warp.plan(w, h);
+        let o = &warp.options;
+        let wmin = if o.filter == CoverageFilter::Linear { 1.0 } else { 0.0 };
+        let mut sc = LineScratch::default();
+        let mut mid = vec![[0.0f32; 4]; w * h];
+        for y in 0..h {
+            line_map(&plan.xs_src[y], &plan.xs_aux[y], w, &plan.basis_row, o.spline, &mut sc);
+            let px = &img.pixels()[y * w..(y + 1) * w];
+            let line = Strided { px, base: 0, stride: 1, n: w, mask: usize::MAX };
+            for k in 0..w {
+                mid[y * w + k] = resample_px(line, sc.bounds[k], sc.bounds[k + 1], wmin);
+            }
+        }
+        let mut out = vec![[0.0f32; 4]; w * h];
+        for x in 0..w {
+            line_map(&plan.ya[x], &plan.yd[x], h, &plan.basis_col, o.spline, &mut sc);
+            let col = Strided { px: &mid, base: x, stride: w, n: h, mask: usize::MAX };
+            for k in 0..h {
+                out[k * w + x] = resample_px(col, sc.bounds[k], sc.bounds[k + 1], wmin);
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn streamed_passes_give_the_bits_of_the_two_passes_by_definition() {
+        // A tall image: large vertical moves (a ring far smaller than the image, wrapping many
+        // times), a fold, strong minification (windows over 2 px) and magnification; several
+        // bands of rows at 2 and 3 threads.
+        let (w, h) = (37u32, 420u32);
+        let img = Raster::from_pixels(
+            w,
+            h,
+            (0..w * h)
+                .map(|i| {
+                    let (x, y) = ((i % w) as f32, (i / w) as f32);
+                    [(0.37 * x).sin(), (0.11 * y).cos(), 0.002 * y, 1.0 - 0.001 * x]
+                })
+                .collect(),
+        )
+        .unwrap();
+        let g = Grid::regular(4, 8, w, h).unwrap();
+        let mut rows: Vec<Vec<DVec2>> =
+            (0..8).map(|i| (0..4).map(|j| g.at(i, j)).collect()).collect();
+        rows[2][1] += DVec2::new(3.0, 41.0);
+        rows[3][2] += DVec2::new(-4.0, -35.0);
+        rows[5][1].y = rows[6][1].y + 8.0; // a fold
+        rows[6][2] += DVec2::new(2.0, 20.0);
+        let d = Grid::new(&rows).unwrap();
+        let mut shrunk: Vec<Vec<DVec2>> =
+            (0..8).map(|i| (0..4).map(|j| g.at(i, j)).collect()).collect();
+        for (i, r) in shrunk.iter_mut().enumerate() {
+            for p in r.iter_mut() {
+                p.y = 0.25 * p.y + 0.1 * (i * i) as f64; // minified 4×, then magnified
+            }
+        }
+        let s = Grid::new(&shrunk).unwrap();
+        for (src, dst) in [(&g, &d), (&d, &g), (&g, &s), (&s, &g)] {
+            for filter in [CoverageFilter::Linear, CoverageFilter::Box] {
+                let warp = GridWarp::new(src, dst, &GridOptions { filter, ..GridOptions::DEFAULT })
+                    .unwrap();
+                let p = warp.prepare(w as usize, h as usize, Isa::detect());
+                assert!(p.maps.live < h as usize / 4, "ring of {} rows", p.maps.live);
+                let want = two_pass_by_definition(&warp, &img);
+                let (one, issues) = warp.warp(&img);
+                let bits =
+                    |v: &[[f32; 4]]| v.iter().flat_map(|p| p.map(f32::to_bits)).collect::<Vec<_>>();
+                assert_eq!(bits(one.pixels()), bits(&want), "{filter:?}");
+                for n in [2, 3] {
+                    let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap();
+                    let (got, got_issues) = pool.install(|| warp.warp(&img));
+                    assert_eq!(bits(got.pixels()), bits(&want), "{filter:?} {n} threads");
+                    assert_eq!(got_issues, issues);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rows_read_covers_every_row_a_pixel_reads() {
+        // A column whose rows outside `rows_read` are NaN gives the bits of the clean column
+        // (a NaN read, even with a zero weight, would show), in the kernel and in
+        // `resample_px`.
+        let n = 40usize;
+        let clean: Vec<[f32; 4]> = (0..n).map(|j| [j as f32, 1.0, 0.5 * j as f32, 1.0]).collect();
+        let mut st = 11u64;
+        let mut r = move || {
+            st = st.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (st >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut pairs: Vec<(f64, f64)> = vec![
+            (-1e7, -1e7 + 0.5),
+            (1e7, 1e7 + 3.0),
+            (-0.5, -0.5),
+            (39.5, 39.5),
+            (5.0, 5.0),
+            (7.5, 7.5),
+            (3.0, 2.0),
+            (-3.0, 60.0),
+            (f64::NEG_INFINITY, 2.0),
+            (2.0, f64::INFINITY),
+            (f64::NAN, 3.0),
+        ];
+        for _ in 0..400 {
+            let a = -4.0 + 48.0 * r();
+            let len = match (r() * 4.0) as u32 {
+                0 => 0.0,
+                1 => 0.3 * r(),
+                2 => 2.5 * r(),
+                _ => 12.0 * r(),
+            };
+            pairs.push(if r() < 0.2 { (a + len, a) } else { (a, a + len) });
+            pairs.push(((a * 2.0).round() / 2.0, (a * 2.0).round() / 2.0 + len.round()));
+        }
+        for wmin in [1.0, 0.0] {
+            for &(lo, hi) in &pairs {
+                let [first, last] = rows_read(lo, hi, n);
+                let poisoned: Vec<[f32; 4]> = (0..n)
+                    .map(|j| {
+                        if (first as usize..=last as usize).contains(&j) {
+                            clean[j]
+                        } else {
+                            [f32::NAN; 4]
+                        }
+                    })
+                    .collect();
+                let at = |px: &[[f32; 4]]| {
+                    let col = Strided { px, base: 0, stride: 1, n, mask: usize::MAX };
+                    resample_px(col, lo, hi, wmin)
+                };
+                let want = at(&clean).map(f32::to_bits);
+                assert_eq!(at(&poisoned).map(f32::to_bits), want, "[{lo}, {hi}] {wmin}");
+                let mut out = [[0.0f32; 4]];
+                let t = &mut Taps::default();
+                scan::resample_columns(
+                    &poisoned,
+                    1,
+                    n,
+                    0,
+                    usize::MAX,
+                    &[lo],
+                    &[hi],
+                    wmin,
+                    t,
+                    &mut out,
+                );
+                assert_eq!(out[0].map(f32::to_bits), want, "kernel [{lo}, {hi}] {wmin}");
             }
         }
     }
@@ -1563,22 +1810,26 @@ mod tests {
     fn integrate_handles_edges() {
         let src = [[1.0f32; 4], [3.0; 4]];
         assert_close!(
-            integrate(Strided { px: &src, base: 0, stride: 1, n: 2 }, -0.5, 1.5)[0],
+            integrate(Strided { px: &src, base: 0, stride: 1, n: 2, mask: usize::MAX }, -0.5, 1.5)
+                [0],
             4.0,
             1e-6
         );
         assert_close!(
-            integrate(Strided { px: &src, base: 0, stride: 1, n: 2 }, -2.5, -0.5)[0],
+            integrate(Strided { px: &src, base: 0, stride: 1, n: 2, mask: usize::MAX }, -2.5, -0.5)
+                [0],
             2.0,
             1e-6
         );
         assert_close!(
-            integrate(Strided { px: &src, base: 0, stride: 1, n: 2 }, 0.0, 1.0)[0],
+            integrate(Strided { px: &src, base: 0, stride: 1, n: 2, mask: usize::MAX }, 0.0, 1.0)
+                [0],
             2.0,
             1e-6
         );
         assert_close!(
-            integrate(Strided { px: &src, base: 0, stride: 1, n: 2 }, 1.0, 3.0)[0],
+            integrate(Strided { px: &src, base: 0, stride: 1, n: 2, mask: usize::MAX }, 1.0, 3.0)
+                [0],
             6.0,
             1e-6
         );

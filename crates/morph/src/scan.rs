@@ -97,37 +97,38 @@ macro_rules! isa_dispatch {
 }
 pub(crate) use isa_dispatch;
 
-/// Copies `src` into `dst` (same length) with non-temporal stores when `dst` is 16-byte
-/// aligned: for image buffers far larger than the caches that are read back only after the
-/// whole pass, this saves reading every line before writing it. The writer calls
-/// [`store_fence`] before its task ends.
+/// Asks the cache for the 64-byte lines of `v[from..]` (nothing past `v`; a no-op elsewhere
+/// than x86-64).
 #[inline(always)]
-pub(crate) fn stream_copy(dst: &mut [[f32; 4]], src: &[[f32; 4]]) {
+pub(crate) fn prefetch<T>(v: &[T], from: usize) {
     #[cfg(target_arch = "x86_64")]
     {
-        use std::arch::x86_64::{_mm_loadu_ps, _mm_stream_ps};
-        if (dst.as_ptr() as usize).is_multiple_of(16) {
-            let src = &src[..dst.len()];
-            for (d, s) in dst.iter_mut().zip(src) {
-                // SAFETY: every `d` is 16-byte aligned (the first is, and they are 16 bytes
-                // each) and writable; `s` is 16 readable bytes; SSE is baseline on x86-64.
-                unsafe { _mm_stream_ps(d.as_mut_ptr(), _mm_loadu_ps(s.as_ptr())) };
+        let per_line = (64 / size_of::<T>().max(1)).max(1);
+        for i in (from..v.len()).step_by(per_line) {
+            // SAFETY: the address is inside `v`; a prefetch reads nothing.
+            unsafe {
+                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+                    v.as_ptr().add(i).cast::<i8>(),
+                );
             }
-            return;
         }
     }
-    dst.copy_from_slice(src);
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (v, from);
 }
 
-/// Orders the non-temporal stores of [`stream_copy`] before everything after (a no-op
-/// elsewhere than x86-64).
+/// Asks the L2 cache for the line of `v` (a no-op elsewhere than x86-64).
 #[inline(always)]
-pub(crate) fn store_fence() {
+fn prefetch_l2<T>(v: &T) {
     #[cfg(target_arch = "x86_64")]
-    // SAFETY: `sfence` has no preconditions (SSE is baseline on x86-64).
+    // SAFETY: a prefetch reads nothing.
     unsafe {
-        std::arch::x86_64::_mm_sfence()
-    };
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T1 }>(
+            (v as *const T).cast::<i8>(),
+        );
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = v;
 }
 
 /// Marks a pixel whose window is wider than 2 px, degenerate or not finite: it takes the
@@ -250,10 +251,13 @@ fn sum3(p0: &[f32; 4], p1: &[f32; 4], p2: &[f32; 4], w0: f32, w1: f32, w2: f32) 
 }
 
 /// Resamples one contiguous line `src` (`src.len() ≤ MAX_VECTOR_LINE`): output pixel `k`
-/// averages `src` over the mapped interval `[bounds[k], bounds[k + 1]]`.
+/// averages `src` over the mapped interval `[bounds[k], bounds[k + 1]]`. `next` (the line
+/// read after this one, or nothing) is fetched into the cache meanwhile: the hardware
+/// prefetchers stop at every page.
 #[inline(always)]
 pub(crate) fn resample_line(
     src: &[[f32; 4]],
+    next: &[[f32; 4]],
     bounds: &[f64],
     wmin: f64,
     t: &mut Taps,
@@ -262,7 +266,7 @@ pub(crate) fn resample_line(
     let n = src.len();
     let len = out.len();
     if n > MAX_VECTOR_LINE {
-        let line = Strided { px: src, base: 0, stride: 1, n };
+        let line = Strided { px: src, base: 0, stride: 1, n, mask: usize::MAX };
         for (k, o) in out.iter_mut().enumerate() {
             *o = resample_px(line, bounds[k], bounds[k + 1], wmin);
         }
@@ -274,6 +278,9 @@ pub(crate) fn resample_line(
     if !special {
         // The usual case: no scalar call in the loop, so its pointers stay in registers.
         for i in 0..len {
+            if i % 4 == 0 && i < next.len() {
+                prefetch_l2(&next[i]);
+            }
             let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
             // SAFETY: `taps` clamped the taps to 0..n.
             let (p0, p1, p2) =
@@ -285,7 +292,7 @@ pub(crate) fn resample_line(
     for i in 0..len {
         let ja = j[i];
         if ja == SPECIAL {
-            let line = Strided { px: src, base: 0, stride: 1, n };
+            let line = Strided { px: src, base: 0, stride: 1, n, mask: usize::MAX };
             out[i] = resample_px(line, bounds[i], bounds[i + 1], wmin);
             continue;
         }
@@ -299,7 +306,8 @@ pub(crate) fn resample_line(
 
 /// Resamples the columns `x0 .. x0 + out.len()` of the `stride`-wide image `img` (`n` rows,
 /// `n ≤ MAX_VECTOR_LINE`) for one output row: output pixel `i` averages column `x0 + i` over
-/// the rows `[lo[i], hi[i]]`.
+/// the rows `[lo[i], hi[i]]`. Row `j` is stored at row `j & mask` of `img` (a ring of
+/// `mask + 1` rows, a power of two; `usize::MAX` for a whole image).
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one kernel call per row and tile")]
 pub(crate) fn resample_columns(
@@ -307,6 +315,7 @@ pub(crate) fn resample_columns(
     stride: usize,
     n: usize,
     x0: usize,
+    mask: usize,
     lo: &[f64],
     hi: &[f64],
     wmin: f64,
@@ -314,13 +323,15 @@ pub(crate) fn resample_columns(
     out: &mut [[f32; 4]],
 ) {
     let len = out.len();
+    // Rows j ≤ n − 1 are stored at j & mask ≤ min(n − 1, mask).
+    let stored = n.min(mask.saturating_add(1));
     assert!(
-        x0 + len <= stride && img.len() >= stride * n && n >= 1,
+        x0 + len <= stride && img.len() >= stride * stored && n >= 1,
         "column block inside the image"
     );
     if n > MAX_VECTOR_LINE {
         for (i, o) in out.iter_mut().enumerate() {
-            let col = Strided { px: img, base: x0 + i, stride, n };
+            let col = Strided { px: img, base: x0 + i, stride, n, mask };
             *o = resample_px(col, lo[i], hi[i], wmin);
         }
         return;
@@ -333,13 +344,13 @@ pub(crate) fn resample_columns(
         let img = &img[x0..];
         for i in 0..len {
             let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
-            // SAFETY: rows clamped to 0..n by `taps` and x0 + i < stride, with
-            // img.len() ≥ stride · n (asserted).
+            // SAFETY: rows clamped to 0..n by `taps`, stored at (row & mask) < stored, and
+            // x0 + i < stride, with img.len() ≥ stride · stored (asserted).
             let (p0, p1, p2) = unsafe {
                 (
-                    img.get_unchecked(i0 * stride + i),
-                    img.get_unchecked(i1 * stride + i),
-                    img.get_unchecked(i2 * stride + i),
+                    img.get_unchecked((i0 & mask) * stride + i),
+                    img.get_unchecked((i1 & mask) * stride + i),
+                    img.get_unchecked((i2 & mask) * stride + i),
                 )
             };
             out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
@@ -350,18 +361,18 @@ pub(crate) fn resample_columns(
         let x = x0 + i;
         let ja = j[i];
         if ja == SPECIAL {
-            let col = Strided { px: img, base: x, stride, n };
+            let col = Strided { px: img, base: x, stride, n, mask };
             out[i] = resample_px(col, lo[i], hi[i], wmin);
             continue;
         }
         let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
-        // SAFETY: rows clamped to 0..n by `taps` and x < stride, with img.len() ≥ stride · n
-        // (asserted).
+        // SAFETY: rows clamped to 0..n by `taps`, stored at (row & mask) < stored, and
+        // x < stride, with img.len() ≥ stride · stored (asserted).
         let (p0, p1, p2) = unsafe {
             (
-                img.get_unchecked(i0 * stride + x),
-                img.get_unchecked(i1 * stride + x),
-                img.get_unchecked(i2 * stride + x),
+                img.get_unchecked((i0 & mask) * stride + x),
+                img.get_unchecked((i1 & mask) * stride + x),
+                img.get_unchecked((i2 & mask) * stride + x),
             )
         };
         out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
@@ -417,8 +428,8 @@ mod tests {
             for wmin in [1.0, 0.0] {
                 let b = bounds(len, n, 3 + n as u64);
                 let mut out = vec![[0.0f32; 4]; len];
-                resample_line(&src, &b, wmin, &mut Taps::default(), &mut out);
-                let line = Strided { px: &src, base: 0, stride: 1, n };
+                resample_line(&src, &[], &b, wmin, &mut Taps::default(), &mut out);
+                let line = Strided { px: &src, base: 0, stride: 1, n, mask: usize::MAX };
                 for k in 0..len {
                     assert_eq!(out[k], resample_px(line, b[k], b[k + 1], wmin), "n {n} k {k}");
                 }
@@ -435,9 +446,20 @@ mod tests {
         for x0 in [0usize, 5] {
             let len = w - x0;
             let mut out = vec![[0.0f32; 4]; len];
-            resample_columns(&img, w, h, x0, &lo, &hi, 1.0, &mut Taps::default(), &mut out);
+            resample_columns(
+                &img,
+                w,
+                h,
+                x0,
+                usize::MAX,
+                &lo,
+                &hi,
+                1.0,
+                &mut Taps::default(),
+                &mut out,
+            );
             for i in 0..len {
-                let col = Strided { px: &img, base: x0 + i, stride: w, n: h };
+                let col = Strided { px: &img, base: x0 + i, stride: w, n: h, mask: usize::MAX };
                 assert_eq!(out[i], resample_px(col, lo[i], hi[i], 1.0), "x {}", x0 + i);
             }
         }
