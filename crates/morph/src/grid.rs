@@ -617,17 +617,58 @@ isa_dispatch! {
 /// Columns per tile of pass 2's maps.
 const TILE: usize = 32;
 
-/// Pass 2's column maps of one warp on a `w × h` image, in tiles of [`TILE`] columns: edge
-/// `k − ½` (`k = 0..=h`) of column `t · TILE + dx` at `e[t][k · TILE + dx]`.
-/// Output row `k` reads at most the intermediate rows `need[k][0] ..= need[k][1]`.
+/// Pass 2's column maps of one warp on a `w × h` image: edge `k − ½` (`k = 0..=h`) of every
+/// column, row by row (`w` values per row, in groups of [`EDGE_ROWS`] rows: allocations small
+/// enough to be reused from one frame to the next instead of fresh pages). Output row `k`
+/// reads at most the intermediate rows `need[k][0] ..= need[k][1]`.
 struct ColumnMaps {
-    e: Vec<Vec<f64>>,
+    groups: Vec<Vec<f64>>,
+    w: usize,
     need: Vec<[u32; 2]>,
     /// The most intermediate rows alive at once when they are produced in order for output
     /// rows taken in order: `max_k (max_{k' ≤ k} need[k'][1] − need[k][0] + 1)`.
     live: usize,
     /// Samples of the destination curves forced monotone.
     bad: usize,
+}
+
+/// Rows of [`ColumnMaps`] per allocation.
+const EDGE_ROWS: usize = 16;
+
+impl ColumnMaps {
+    /// The edges `k − ½` of every column.
+    #[inline(always)]
+    fn row(&self, k: usize) -> &[f64] {
+        &self.groups[k / EDGE_ROWS][(k % EDGE_ROWS) * self.w..][..self.w]
+    }
+}
+
+/// The rows of [`ColumnMaps`] being written, by several threads (each its own columns).
+struct EdgeWriter {
+    ptrs: Vec<*mut f64>,
+    w: usize,
+    rows: usize,
+}
+
+// SAFETY: the threads write disjoint columns (see `EdgeWriter::put`).
+unsafe impl Sync for EdgeWriter {}
+
+impl EdgeWriter {
+    /// Writes `v` at column `x0 + i` of edge row `k`, for `i = 0..v.len()`.
+    ///
+    /// # Safety
+    /// No other thread writes these columns, and `x0 + v.len() ≤ w`, `k < rows`.
+    #[inline(always)]
+    unsafe fn put(&self, k: usize, x0: usize, v: impl ExactSizeIterator<Item = f64>) {
+        assert!(k < self.rows && x0 + v.len() <= self.w, "edge inside the maps");
+        let base = self.ptrs[k / EDGE_ROWS];
+        for (i, x) in v.enumerate() {
+            // SAFETY: group k / EDGE_ROWS has capacity for its rows of w values (see
+            // `column_maps`), and the element is in bounds (asserted); exclusive by the
+            // caller's contract.
+            unsafe { base.add((k % EDGE_ROWS) * self.w + x0 + i).write(x) };
+        }
+    }
 }
 
 /// A superset of the rows that output pixel `[lo, hi]` of a column of `n` rows reads, both in
@@ -647,9 +688,8 @@ fn rows_read(lo: f64, hi: f64, n: usize) -> [u32; 2] {
     [first as u32, last as u32]
 }
 
-/// Pass 2's maps of the columns `x0 .. x0 + tw` (`tw ≤ TILE`) of a `w × h` image. Returns the
-/// forced samples, the tile of maps (`(h + 1) · TILE` values, zero past `tw`) and the rows
-/// each output row of these columns reads.
+/// Pass 2's maps of the columns `x0 .. x0 + tw` (`tw ≤ TILE`) of a `w × h` image, into
+/// `out`. Returns the forced samples and the rows each output row of these columns reads.
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one call per tile")]
 fn column_tile_body(
@@ -660,16 +700,17 @@ fn column_tile_body(
     basis: &Basis,
     h: usize,
     spline: GridSpline,
+    out: &EdgeWriter,
     sc: &mut LineScratch,
-) -> (usize, Vec<f64>, Vec<[u32; 2]>) {
+) -> (usize, Vec<[u32; 2]>) {
     let tw = TILE.min(w - x0);
     let mut bad = 0;
-    // Per output row: the smallest and largest edge of its pixels and whether one is not
-    // finite (element-wise over the rows, so that it vectorises; `rows_read` is monotone in
-    // both).
-    let (mut mn, mut mx) = (vec![f64::INFINITY; h], vec![f64::NEG_INFINITY; h]);
-    let mut nan = vec![false; h];
     let hp = h + 1;
+    // Per edge: the smallest and largest value over the columns, and a sum of `v · 0` that
+    // is NaN if some value is not finite (element-wise over the edges, so that it vectorises; an output
+    // row's range is `rows_read` of its two edges' extremes, as `rows_read` is monotone).
+    let (mut mn, mut mx) = (vec![f64::INFINITY; hp], vec![f64::NEG_INFINITY; hp]);
+    let mut fin = vec![0.0f64; hp];
     // The columns' maps one after the other, then transposed into the tile (a scatter of
     // every value to its row costs far more).
     let mut cols = std::mem::take(&mut sc.cols);
@@ -677,25 +718,30 @@ fn column_tile_body(
     for (dx, col) in cols.chunks_exact_mut(hp).enumerate() {
         bad += line_map(&ya[x0 + dx], &yd[x0 + dx], h, basis, spline, sc);
         col.copy_from_slice(&sc.bounds[..hp]);
-        let (lo, hi) = (&col[..h], &col[1..]);
-        let (mn, mx, nan) = (&mut mn[..h], &mut mx[..h], &mut nan[..h]);
-        for k in 0..h {
-            let (l, u) = (lo[k], hi[k]);
-            mn[k] = mn[k].min(l.min(u));
-            mx[k] = mx[k].max(l.max(u));
-            nan[k] |= !(l.is_finite() & u.is_finite());
+        let (mn, mx, fin) = (&mut mn[..hp], &mut mx[..hp], &mut fin[..hp]);
+        for k in 0..hp {
+            let v = col[k];
+            // A NaN leaves the extremes as they are and makes `fin` NaN.
+            mn[k] = if v < mn[k] { v } else { mn[k] };
+            mx[k] = if v > mx[k] { v } else { mx[k] };
+            fin[k] += v * 0.0;
         }
     }
-    // Built without a fill first (a fresh tile per call).
-    let mut tile = Vec::with_capacity(hp * TILE);
     for k in 0..hp {
-        tile.extend((0..TILE).map(|dx| if dx < tw { cols[dx * hp + k] } else { 0.0 }));
+        // SAFETY: this tile is the only one with the columns x0 .. x0 + tw.
+        unsafe { out.put(k, x0, (0..tw).map(|dx| cols[dx * hp + k])) };
     }
     sc.cols = cols;
     let need = (0..h)
-        .map(|k| if nan[k] { rows_read(f64::NAN, 0.0, h) } else { rows_read(mn[k], mx[k], h) })
+        .map(|k| {
+            if (fin[k] + fin[k + 1]).is_nan() {
+                rows_read(f64::NAN, 0.0, h)
+            } else {
+                rows_read(mn[k].min(mn[k + 1]), mx[k].max(mx[k + 1]), h)
+            }
+        })
         .collect();
-    (bad, tile, need)
+    (bad, need)
 }
 
 isa_dispatch! {
@@ -708,17 +754,18 @@ isa_dispatch! {
         basis: &Basis,
         h: usize,
         spline: GridSpline,
+        out: &EdgeWriter,
         sc: &mut LineScratch
-    ) -> (usize, Vec<f64>, Vec<[u32; 2]>) = column_tile_body
+    ) -> (usize, Vec<[u32; 2]>) = column_tile_body
 }
 
 /// Pass 2 for output row `k` of a `w × h` image: every pixel averages its column of the
-/// intermediate image (row `j` at ring row `j & mask`) over its mapped rows.
+/// intermediate image (row `j` at ring row `j & mask`) over its mapped rows `[lo, hi]`.
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one call per row")]
 fn pass2_row_body(
-    e: &[Vec<f64>],
-    k: usize,
+    lo: &[f64],
+    hi: &[f64],
     w: usize,
     h: usize,
     ring: &[[f32; 4]],
@@ -727,21 +774,20 @@ fn pass2_row_body(
     taps: &mut Taps,
     out: &mut [[f32; 4]],
 ) {
-    for (t, o) in out[..w].chunks_mut(TILE).enumerate() {
-        let (e, base, tw) = (&e[t], k * TILE, o.len());
-        // The tiles are more streams than the hardware prefetchers follow: ask for the row
-        // read two rows from now.
-        scan::prefetch(&e[base..(base + 4 * TILE).min(e.len())], 3 * TILE);
-        let (lo, hi) = (&e[base..base + tw], &e[base + TILE..base + TILE + tw]);
-        scan::resample_columns(ring, w, h, t * TILE, mask, lo, hi, wmin, taps, o);
+    // In pieces whose taps stay in L1.
+    const PIECE: usize = 512;
+    for (c, o) in out[..w].chunks_mut(PIECE).enumerate() {
+        let (x0, len) = (c * PIECE, o.len());
+        let (lo, hi) = (&lo[x0..x0 + len], &hi[x0..x0 + len]);
+        scan::resample_columns(ring, w, h, x0, mask, lo, hi, wmin, taps, o);
     }
 }
 
 isa_dispatch! {
     /// [`pass2_row_body`] compiled for `isa`.
     fn pass2_row(
-        e: &[Vec<f64>],
-        k: usize,
+        lo: &[f64],
+        hi: &[f64],
         w: usize,
         h: usize,
         ring: &[[f32; 4]],
@@ -842,7 +888,8 @@ impl<'a> RowStream<'a> {
             self.next += 1;
         }
         let taps = &mut self.sc.taps;
-        pass2_row(isa, &p.maps.e, k, w, p.h, &self.ring, self.mask, p.wmin, taps, out);
+        let (lo, hi) = (p.maps.row(k), p.maps.row(k + 1));
+        pass2_row(isa, lo, hi, w, p.h, &self.ring, self.mask, p.wmin, taps, out);
     }
 
     /// The forced samples of the owned rows' scanline maps (those not produced here are
@@ -1245,19 +1292,30 @@ impl GridWarp {
         let plan = self.plan(w, h);
         let o = &self.options;
         let wmin = if o.filter == CoverageFilter::Linear { 1.0 } else { 0.0 };
-        let tiles: Vec<(usize, Vec<f64>, Vec<[u32; 2]>)> = (0..w.div_ceil(TILE))
+        let hp = h + 1;
+        let lens: Vec<usize> =
+            (0..hp.div_ceil(EDGE_ROWS)).map(|g| EDGE_ROWS.min(hp - g * EDGE_ROWS) * w).collect();
+        let mut groups: Vec<Vec<f64>> = lens.iter().map(|&n| Vec::with_capacity(n)).collect();
+        let writer =
+            EdgeWriter { ptrs: groups.iter_mut().map(|g| g.as_mut_ptr()).collect(), w, rows: hp };
+        let tiles: Vec<(usize, Vec<[u32; 2]>)> = (0..w.div_ceil(TILE))
             .into_par_iter()
             .map_init(LineScratch::default, |sc, t| {
                 let (ya, yd, basis) = (&plan.ya, &plan.yd, &plan.basis_col);
-                column_tile(isa, ya, yd, t * TILE, w, basis, h, o.spline, sc)
+                column_tile(isa, ya, yd, t * TILE, w, basis, h, o.spline, &writer, sc)
             })
             .collect();
+        drop(writer);
+        for (g, &n) in groups.iter_mut().zip(&lens) {
+            // SAFETY: the capacity is at least n; the tiles cover the columns 0..w, and each
+            // wrote every edge row of its columns: the first n values of every group are
+            // initialised (f64, nothing to drop).
+            unsafe { g.set_len(n) };
+        }
         let mut need = vec![[u32::MAX, 0]; h];
         let mut bad = 0;
-        let mut e = Vec::with_capacity(tiles.len());
-        for (b, tile, rows) in tiles {
+        for (b, rows) in tiles {
             bad += b;
-            e.push(tile);
             for (n, r) in need.iter_mut().zip(&rows) {
                 *n = [n[0].min(r[0]), n[1].max(r[1])];
             }
@@ -1267,7 +1325,7 @@ impl GridWarp {
             top = top.max(r[1] as usize);
             live = live.max(top + 1 - r[0] as usize);
         }
-        let maps = ColumnMaps { e, need, live, bad };
+        let maps = ColumnMaps { groups, w, need, live, bad };
         Prepared { plan, maps, w, h, wmin, spline: o.spline }
     }
 }

@@ -97,26 +97,6 @@ macro_rules! isa_dispatch {
 }
 pub(crate) use isa_dispatch;
 
-/// Asks the cache for the 64-byte lines of `v[from..]` (nothing past `v`; a no-op elsewhere
-/// than x86-64).
-#[inline(always)]
-pub(crate) fn prefetch<T>(v: &[T], from: usize) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        let per_line = (64 / size_of::<T>().max(1)).max(1);
-        for i in (from..v.len()).step_by(per_line) {
-            // SAFETY: the address is inside `v`; a prefetch reads nothing.
-            unsafe {
-                std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-                    v.as_ptr().add(i).cast::<i8>(),
-                );
-            }
-        }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = (v, from);
-}
-
 /// Asks the L2 cache for the line of `v` (a no-op elsewhere than x86-64).
 #[inline(always)]
 fn prefetch_l2<T>(v: &T) {
@@ -139,8 +119,9 @@ const SPECIAL: i32 = i32::MIN;
 const MAX_VECTOR_LINE: usize = 1 << 30;
 
 /// Taps of a batch of output pixels: first source tap (or [`SPECIAL`]), the three taps
-/// `j, j + 1, j + 2` clamped to the line (computed in the vector loop, so that the sums need
-/// no branch at the line's ends) and three weights.
+/// `j, j + 1, j + 2` clamped to the line, as element offsets (see [`taps_at`]; computed in
+/// the vector loop, so that the sums need no branch at the line's ends and no address
+/// arithmetic), and three weights.
 #[derive(Default)]
 pub(crate) struct Taps {
     j: Vec<i32>,
@@ -174,6 +155,21 @@ impl Taps {
 /// pixel).
 #[inline(always)]
 pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) -> bool {
+    taps_at(lo, hi, n, wmin, [u32::MAX, 1, 0, 0], t)
+}
+
+/// [`taps`], with the clamped taps turned into element offsets
+/// `(tap & mask) · stride + col0 + i · step`, where `at = [mask, stride, col0, step]` (the
+/// caller makes sure they fit in `u32`).
+#[inline(always)]
+pub(crate) fn taps_at(
+    lo: &[f64],
+    hi: &[f64],
+    n: usize,
+    wmin: f64,
+    at: [u32; 4],
+    t: &mut Taps,
+) -> bool {
     const BIG: f64 = crate::grid::BIG;
     const OFF: f64 = 8192.0; // a ≥ −½ − BIG: a + ½ + OFF > 0, so truncation is the floor
     let len = lo.len();
@@ -206,9 +202,14 @@ pub(crate) fn taps(lo: &[f64], hi: &[f64], n: usize, wmin: f64, t: &mut Taps) ->
         w2[i] = ((b.min(e2 + 1.0) - a.max(e2)).max(0.0) * inv) as f32;
         j[i] = if ok { ja } else { SPECIAL };
         special |= !ok;
-        t0[i] = ja.max(0).min(last);
-        t1[i] = (ja + 1).max(0).min(last);
-        t2[i] = (ja + 2).max(0).min(last);
+        let [mask, stride, col0, step] = at;
+        let col = col0.wrapping_add((i as u32).wrapping_mul(step));
+        let off = |tap: i32| {
+            ((tap.max(0).min(last) as u32 & mask).wrapping_mul(stride)).wrapping_add(col) as i32
+        };
+        t0[i] = off(ja);
+        t1[i] = off(ja + 1);
+        t2[i] = off(ja + 2);
     }
     special
 }
@@ -277,15 +278,21 @@ pub(crate) fn resample_line(
     let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
     if !special {
         // The usual case: no scalar call in the loop, so its pointers stay in registers.
-        for i in 0..len {
-            if i % 4 == 0 && i < next.len() {
-                prefetch_l2(&next[i]);
+        // In blocks, each after asking for the same pixels of the next line (spread out, as
+        // the cache's queue of misses is short).
+        for start in (0..len).step_by(64) {
+            let end = (start + 64).min(len);
+            for px in next.get(start..end.min(next.len())).unwrap_or(&[]).iter().step_by(4) {
+                prefetch_l2(px);
             }
-            let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
-            // SAFETY: `taps` clamped the taps to 0..n.
-            let (p0, p1, p2) =
-                unsafe { (src.get_unchecked(i0), src.get_unchecked(i1), src.get_unchecked(i2)) };
-            out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
+            for i in start..end {
+                let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
+                // SAFETY: `taps` clamped the taps to 0..n.
+                let (p0, p1, p2) = unsafe {
+                    (src.get_unchecked(i0), src.get_unchecked(i1), src.get_unchecked(i2))
+                };
+                out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
+            }
         }
         return;
     }
@@ -329,30 +336,29 @@ pub(crate) fn resample_columns(
         x0 + len <= stride && img.len() >= stride * stored && n >= 1,
         "column block inside the image"
     );
-    if n > MAX_VECTOR_LINE {
+    // Element offsets in u32 (and the mask of a ring in u32).
+    let small = stride * stored <= u32::MAX as usize && (mask == usize::MAX || mask < 1 << 31);
+    if n > MAX_VECTOR_LINE || !small {
         for (i, o) in out.iter_mut().enumerate() {
             let col = Strided { px: img, base: x0 + i, stride, n, mask };
             *o = resample_px(col, lo[i], hi[i], wmin);
         }
         return;
     }
-    let special = taps(&lo[..len], &hi[..len], n, wmin, t);
+    let at = [mask as u32, stride as u32, x0 as u32, 1];
+    let special = taps_at(&lo[..len], &hi[..len], n, wmin, at, t);
     let (j, w0, w1, w2) = (&t.j[..len], &t.w0[..len], &t.w1[..len], &t.w2[..len]);
     let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
     if !special {
         // The usual case: no scalar call in the loop, so its pointers stay in registers.
-        let img = &img[x0..];
         for i in 0..len {
-            let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
-            // SAFETY: rows clamped to 0..n by `taps`, stored at (row & mask) < stored, and
-            // x0 + i < stride, with img.len() ≥ stride · stored (asserted).
-            let (p0, p1, p2) = unsafe {
-                (
-                    img.get_unchecked((i0 & mask) * stride + i),
-                    img.get_unchecked((i1 & mask) * stride + i),
-                    img.get_unchecked((i2 & mask) * stride + i),
-                )
-            };
+            // Offsets (row & mask) · stride + x0 + i, row clamped to 0..n by `taps_at`.
+            let (i0, i1, i2) =
+                (t0[i] as u32 as usize, t1[i] as u32 as usize, t2[i] as u32 as usize);
+            // SAFETY: (row & mask) < stored and x0 + i < stride, so every offset is below
+            // stride · stored ≤ img.len() (asserted), and fits in u32 (checked above).
+            let (p0, p1, p2) =
+                unsafe { (img.get_unchecked(i0), img.get_unchecked(i1), img.get_unchecked(i2)) };
             out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
         }
         return;
@@ -365,16 +371,10 @@ pub(crate) fn resample_columns(
             out[i] = resample_px(col, lo[i], hi[i], wmin);
             continue;
         }
-        let (i0, i1, i2) = (t0[i] as usize, t1[i] as usize, t2[i] as usize);
-        // SAFETY: rows clamped to 0..n by `taps`, stored at (row & mask) < stored, and
-        // x < stride, with img.len() ≥ stride · stored (asserted).
-        let (p0, p1, p2) = unsafe {
-            (
-                img.get_unchecked((i0 & mask) * stride + x),
-                img.get_unchecked((i1 & mask) * stride + x),
-                img.get_unchecked((i2 & mask) * stride + x),
-            )
-        };
+        let (i0, i1, i2) = (t0[i] as u32 as usize, t1[i] as u32 as usize, t2[i] as u32 as usize);
+        // SAFETY: as above.
+        let (p0, p1, p2) =
+            unsafe { (img.get_unchecked(i0), img.get_unchecked(i1), img.get_unchecked(i2)) };
         out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
     }
 }
