@@ -190,6 +190,12 @@ impl From<LatticeError> for FfdError {
 /// Blender's lattice modifier (clamped taps, displacement form, `use_outside` via
 /// [`Lattice::with_outside_shell`]).
 ///
+/// Binding does the per-vertex work that does not depend on the posed lattice: local bases
+/// group the vertices by lattice cell, and Bernstein lattices of 2 to 4 points per axis keep
+/// every vertex's `(s, t, u)` (25 bytes a vertex). A vertex inside the box without a vertex
+/// weight then moves to one polynomial of `(s, t, u)` that includes its rest position, within
+/// a few ulp of `P + Σ …`; the results do not depend on the thread count or the CPU.
+///
 /// ```
 /// use deform::{FfdBinding, FfdOptions, Lattice, Parallelepiped};
 /// use geom::DVec3;
@@ -212,6 +218,8 @@ pub struct FfdBinding {
     weights: Option<Vec<f64>>,
     /// Local bases: the vertices grouped by lattice cell, when that saves work.
     cells: Option<local_lanes::CellOrder>,
+    /// Low-degree Bernstein lattices: the local coordinates of the vertices, found once.
+    local: Option<BernLocal>,
 }
 
 impl FfdBinding {
@@ -237,6 +245,7 @@ impl FfdBinding {
             options,
             weights: None,
             cells: local_lanes::CellOrder::new(rest, lattice, &options),
+            local: BernLocal::new(rest, lattice, &options),
         })
     }
 
@@ -315,10 +324,11 @@ impl FfdBinding {
             return Ok(());
         }
         out.par_chunks_mut(CHUNK).enumerate().for_each(|(c, chunk)| {
-            let start = c * CHUNK;
-            let rest = &self.rest[start..start + chunk.len()];
-            let w = weights.map(|w| &w[start..start + chunk.len()]);
-            run_chunk(&kernel, rest, w, chunk);
+            let range = c * CHUNK..c * CHUNK + chunk.len();
+            let rest = &self.rest[range.clone()];
+            let w = weights.map(|w| &w[range.clone()]);
+            let pre = self.local.as_ref().map(|l| l.slice(range));
+            run_chunk(&kernel, rest, w, pre, chunk);
         });
         Ok(())
     }
@@ -403,7 +413,7 @@ pub fn ffd_point(
     let rp = rest.rest_points();
     let k = Kernel::new(rest, &rp, posed, options)?;
     let mut out = [DVec3::ZERO];
-    run_chunk(&k, &[p], None, &mut out);
+    run_chunk(&k, &[p], None, None, &mut out);
     Ok(out[0])
 }
 
@@ -575,6 +585,12 @@ struct Kernel<'a> {
     /// Bernstein lattices of at most [`HORNER_MAX`] points per axis: the displacement field in
     /// the power basis, `C[(r·m + q)·l + p]` the coefficient of `s^p t^q u^r` (x, y, z).
     horner: Option<[Vec<f64>; 3]>,
+    /// [`horner`](Kernel::horner) with the rest position added, `P = origin + S s + T t + U u`
+    /// (to the coefficients of `1`, `s`, `t`, `u`; every axis has degree ≥ 1), so that a
+    /// vertex that *folds*, `(s, t, u) ∈ [0, 1]³` with no vertex weight, is moved to
+    /// `Σ C'_pqr s^p t^q u^r` in one sum. Its rest position is not read; the result is within
+    /// a few ulp of `|P|` of `P + Σ C_pqr s^p t^q u^r`. Not with [`OutsidePolicy::Falloff`].
+    folded: Option<[Vec<f64>; 3]>,
     /// Write the output with non-temporal stores where a kernel can (a large output that
     /// would only push the input out of the cache).
     stream: bool,
@@ -674,10 +690,25 @@ impl<'a> Kernel<'a> {
             .map(|(p, r)| (*p - *r) * opts.strength)
             .collect();
         let mut horner = None;
+        let mut folded = None;
         let data = if opts.basis.iter().all(|b| *b == Basis::Bernstein) {
             if res.iter().all(|n| *n <= HORNER_MAX) {
                 let soa = |c: usize| disp.iter().map(|d| d[c]).collect::<Vec<f64>>();
-                horner = Some([0, 1, 2].map(|c| power_basis(&soa(c), res)));
+                let c = [0, 1, 2].map(|c| power_basis(&soa(c), res));
+                if folds(&res, opts) {
+                    let (origin, axes) = (rest.frame().origin(), rest.frame().axes());
+                    let mut f = c.clone();
+                    // the coefficients of 1, s, t, u: `C_000`, `C_100`, `C_010`, `C_001`
+                    let linear = [0, 1, res[0], res[0] * res[1]];
+                    for (a, f) in f.iter_mut().enumerate() {
+                        f[linear[0]] += origin[a];
+                        for (axis, &i) in linear[1..].iter().enumerate() {
+                            f[i] += axes.col(axis)[a];
+                        }
+                    }
+                    folded = Some(f);
+                }
+                horner = Some(c);
             }
             let soa = |c: usize| disp.iter().map(|d| d[c]).collect::<Vec<f64>>();
             KernelData::Bernstein {
@@ -708,31 +739,53 @@ impl<'a> Kernel<'a> {
         } else {
             KernelData::Mixed { d: disp }
         };
-        Ok(Kernel { lattice: rest, opts: *opts, data, simd: detect_simd(), horner, stream: false })
+        Ok(Kernel {
+            lattice: rest,
+            opts: *opts,
+            data,
+            simd: detect_simd(),
+            horner,
+            folded,
+            stream: false,
+        })
     }
 }
 
 /// Evaluates one chunk in a build for the best vector extension of the CPU (the kernels use
 /// the same fused multiply-adds in the same order on every path).
-fn run_chunk(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
+/// `pre`: the binding's local coordinates of these vertices, if it has them (they change
+/// nothing but the speed).
+fn run_chunk(
+    k: &Kernel<'_>,
+    rest: &[DVec3],
+    w: Option<&[f64]>,
+    pre: Option<LocalRef<'_>>,
+    out: &mut [DVec3],
+) {
     dispatch(
         #[inline(always)]
-        || run_chunk_generic(k, rest, w, out),
+        || run_chunk_generic(k, rest, w, pre, out),
     )
 }
 
 #[inline(always)]
-fn run_chunk_generic(k: &Kernel<'_>, rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3]) {
+fn run_chunk_generic(
+    k: &Kernel<'_>,
+    rest: &[DVec3],
+    w: Option<&[f64]>,
+    pre: Option<LocalRef<'_>>,
+    out: &mut [DVec3],
+) {
     match &k.data {
         KernelData::Bernstein { binom, d } => match binom[0].len() {
-            1 => bern_lanes::<1>(k, binom, d, rest, w, out),
-            2 => bern_lanes::<2>(k, binom, d, rest, w, out),
-            3 => bern_lanes::<3>(k, binom, d, rest, w, out),
-            4 => bern_lanes::<4>(k, binom, d, rest, w, out),
-            5 => bern_lanes::<5>(k, binom, d, rest, w, out),
-            6 => bern_lanes::<6>(k, binom, d, rest, w, out),
-            7 => bern_lanes::<7>(k, binom, d, rest, w, out),
-            8 => bern_lanes::<8>(k, binom, d, rest, w, out),
+            1 => bern_lanes::<1>(k, binom, d, rest, w, pre, out),
+            2 => bern_lanes::<2>(k, binom, d, rest, w, pre, out),
+            3 => bern_lanes::<3>(k, binom, d, rest, w, pre, out),
+            4 => bern_lanes::<4>(k, binom, d, rest, w, pre, out),
+            5 => bern_lanes::<5>(k, binom, d, rest, w, pre, out),
+            6 => bern_lanes::<6>(k, binom, d, rest, w, pre, out),
+            7 => bern_lanes::<7>(k, binom, d, rest, w, pre, out),
+            8 => bern_lanes::<8>(k, binom, d, rest, w, pre, out),
             _ => bern_chunk_dyn(k, binom, d, rest, w, out),
         },
         KernelData::Local { padded, d } => local_chunk(k, *padded, d, rest, w, out),
@@ -992,7 +1045,11 @@ struct BernScratch {
     scale: [f64; SUB],
     /// 1 for a vertex to deform, 0 for one to leave untouched (f64 so the loops vectorise).
     live: [f64; SUB],
+    /// Whether a vertex folds ([`Kernel::folded`]).
+    fold: [bool; SUB],
     acc: [[f64; SUB]; 3],
+    /// The folded sums.
+    facc: [[f64; SUB]; 3],
     b: [Vec<f64>; 3],
 }
 
@@ -1008,20 +1065,25 @@ fn bern_lanes<const L: usize>(
     d: &[Vec<f64>; 3],
     rest: &[DVec3],
     w: Option<&[f64]>,
+    pre: Option<LocalRef<'_>>,
     out: &mut [DVec3],
 ) {
     #[cfg(target_arch = "x86_64")]
     if k.simd == Simd::Avx512 && !matches!(k.opts.outside, OutsidePolicy::Falloff { .. }) {
         // SAFETY: the CPU has AVX-512F and FMA (`Simd` is detected).
-        unsafe { bern_fused_avx512::<L>(k, binom, d, rest, w, out) };
+        unsafe { bern_fused_avx512::<L>(k, binom, d, rest, w, pre, out) };
         return;
     }
+    // Only the AVX-512 kernel reads the bind-time coordinates.
+    let _ = pre;
     let res = k.lattice.resolution();
     let mut sc = Box::new(BernScratch {
         q: [[0.0; SUB]; 3],
         scale: [1.0; SUB],
         live: [1.0; SUB],
+        fold: [false; SUB],
         acc: [[0.0; SUB]; 3],
+        facc: [[0.0; SUB]; 3],
         b: [vec![0.0; res[0] * SUB], vec![0.0; res[1] * SUB], vec![0.0; res[2] * SUB]],
     });
     for start in (0..rest.len()).step_by(SUB) {
@@ -1046,6 +1108,8 @@ fn bern_sub<const L: usize>(
     let frame = *k.lattice.frame();
     let (inv, origin) = (frame.inverse_axes(), frame.origin());
     // 1. Local coordinates (`Parallelepiped::to_local`, glam's order) and the outside policy.
+    let folded = k.folded.as_ref().filter(|_| w.is_none());
+    sc.fold.fill(false);
     match k.opts.outside {
         OutsidePolicy::Falloff { .. } => {
             for v in 0..nv {
@@ -1073,6 +1137,11 @@ fn bern_sub<const L: usize>(
                 let d = rest[v] - origin;
                 for a in 0..3 {
                     sc.q[a][v] = (inv.x_axis[a] * d.x + inv.y_axis[a] * d.y) + inv.z_axis[a] * d.z;
+                }
+            }
+            if folded.is_some() {
+                for v in 0..nv {
+                    sc.fold[v] = (0..3).all(|a| (0.0..=1.0).contains(&sc.q[a][v]));
                 }
             }
             sc.scale[..nv].fill(1.0);
@@ -1108,40 +1177,17 @@ fn bern_sub<const L: usize>(
         }
     }
     if let Some(c) = &k.horner {
-        // 2'. Low degrees: the power basis by Horner's rule.
-        // Vertices innermost, so the loops vectorise; per vertex the order of `HORNER_MAX`.
-        let [l, m, n] = k.lattice.resolution();
+        // 2'. Low degrees: the power basis by Horner's rule; the folded coefficients for the
+        // vertices that fold, the displacement's for the others (each only when some need it).
         let (s, t, u) = (&sc.q[0][..nv], &sc.q[1][..nv], &sc.q[2][..nv]);
-        let (mut sp, mut tq) = ([0.0f64; SUB], [0.0f64; SUB]);
-        let (sp, tq) = (&mut sp[..nv], &mut tq[..nv]);
-        // Each Horner sum starts from its highest coefficient (no `0 · x + c` step).
-        for a in 0..3 {
-            let acc = &mut sc.acc[a][..nv];
-            for r in (0..n).rev() {
-                for q in (0..m).rev() {
-                    let row = &c[a][(r * m + q) * l..(r * m + q + 1) * l];
-                    sp.fill(row[l - 1]);
-                    for p in (0..l - 1).rev() {
-                        for (x, s) in sp.iter_mut().zip(s) {
-                            *x = x.mul_add(*s, row[p]);
-                        }
-                    }
-                    if q == m - 1 {
-                        tq.copy_from_slice(sp);
-                    } else {
-                        for ((y, t), x) in tq.iter_mut().zip(t).zip(sp.iter()) {
-                            *y = y.mul_add(*t, *x);
-                        }
-                    }
-                }
-                if r == n - 1 {
-                    acc.copy_from_slice(tq);
-                } else {
-                    for ((z, u), y) in acc.iter_mut().zip(u).zip(tq.iter()) {
-                        *z = z.mul_add(*u, *y);
-                    }
-                }
-            }
+        let fold = &sc.fold[..nv];
+        if fold.iter().any(|f| !f) {
+            horner_soa(c, k.lattice.resolution(), [s, t, u], &mut sc.acc);
+        }
+        if let Some(f) = folded
+            && fold.iter().any(|f| *f)
+        {
+            horner_soa(f, k.lattice.resolution(), [s, t, u], &mut sc.facc);
         }
         finish_sub(rest, w, out, sc);
         return;
@@ -1171,6 +1217,113 @@ fn bern_sub<const L: usize>(
     finish_sub(rest, w, out, sc);
 }
 
+/// The power-basis sums `acc[a][v] = Σ_r u^r Σ_q t^q Σ_p s^p c[a]_pqr` of the vertices of a
+/// sub-block (`q = [s, t, u]`), vertices innermost so the loops vectorise; per vertex the
+/// order of [`HORNER_MAX`], each sum from its highest coefficient (no `0 · x + c` step).
+#[inline(always)]
+fn horner_soa(c: &[Vec<f64>; 3], [l, m, n]: [usize; 3], q: [&[f64]; 3], acc: &mut [[f64; SUB]; 3]) {
+    let [s, t, u] = q;
+    let nv = s.len();
+    let (mut sp, mut tq) = ([0.0f64; SUB], [0.0f64; SUB]);
+    let (sp, tq) = (&mut sp[..nv], &mut tq[..nv]);
+    for a in 0..3 {
+        let acc = &mut acc[a][..nv];
+        for r in (0..n).rev() {
+            for q in (0..m).rev() {
+                let row = &c[a][(r * m + q) * l..(r * m + q + 1) * l];
+                sp.fill(row[l - 1]);
+                for p in (0..l - 1).rev() {
+                    for (x, s) in sp.iter_mut().zip(s) {
+                        *x = x.mul_add(*s, row[p]);
+                    }
+                }
+                if q == m - 1 {
+                    tq.copy_from_slice(sp);
+                } else {
+                    for ((y, t), x) in tq.iter_mut().zip(t).zip(sp.iter()) {
+                        *y = y.mul_add(*t, *x);
+                    }
+                }
+            }
+            if r == n - 1 {
+                acc.copy_from_slice(tq);
+            } else {
+                for ((z, u), y) in acc.iter_mut().zip(u).zip(tq.iter()) {
+                    *z = z.mul_add(*u, *y);
+                }
+            }
+        }
+    }
+}
+
+/// Whether a lattice of `res` points with options `o` has [`Kernel::folded`] coefficients:
+/// Bernstein on every axis, 2 to [`HORNER_MAX`] points per axis, not
+/// [`OutsidePolicy::Falloff`].
+fn folds(res: &[usize; 3], o: &FfdOptions) -> bool {
+    o.basis.iter().all(|b| *b == Basis::Bernstein)
+        && res.iter().all(|n| (2..=HORNER_MAX).contains(n))
+        && !matches!(o.outside, OutsidePolicy::Falloff { .. })
+}
+
+/// The local coordinates of the vertices of a binding that folds ([`Kernel::folded`]),
+/// found once at bind time with the kernels' arithmetic (the same bits), so the per-frame
+/// kernel reads them instead of the rest positions.
+#[derive(Clone, Debug)]
+struct BernLocal {
+    /// `s`, `t`, `u` of every vertex (`Parallelepiped::to_local`, glam's order).
+    q: [Vec<f64>; 3],
+    /// 1 where `(s, t, u) ∈ [0, 1]³`, else 0.
+    fold: Vec<u8>,
+}
+
+/// A range of a [`BernLocal`].
+#[derive(Clone, Copy)]
+struct LocalRef<'a> {
+    q: [&'a [f64]; 3],
+    fold: &'a [u8],
+}
+
+impl LocalRef<'_> {
+    fn len(&self) -> usize {
+        self.fold.len()
+    }
+}
+
+impl BernLocal {
+    /// `None` unless the lattice and options fold.
+    fn new(rest: &[DVec3], lattice: &Lattice, o: &FfdOptions) -> Option<Self> {
+        if !folds(&lattice.resolution(), o) {
+            return None;
+        }
+        let frame = lattice.frame();
+        let (inv, origin) = (frame.inverse_axes(), frame.origin());
+        let n = rest.len();
+        let mut q = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let mut fold = vec![0u8; n];
+        const CH: usize = 1 << 14;
+        let [s, t, u] = &mut q;
+        s.par_chunks_mut(CH)
+            .zip(t.par_chunks_mut(CH))
+            .zip(u.par_chunks_mut(CH))
+            .zip(fold.par_chunks_mut(CH))
+            .zip(rest.par_chunks(CH))
+            .for_each(|((((s, t), u), f), rest)| {
+                for (v, p) in rest.iter().enumerate() {
+                    let d = *p - origin;
+                    let c = [0, 1, 2]
+                        .map(|a| (inv.x_axis[a] * d.x + inv.y_axis[a] * d.y) + inv.z_axis[a] * d.z);
+                    [s[v], t[v], u[v]] = c;
+                    f[v] = u8::from(c.iter().all(|c| (0.0..=1.0).contains(c)));
+                }
+            });
+        Some(BernLocal { q, fold })
+    }
+
+    fn slice(&self, r: std::ops::Range<usize>) -> LocalRef<'_> {
+        LocalRef { q: self.q.each_ref().map(|q| &q[r.clone()]), fold: &self.fold[r] }
+    }
+}
+
 /// Step 4 of a sub-block: `P + scale · w · Σ` (`x · 1 = x` exactly, so no special case for
 /// unit scales).
 #[inline(always)]
@@ -1183,7 +1336,13 @@ fn finish_sub(rest: &[DVec3], w: Option<&[f64]>, out: &mut [DVec3], sc: &BernScr
             None => sc.scale[v],
         };
         let disp = DVec3::new(sc.acc[0][v], sc.acc[1][v], sc.acc[2][v]);
-        out[v] = if sc.live[v] == 0.0 { p } else { p + disp * s };
+        out[v] = if sc.fold[v] {
+            DVec3::new(sc.facc[0][v], sc.facc[1][v], sc.facc[2][v])
+        } else if sc.live[v] == 0.0 {
+            p
+        } else {
+            p + disp * s
+        };
     }
 }
 
@@ -1281,7 +1440,8 @@ unsafe fn bernstein8(
 
 /// The whole Bernstein FFD of a chunk in AVX-512 registers, 8 vertices at a time (policies
 /// `Untouched`, `Extend`, `Extrapolate`): the same operations in the same order as
-/// [`bern_lanes`], so the same bits.
+/// [`bern_lanes`], so the same bits. With the binding's local coordinates `pre` (for this
+/// chunk), a block whose 8 vertices all fold ([`Kernel::folded`]) reads only them.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,fma")]
 unsafe fn bern_fused_avx512<const L: usize>(
@@ -1290,6 +1450,7 @@ unsafe fn bern_fused_avx512<const L: usize>(
     d: &[Vec<f64>; 3],
     rest: &[DVec3],
     w: Option<&[f64]>,
+    pre: Option<LocalRef<'_>>,
     out: &mut [DVec3],
 ) {
     use std::arch::x86_64::*;
@@ -1297,21 +1458,27 @@ unsafe fn bern_fused_avx512<const L: usize>(
     assert!(binom[0].len() == L && binom[1].len() == m && binom[2].len() == n, "binomials");
     assert!(d.iter().all(|d| d.len() >= L * m * n) && rest.len() == out.len(), "lengths");
     assert!(w.is_none_or(|w| w.len() == rest.len()), "weights");
+    assert!(pre.is_none_or(|p| p.len() == rest.len()), "local coordinates");
     let frame = *k.lattice.frame();
     let (inv, origin) = (frame.inverse_axes(), frame.origin());
     let policy = k.opts.outside;
     let horner = k.horner.as_ref();
-    assert!(horner.is_none_or(|h| h.iter().all(|c| c.len() >= L * m * n)), "coefficients");
-    // SAFETY (whole body): 8-lane loads and stores of `rest`/`out`/`w` at `b0 .. b0 + 8` with
-    // `b0 + 8 ≤ len` (full blocks) or on 8-element local arrays (the tail); displacement reads
-    // at `row + i < m · n · L` (asserted); CPU features guaranteed by the caller.
+    // The folded coefficients apply only without vertex weights.
+    let folded = k.folded.as_ref().filter(|_| w.is_none());
+    for c in horner.iter().chain(folded.iter()) {
+        assert!(c.iter().all(|c| c.len() >= L * m * n), "coefficients");
+    }
+    // SAFETY (whole body): 8-lane loads and stores of `rest`/`out`/`w`/`pre` at `b0 .. b0 + 8`
+    // with `b0 + 8 ≤ len` (full blocks) or on 8-element local arrays (the tail); displacement
+    // and coefficient reads at `row + i < m · n · L` (asserted); prefetches never fault; CPU
+    // features guaranteed by the caller.
     unsafe {
         let s = _mm512_set1_pd;
         let inv_r: [[__m512d; 3]; 3] =
             std::array::from_fn(|a| [s(inv.x_axis[a]), s(inv.y_axis[a]), s(inv.z_axis[a])]);
         let org = [s(origin.x), s(origin.y), s(origin.z)];
         let (lo, hi) = (s(-MEMBERSHIP_EPS), s(1.0 + MEMBERSHIP_EPS));
-        let (zero, one, half) = (s(0.0), s(1.0), s(0.5));
+        let (zero, one) = (s(0.0), s(1.0));
         let (px, py, pz) = (d[0].as_ptr(), d[1].as_ptr(), d[2].as_ptr());
         let mut bt = vec![zero; m];
         let mut bu = vec![zero; n];
@@ -1351,7 +1518,25 @@ unsafe fn bern_fused_avx512<const L: usize>(
                 }
             };
         }
-        // A macro, not a closure, so the block is always inlined into the vertex loop.
+        // The Horner sums of the coefficients `$c` (x, y, z) at `$q`, the order of
+        // `HORNER_MAX`; each starts from its highest coefficient (no `0 · x + c` step). A cube
+        // of `L` points per axis is unrolled whole (constant loop bounds).
+        macro_rules! power_sums {
+            ($c:expr, $q:ident) => {{
+                let [cx, cy, cz]: &[Vec<f64>; 3] = $c;
+                let h = [cx.as_ptr(), cy.as_ptr(), cz.as_ptr()];
+                let mut acc = [zero; 3];
+                if m == L && n == L {
+                    horner!(h, $q, acc, L, L);
+                } else {
+                    horner!(h, $q, acc, m, n);
+                }
+                acc
+            }};
+        }
+        // A block from its rest positions (macros, not closures, so the block is always
+        // inlined into the vertex loop): local coordinates, the outside policy, the
+        // displacement of the live lanes, and the folded sums of the lanes that fold.
         macro_rules! block {
             ($src:expr, $wts:expr, $dst:expr, $bt:expr, $bu:expr, $stream:expr) => {{
                 let (src, wts, dst): (*const f64, Option<*const f64>, *mut f64) =
@@ -1369,15 +1554,23 @@ unsafe fn bern_fused_avx512<const L: usize>(
                         _mm512_mul_pd(inv_r[a][2], dv[2]),
                     )
                 });
+                // `q ∈ [0, 1]³` before any clamping (the policies leave such lanes alone).
+                let mut fold: __mmask8 = 0;
+                if folded.is_some() {
+                    fold = 0xff;
+                    for c in &q {
+                        fold &= _mm512_cmp_pd_mask::<_CMP_GE_OQ>(*c, zero)
+                            & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(*c, one);
+                    }
+                }
+                // Lanes outside the box keep whatever coordinates they have: their sums are
+                // not used.
                 let mut live: __mmask8 = 0xff;
                 match policy {
                     OutsidePolicy::Untouched => {
                         for c in &q {
                             live &= _mm512_cmp_pd_mask::<_CMP_GE_OQ>(*c, lo)
                                 & _mm512_cmp_pd_mask::<_CMP_LE_OQ>(*c, hi);
-                        }
-                        for c in &mut q {
-                            *c = _mm512_mask_blend_pd(live, half, *c);
                         }
                     }
                     OutsidePolicy::Extend => {
@@ -1387,50 +1580,51 @@ unsafe fn bern_fused_avx512<const L: usize>(
                     }
                     _ => {}
                 }
-                let (mut ax, mut ay, mut az) = (zero, zero, zero);
-                if let Some([cx, cy, cz]) = horner {
-                    // the power basis by Horner's rule (the order of `HORNER_MAX`)
-                    // Each Horner sum starts from its highest coefficient (no `0 · x + c` step).
-                    // A cube of `L` points per axis is unrolled whole (constant loop bounds).
-                    let h = [cx.as_ptr(), cy.as_ptr(), cz.as_ptr()];
-                    let mut acc = [zero; 3];
-                    if m == L && n == L {
-                        horner!(h, q, acc, L, L);
+                let (mut ox, mut oy, mut oz) = (x, y, z);
+                if live & !fold != 0 {
+                    let (mut ax, mut ay, mut az) = (zero, zero, zero);
+                    if let Some(c) = horner {
+                        [ax, ay, az] = power_sums!(c, q);
                     } else {
-                        horner!(h, q, acc, m, n);
-                    }
-                    [ax, ay, az] = acc;
-                } else {
-                    let mut bs = [zero; L];
-                    bernstein8(&binom[0], q[0], &mut bs);
-                    bernstein8(&binom[1], q[1], bt);
-                    bernstein8(&binom[2], q[2], bu);
-                    let mut row = 0;
-                    for wk in bu.iter() {
-                        for wj in bt.iter() {
-                            let (mut qx, mut qy, mut qz) = (zero, zero, zero);
-                            for i in 0..L {
-                                qx = _mm512_fmadd_pd(bs[i], s(*px.add(row + i)), qx);
-                                qy = _mm512_fmadd_pd(bs[i], s(*py.add(row + i)), qy);
-                                qz = _mm512_fmadd_pd(bs[i], s(*pz.add(row + i)), qz);
+                        let mut bs = [zero; L];
+                        bernstein8(&binom[0], q[0], &mut bs);
+                        bernstein8(&binom[1], q[1], bt);
+                        bernstein8(&binom[2], q[2], bu);
+                        let mut row = 0;
+                        for wk in bu.iter() {
+                            for wj in bt.iter() {
+                                let (mut qx, mut qy, mut qz) = (zero, zero, zero);
+                                for i in 0..L {
+                                    qx = _mm512_fmadd_pd(bs[i], s(*px.add(row + i)), qx);
+                                    qy = _mm512_fmadd_pd(bs[i], s(*py.add(row + i)), qy);
+                                    qz = _mm512_fmadd_pd(bs[i], s(*pz.add(row + i)), qz);
+                                }
+                                let wjk = _mm512_mul_pd(*wj, *wk);
+                                ax = _mm512_fmadd_pd(qx, wjk, ax);
+                                ay = _mm512_fmadd_pd(qy, wjk, ay);
+                                az = _mm512_fmadd_pd(qz, wjk, az);
+                                row += L;
                             }
-                            let wjk = _mm512_mul_pd(*wj, *wk);
-                            ax = _mm512_fmadd_pd(qx, wjk, ax);
-                            ay = _mm512_fmadd_pd(qy, wjk, ay);
-                            az = _mm512_fmadd_pd(qz, wjk, az);
-                            row += L;
                         }
                     }
+                    if let Some(wp) = wts {
+                        let wv = _mm512_loadu_pd(wp);
+                        ax = _mm512_mul_pd(ax, wv);
+                        ay = _mm512_mul_pd(ay, wv);
+                        az = _mm512_mul_pd(az, wv);
+                    }
+                    ox = _mm512_mask_add_pd(x, live, x, ax);
+                    oy = _mm512_mask_add_pd(y, live, y, ay);
+                    oz = _mm512_mask_add_pd(z, live, z, az);
                 }
-                if let Some(wp) = wts {
-                    let wv = _mm512_loadu_pd(wp);
-                    ax = _mm512_mul_pd(ax, wv);
-                    ay = _mm512_mul_pd(ay, wv);
-                    az = _mm512_mul_pd(az, wv);
+                if let Some(c) = folded
+                    && fold != 0
+                {
+                    let [fx, fy, fz] = power_sums!(c, q);
+                    ox = _mm512_mask_blend_pd(fold, ox, fx);
+                    oy = _mm512_mask_blend_pd(fold, oy, fy);
+                    oz = _mm512_mask_blend_pd(fold, oz, fz);
                 }
-                let ox = _mm512_mask_blend_pd(live, x, _mm512_add_pd(x, ax));
-                let oy = _mm512_mask_blend_pd(live, y, _mm512_add_pd(y, ay));
-                let oz = _mm512_mask_blend_pd(live, z, _mm512_add_pd(z, az));
                 store_xyz8(dst, ox, oy, oz, stream);
             }};
         }
@@ -1468,7 +1662,25 @@ unsafe fn bern_fused_avx512<const L: usize>(
         partial(0, head, &mut bt, &mut bu, out);
         let full = head + (rest.len() - head) / LANES * LANES;
         let (src, dst) = (rest.as_ptr().cast::<f64>(), out.as_mut_ptr().cast::<f64>());
+        // The bind-time coordinates, used by blocks that fold whole.
+        let fast = folded.zip(pre);
         for b0 in (head..full).step_by(LANES) {
+            if let Some((c, pre)) = fast
+                && pre.fold.as_ptr().add(b0).cast::<u64>().read_unaligned() == ALL_FOLD
+            {
+                let [ps, pt, pu] = pre.q.map(|q| q.as_ptr().add(b0));
+                for p in [ps, pt, pu] {
+                    _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(PREFETCH_VERTS).cast());
+                }
+                let q = [_mm512_loadu_pd(ps), _mm512_loadu_pd(pt), _mm512_loadu_pd(pu)];
+                let [fx, fy, fz] = power_sums!(c, q);
+                store_xyz8(dst.add(3 * b0), fx, fy, fz, aligned);
+                continue;
+            }
+            let p = src.add(3 * b0).wrapping_add(3 * PREFETCH_VERTS).cast::<i8>();
+            for line in 0..3 {
+                _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64 * line));
+            }
             let wp = w.map(|w| w.as_ptr().add(b0));
             block!(src.add(3 * b0), wp, dst.add(3 * b0), &mut bt, &mut bu, aligned);
         }
@@ -1479,6 +1691,12 @@ unsafe fn bern_fused_avx512<const L: usize>(
         partial(full, rest.len(), &mut bt, &mut bu, out);
     }
 }
+
+/// Eight `1` bytes: a block of [`LocalRef::fold`] that folds whole.
+const ALL_FOLD: u64 = 0x0101_0101_0101_0101;
+
+/// How far ahead (in vertices) the AVX-512 Bernstein kernel prefetches its input.
+const PREFETCH_VERTS: usize = 64;
 
 /// Outputs of at least this many bytes are written with non-temporal stores (where the kernel
 /// has them: the AVX-512 Bernstein kernel).
@@ -1660,6 +1878,18 @@ mod tests {
             .collect()
     }
 
+    /// `cloud(n)`, then a run inside the box (whole blocks that fold) with one point outside
+    /// in the middle of it, points on the faces, then scattered points again.
+    fn mixed_cloud(rest: &Lattice, n: usize) -> Vec<DVec3> {
+        let mut pts = cloud(n);
+        let f = rest.frame();
+        pts.extend(cloud(203).into_iter().map(|p| f.to_world(f.to_local(p).abs().fract())));
+        pts[n + 97] = f.to_world(DVec3::new(0.5, 1.5, 0.5));
+        pts.extend([0.0, 1.0].map(|c| f.to_world(DVec3::new(c, 0.3, 1.0))));
+        pts.extend(cloud(97));
+        pts
+    }
+
     /// A slow, obviously-correct evaluation for mixed/any bases (independent reference).
     fn reference(rest: &Lattice, posed: &Lattice, o: &FfdOptions, p: DVec3) -> DVec3 {
         let stu = rest.frame().to_local(p);
@@ -1715,7 +1945,7 @@ mod tests {
 
     fn fast_kernels_match_reference(res: [usize; 3]) {
         let rest = sheared_with(res);
-        let pts = cloud(800);
+        let pts = mixed_cloud(&rest, 800);
         let pz = posed(&rest, 0.3);
         let mixes = [
             [Basis::Bernstein; 3],
@@ -1765,7 +1995,7 @@ mod tests {
     fn simd_paths_are_bit_identical(res: [usize; 3]) {
         // The AVX-512, AVX2 and scalar kernels do the same operations in the same order.
         let rest = sheared_with(res);
-        let pts = cloud(803);
+        let pts = mixed_cloud(&rest, 803);
         let pz = posed(&rest, 0.3);
         let rp = rest.rest_points();
         let weights: Vec<f64> = (0..pts.len()).map(|i| (i % 7) as f64 / 6.0).collect();
@@ -1783,8 +2013,21 @@ mod tests {
             ] {
                 for w in [None, Some(&weights[..])] {
                     let o = FfdOptions::DEFAULT.with_bases(bases).with_outside(outside);
+                    let local = BernLocal::new(&pts, &rest, &o);
+                    assert_eq!(local.is_some(), folds(&res, &o) && bases[0] == Basis::Bernstein);
+                    if let Some(l) = &local {
+                        // whole blocks fold, and some points do not
+                        assert!(l.fold.windows(16).any(|f| f.iter().all(|f| *f == 1)));
+                        assert!(l.fold.contains(&0));
+                    }
                     let mut results = Vec::new();
-                    for &simd in &available {
+                    // The AVX-512 Bernstein kernel with and without the bind-time coordinates.
+                    for (simd, pre) in available
+                        .iter()
+                        .map(|s| (*s, None))
+                        .chain(local.iter().map(|l| (Simd::Avx512, Some(l.slice(0..pts.len())))))
+                        .filter(|(s, _)| available.contains(s))
+                    {
                         // With and without non-temporal stores (the AVX-512 Bernstein kernel
                         // streams large outputs, after a head that reaches a cache line).
                         for stream in [false, true] {
@@ -1794,7 +2037,7 @@ mod tests {
                             for skip in [0, 1, 3] {
                                 // Outputs starting at every 8-byte offset of a line.
                                 let mut out = vec![DVec3::ZERO; pts.len() + skip];
-                                run_chunk(&k, &pts, w, &mut out[skip..]);
+                                run_chunk(&k, &pts, w, pre, &mut out[skip..]);
                                 results.push(out[skip..].to_vec());
                             }
                         }
@@ -1831,7 +2074,7 @@ mod tests {
             let mut k = Kernel::new(&rest, &rp, &pz, &b.options).unwrap();
             k.simd = Simd::None;
             let mut expected = vec![DVec3::ZERO; pts.len()];
-            run_chunk(&k, pts, w, &mut expected);
+            run_chunk(&k, pts, w, None, &mut expected);
             for &simd in &available {
                 for pool in &pools {
                     let mut out = vec![DVec3::splat(f64::NAN); pts.len()];
@@ -1874,6 +2117,43 @@ mod tests {
         let coarse = Lattice::new(f, [3, 3, 3]).unwrap();
         let line: Vec<DVec3> = (0..4000).map(|i| DVec3::new(i as f64 / 4000.0, 0.3, 0.6)).collect();
         assert!(FfdBinding::new(&line, &coarse).unwrap().cells.is_none());
+    }
+
+    #[test]
+    fn ffd_folded_bernstein_gives_the_same_bits() {
+        // The bind-time coordinates over many chunks, with an output large enough to be
+        // streamed: every vector path and pool gives the bits of the scalar kernel run on the
+        // rest positions alone.
+        let rest = sheared_with([3, 3, 3]);
+        let pz = posed(&rest, 0.3);
+        let rp = rest.rest_points();
+        let f = rest.frame();
+        let n = STREAM_MIN_BYTES / size_of::<DVec3>() + 3001;
+        let mut pts: Vec<DVec3> =
+            cloud(n).into_iter().map(|p| f.to_world(f.to_local(p).abs().fract())).collect();
+        for p in pts.iter_mut().step_by(997) {
+            *p = f.to_world(DVec3::new(0.5, -0.25, 0.5));
+        }
+        let pools: Vec<rayon::ThreadPool> = [1, 2, 3]
+            .map(|n| rayon::ThreadPoolBuilder::new().num_threads(n).build().unwrap())
+            .into();
+        for outside in [OutsidePolicy::Untouched, OutsidePolicy::Extend] {
+            let o = FfdOptions::BERNSTEIN.with_outside(outside);
+            let b = FfdBinding::with_options(&pts, &rest, o).unwrap();
+            assert!(b.local.is_some());
+            let mut k = Kernel::new(&rest, &rp, &pz, &o).unwrap();
+            k.simd = Simd::None;
+            let mut expected = vec![DVec3::ZERO; n];
+            run_chunk(&k, &pts, None, None, &mut expected);
+            for &simd in &available_simd() {
+                for pool in &pools {
+                    let mut out = vec![DVec3::splat(f64::NAN); n];
+                    pool.install(|| b.apply_simd(&pz, &mut out, simd)).unwrap();
+                    let bits = |p: &DVec3| p.to_array().map(f64::to_bits);
+                    assert!(out.iter().zip(&expected).all(|(a, e)| bits(a) == bits(e)));
+                }
+            }
+        }
     }
 
     #[test]
