@@ -7,17 +7,24 @@
 //! * [`align_sphere_map`]: B's sphere points are rotated by the rotation that best matches
 //!   corresponding sphere points (landmarks, or every sampled B vertex with its nearest A vertex
 //!   after the affine alignment): Kabsch's problem, solved by the polar factor of
-//!   `Σ a bᵀ`. With 4 or more landmarks, B's map is then warped by the map of the sphere that
-//!   is linear on each triangle of the landmarks' spherical triangulation (the convex hull of
-//!   either point set, when it is positive at both; an extra pair opposite the means when all
-//!   lie in one hemisphere; else all landmarks but one) and carries B's landmarks onto A's; it
-//!   moves whole regions at once, so it works on Tutte maps that squeeze parts of the object
-//!   into tiny regions. The landmarks it does not place are each *dragged* onto their A
-//!   landmark by small smooth local
-//!   rotations (support radius below the distance to every other landmark, so placed ones stay;
-//!   step below half the radius, so each step is injective), every step re-checked with exact
-//!   orientation signs, and finally copied bitwise onto the A point. The result passes the full
-//!   certificate of [`certify_embedding`] or an error is returned.
+//!   `Σ a bᵀ`. With landmarks, B's map is then carried by homeomorphisms of the sphere that
+//!   take each B landmark onto its A landmark, each kept only if B's map stays certified:
+//!   1. a **Möbius transformation** (conformal, so it keeps the shape of small faces), the
+//!      three-point one of the triple of landmarks that brings all of them closest. It undoes
+//!      the uneven scale of Tutte maps, which squeeze a protrusion (a dumbbell's bulb with its
+//!      landmarks) into a tiny region of the sphere;
+//!   2. a consistency check: a mirrored set is refused, naming a landmark pair; a set whose
+//!      landmarks come in another cyclic order around each other on the two spheres is refused
+//!      only if it cannot be placed;
+//!   3. a **piecewise-linear warp** through a landmark triangulation positive at both ends,
+//!      else the **flow** of a smooth field that moves each landmark along its great arc
+//!      (`place_landmarks`, `landmark_flow`);
+//!   4. every B landmark copied bitwise onto its A point. The result passes the full
+//!      certificate of [`certify_embedding`] or an error is returned.
+//!
+//! Research note shape.md §4.7.5 proposed the Möbius map for 3 landmarks with re-certification
+//! and constraints in an optimisation for more; here the Möbius map only pre-aligns, and the
+//! warp or the flow places all of them (up to [`MAX_LANDMARKS`]).
 //!
 //! With coincident landmark points the merge resolves the coincidence by symbolic perturbation
 //! and then joins the landmark's A vertex and B vertex into one vertex that keeps both original
@@ -25,7 +32,7 @@
 
 use std::fmt;
 
-use geom::{DMat3, DQuat, DVec3, Mesh};
+use geom::{DMat2, DMat3, DQuat, DVec2, DVec3, Mesh};
 
 use crate::polar::polar_decomposition;
 use crate::sos::det3_sign;
@@ -61,9 +68,16 @@ pub enum LandmarkError {
         object: &'static str,
     },
     /// The landmark could not be moved to its partner on the sphere without folding the map
-    /// (it would pass too close to another landmark, or the map is too distorted there).
+    /// (landmarks run into each other on the way, or the map is too distorted near it).
     Unreachable {
         /// The pair.
+        pair: usize,
+    },
+    /// The landmarks come in another cyclic order on B's sphere than on A's around this pair:
+    /// mirrored (A's landmark triangulation drawn through B's landmarks covers the sphere −1
+    /// times), or reordered and impossible to place.
+    Inconsistent {
+        /// The first pair whose neighbouring landmarks are in another order around it.
         pair: usize,
     },
     /// The final map failed its certificate.
@@ -85,7 +99,11 @@ impl fmt::Display for LandmarkError {
             }
             LandmarkError::Unreachable { pair } => write!(
                 f,
-                "landmark pair {pair}: its B vertex cannot be moved onto its A vertex on the sphere without folding the map (another landmark is in the way)"
+                "landmark pair {pair}: its B vertex cannot be moved onto its A vertex on the sphere without folding the map (landmarks run into each other, or the map is too distorted there)"
+            ),
+            LandmarkError::Inconsistent { pair } => write!(
+                f,
+                "landmark pair {pair}: the landmarks around it come in another cyclic order on B than on A (mirrored or crossed pairs), so no orientation-preserving correspondence fits them"
             ),
             LandmarkError::Certificate(e) => write!(f, "after placing the landmarks: {e}"),
         }
@@ -232,207 +250,871 @@ pub fn align_sphere_map(
             points = rotated;
         }
     }
-    // 2. With 4 or more landmarks, a piecewise-linear warp of the sphere carrying B's landmarks
-    // onto A's (exact on the landmarks, certified afterwards): with all of them, else with all
-    // but one. Landmarks it does not place are then dragged into place one after the other.
-    let mut placed = vec![false; landmarks.len()];
-    if landmarks.len() >= 4 {
-        let n = landmarks.len();
-        let subsets = std::iter::once(None).chain((0..n).rev().map(Some));
-        for skip in subsets {
-            if n - usize::from(skip.is_some()) < 4 {
-                continue;
-            }
-            let used: Vec<usize> = (0..n).filter(|&k| Some(k) != skip).collect();
-            let src: Vec<DVec3> =
-                used.iter().map(|&k| unit(points[landmarks[k].1 as usize])).collect();
-            let dst: Vec<DVec3> =
-                used.iter().map(|&k| map_a.points[landmarks[k].0 as usize]).collect();
-            let Some(mut warped) = landmark_warp(&points, &src, &dst) else { continue };
-            for &k in &used {
-                let (ia, jb) = landmarks[k];
-                warped[jb as usize] = map_a.points[ia as usize];
-            }
-            if certify_embedding(&warped, &map_b.triangles).is_ok() {
-                points = warped;
-                used.iter().for_each(|&k| placed[k] = true);
-                break;
-            }
-        }
-    }
-    // Landmarks dragged into place, one after the other.
-    let mut faces_of: Vec<Vec<u32>> = vec![Vec::new(); points.len()];
-    for (f, t) in map_b.triangles.iter().enumerate() {
-        for &v in t {
-            faces_of[v as usize].push(f as u32);
-        }
-    }
-    for (k, &(ia, jb)) in landmarks.iter().enumerate() {
-        if placed[k] {
-            continue;
-        }
-        let target = unit(map_a.points[ia as usize]);
-        let others: Vec<DVec3> = landmarks
-            .iter()
-            .enumerate()
-            .filter(|&(m, _)| m != k)
-            .map(|(_, &(_, j))| unit(points[j as usize]))
-            .collect();
-        let mut steps = 0;
-        loop {
-            let c = unit(points[jb as usize]);
-            let theta = c.angle_between(target);
-            if theta < 1e-12 {
-                break;
-            }
-            let clearance = others.iter().map(|o| c.angle_between(*o)).fold(1.5f64, f64::min);
-            let rho = 0.9 * clearance;
-            let axis = c.cross(target).normalize_or_zero();
-            if axis == DVec3::ZERO || rho < 1e-9 {
-                return Err(LandmarkError::Unreachable { pair: k });
-            }
-            let mut delta = theta.min(0.45 * rho);
-            let mut placed = false;
-            for _ in 0..20 {
-                let mut trial = points.clone();
-                let mut moved = Vec::new();
-                for (v, p) in points.iter().enumerate() {
-                    let d = unit(*p).angle_between(c);
-                    if d < rho {
-                        let x = d / rho;
-                        let w = (1.0 - x * x) * (1.0 - x * x);
-                        trial[v] = DQuat::from_axis_angle(axis, delta * w) * *p;
-                        moved.push(v);
-                    }
-                }
-                let ok = moved.iter().all(|&v| {
-                    faces_of[v].iter().all(|&f| {
-                        let t = map_b.triangles[f as usize].map(|i| trial[i as usize]);
-                        det3_sign(t[0], t[1], t[2]) > 0
-                    })
-                });
-                if ok {
-                    points = trial;
-                    placed = true;
+    // 2. Landmarks carried onto A's by warps of the whole sphere (module docs).
+    if !landmarks.is_empty() {
+        let dst: Vec<DVec3> =
+            landmarks.iter().map(|&(i, _)| unit(map_a.points[i as usize])).collect();
+        let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(points[j as usize])).collect();
+        // The fitted Möbius map, else a fraction of it (it bends great arcs, which can flip
+        // the largest faces).
+        if let Some(m) = Mobius::fit(&src, &dst) {
+            for s in [1.0, 0.5, 0.25] {
+                let Some(ms) = m.power(s) else { break };
+                let moved: Vec<DVec3> = points.iter().map(|&p| ms.apply(p)).collect();
+                if certify_embedding(&moved, &map_b.triangles).is_ok() {
+                    points = moved;
                     break;
                 }
-                delta *= 0.5;
-            }
-            steps += 1;
-            if !placed || steps > 4000 {
-                return Err(LandmarkError::Unreachable { pair: k });
             }
         }
-        // Exactly onto the A point (the merge then sees one coincident vertex).
-        let mut trial = points.clone();
-        trial[jb as usize] = map_a.points[ia as usize];
-        let ok = faces_of[jb as usize].iter().all(|&f| {
-            let t = map_b.triangles[f as usize].map(|i| trial[i as usize]);
-            det3_sign(t[0], t[1], t[2]) > 0
-        });
-        if !ok {
-            return Err(LandmarkError::Unreachable { pair: k });
+        let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(points[j as usize])).collect();
+        points = place_landmarks(&points, &map_b.triangles, &src, &dst)?;
+        // Exactly onto the A points (the merge then sees one coincident vertex each).
+        for &(ia, jb) in landmarks {
+            points[jb as usize] = map_a.points[ia as usize];
         }
-        points = trial;
+        if let Some(f) = first_flipped(&points, &map_b.triangles) {
+            let t = map_b.triangles[f];
+            let pair = landmarks.iter().position(|l| t.contains(&l.1)).unwrap_or(0);
+            return Err(LandmarkError::Unreachable { pair });
+        }
     }
     certify_embedding(&points, &map_b.triangles).map_err(LandmarkError::Certificate)?;
     Ok(SphereMap { points, triangles: map_b.triangles.clone(), method: map_b.method })
 }
 
-/// The triangles of the convex hull of sphere points `d` (all of its faces seen positively from
-/// the origin), when the hull contains the origin strictly and no four points are co-circular
-/// on a hull face: then it is a triangulation of the sphere with the points as vertices
-/// (`2n − 4` faces). `None` otherwise.
-fn spherical_hull(d: &[DVec3]) -> Option<Vec<[u32; 3]>> {
-    let n = d.len();
-    let mut faces = Vec::new();
-    for i in 0..n {
-        for j in i + 1..n {
+/// Most steps of [`landmark_flow`].
+const MAX_STEPS: usize = 400;
+
+/// Halvings of a step of [`landmark_flow`] that would fold a face of B.
+const HALVINGS: usize = 16;
+
+/// Step 2 of [`align_sphere_map`]: B's sphere points `points` (faces `tris`) carried by a
+/// homeomorphism of the sphere that takes B's landmark points `src` onto A's `dst` (unit
+/// vectors, pair by pair, after the rotation and the Möbius fit), keeping every face of B
+/// positively oriented (exact signs).
+///
+/// 1. **Consistency** ([`reordered`]): a mirrored set is refused at once, naming a pair.
+///    A set whose landmarks come in another cyclic order around each other on B's sphere than
+///    on A's is still tried (a distorted Tutte map may reorder them locally); if it cannot be
+///    placed, the error names the first reordered pair as inconsistent.
+/// 2. **One piecewise-linear warp** on a *landmark triangulation* ([`LandmarkTri`]) of either
+///    end, when it is also a valid embedding at the other end. On a triangle with corners `s`
+///    and images `d` the map is `p ↦ [d][s]⁻¹ p`: it sends the corners to the images and
+///    great arcs to great arcs, and with both triangles positive it keeps every orientation
+///    sign (`det[Mp, Mq, Mr] = det M · det[p, q, r]`), so B's faces inside one landmark
+///    triangle stay positive; neighbouring pieces agree on their common arc, so the warp is a
+///    homeomorphism. It moves whole regions at once (a map squeezed by 10⁻⁶ is unsqueezed in
+///    one go); B's faces across a landmark arc are checked exactly.
+/// 3. Otherwise, or when the warp folds a face of B across an arc (its gradient jumps there),
+///    the smooth **flow** of [`landmark_flow`].
+///
+/// Errors name a landmark pair: [`LandmarkError::Inconsistent`], or
+/// [`LandmarkError::Unreachable`] (the pair nearest to where the flow got stuck).
+fn place_landmarks(
+    points: &[DVec3],
+    tris: &[[u32; 3]],
+    src: &[DVec3],
+    dst: &[DVec3],
+) -> Result<Vec<DVec3>, LandmarkError> {
+    let (order, mirrored) = reordered(src, dst);
+    if let (Some(pair), true) = (order, mirrored) {
+        return Err(LandmarkError::Inconsistent { pair });
+    }
+    // One warp when the triangulation of either end fits the other.
+    for on_a in [true, false] {
+        let (base, other) = if on_a { (dst, src) } else { (src, dst) };
+        let Some(l) = LandmarkTri::new(base) else { continue };
+        let r = fit_rotation(base, other);
+        let (b, o) = (l.at(base, &l.aux), l.at(other, &rotated(r, &l.aux)));
+        if !l.fits(&o) {
+            continue;
+        }
+        let (from, to) = if on_a { (o, b) } else { (b, o) };
+        if let Some(w) = l.warp(points, &from, &to)
+            && first_flipped(&w, tris).is_none()
+        {
+            return Ok(w);
+        }
+    }
+    landmark_flow(points, tris, src, dst).map_err(|e| match (e, order) {
+        (LandmarkError::Unreachable { .. }, Some(pair)) => LandmarkError::Inconsistent { pair },
+        (e, _) => e,
+    })
+}
+
+/// Step 3 of [`place_landmarks`]: the flow of a smooth tangent field that moves every
+/// landmark along its great arc at constant speed, arriving at time 1.
+///
+/// At a time with landmark points `x_k`, landmark `k` moves with the velocity `u_k` along its
+/// arc (remaining angle over remaining time). The field is the *modified Shepard*
+/// interpolation of Franke and Nielson: each landmark carries a nodal linear field
+/// `Q_k(x) = u_k + G_k (x − x_k)` whose gradient `G_k` (in the tangent plane) is fitted by
+/// weighted least squares to the velocities of its nearest landmarks, and
+/// `v(x) = Σ w_k Q_k(x) + w_0 Q_0(x) / (Σ w_k + w_0)` with the compactly supported weights
+/// `w_k = ((R_k − d) / (R_k d))²` (`d = |x − x_k|`, `R_k` reaching past the landmark's third
+/// nearest neighbour) and a rigid turn `Q_0` with a unit weight where no landmark reaches.
+/// It is continuously differentiable, equals `u_k` at `x_k` and follows the *local* linear
+/// motion of the landmarks, so a cluster squeezed into a tiny region of a Tutte map spreads
+/// out like a zoom (its faces scaled, not sheared) while the rest of the sphere moves
+/// rigidly. A step of length `h` moves every point along its great circle by `h |v(x)|`;
+/// `h` keeps every pair of landmarks from closing more than a quarter of its distance and is
+/// halved while a face of B would not stay positively oriented (exact signs). A small face is
+/// deformed by a nearly affine map with positive determinant, so it does not flip, unlike
+/// under a piecewise-linear warp, whose gradient jumps across the landmark arcs.
+fn landmark_flow(
+    points: &[DVec3],
+    tris: &[[u32; 3]],
+    src: &[DVec3],
+    dst: &[DVec3],
+) -> Result<Vec<DVec3>, LandmarkError> {
+    let n = src.len();
+    let mut pts = points.to_vec();
+    let mut lm = src.to_vec();
+    let mut t = 0.0f64;
+    let mut worst = 0usize;
+    for _ in 0..MAX_STEPS {
+        let remaining = 1.0 - t;
+        let omega: Vec<DVec3> = (0..n)
+            .map(|k| {
+                let theta = lm[k].angle_between(dst[k]);
+                if theta == 0.0 {
+                    return DVec3::ZERO;
+                }
+                let axis = lm[k].cross(dst[k]);
+                let axis = if axis.length_squared() > 1e-24 {
+                    axis.normalize()
+                } else {
+                    lm[k].any_orthonormal_vector()
+                };
+                axis * (theta / remaining)
+            })
+            .collect();
+        let vel: Vec<DVec3> = (0..n).map(|k| omega[k].cross(lm[k])).collect();
+        let spin = omega.iter().sum::<DVec3>() / n as f64;
+        // No pair of landmarks closes by more than a quarter of its distance in one step.
+        let mut h = remaining;
+        for j in 0..n {
             for k in j + 1..n {
-                for t in [[i, j, k], [i, k, j]] {
-                    let [a, b, c] = t.map(|x| d[x]);
-                    if det3_sign(a, b, c) <= 0 {
-                        continue;
+                let rel = (vel[j] - vel[k]).length();
+                let d = (lm[j] - lm[k]).length();
+                if rel * h > 0.25 * d {
+                    h = 0.25 * d / rel;
+                    worst = j;
+                }
+            }
+        }
+        let nodes: Vec<Node> = (0..n).map(|k| Node::fit(k, &lm, &vel)).collect();
+        let field = |x: DVec3| {
+            let x = x.normalize();
+            let (mut sum, mut wsum) = (spin.cross(x), 1.0);
+            for (k, node) in nodes.iter().enumerate() {
+                let r = x - lm[k];
+                let d = r.length();
+                if d == 0.0 {
+                    return vel[k];
+                }
+                if d < node.radius {
+                    let w = ((node.radius - d) / (node.radius * d)).powi(2);
+                    sum += (vel[k] + node.gradient(r)) * w;
+                    wsum += w;
+                }
+            }
+            let v = sum / wsum;
+            v - x * x.dot(v)
+        };
+        let mut accepted = None;
+        for _ in 0..HALVINGS {
+            let moved: Vec<DVec3> = pts
+                .iter()
+                .map(|&p| {
+                    let v = field(p);
+                    let axis = p.cross(v);
+                    if axis == DVec3::ZERO {
+                        return p;
                     }
-                    let hull = (0..n)
-                        .filter(|m| !t.contains(m))
-                        .all(|m| geom::predicates::orient3d(a, b, c, d[m]) > 0.0);
-                    if hull {
-                        faces.push(t.map(|x| x as u32));
+                    DQuat::from_axis_angle(axis.normalize(), h * v.length()) * p
+                })
+                .collect();
+            match first_flipped(&moved, tris) {
+                None => {
+                    accepted = Some(moved);
+                    break;
+                }
+                Some(f) => {
+                    let c = moved[tris[f][0] as usize].normalize();
+                    worst = (0..n)
+                        .min_by(|&x, &y| c.angle_between(lm[x]).total_cmp(&c.angle_between(lm[y])))
+                        .unwrap_or(0);
+                }
+            }
+            h *= 0.5;
+        }
+        let Some(moved) = accepted else {
+            return Err(LandmarkError::Unreachable { pair: worst });
+        };
+        pts = moved;
+        if h >= remaining {
+            return Ok(pts);
+        }
+        for k in 0..n {
+            let axis = lm[k].cross(vel[k]);
+            if axis != DVec3::ZERO {
+                lm[k] = (DQuat::from_axis_angle(axis.normalize(), h * vel[k].length()) * lm[k])
+                    .normalize();
+            }
+        }
+        t += h;
+    }
+    Err(LandmarkError::Unreachable { pair: worst })
+}
+
+/// The nodal linear field of one landmark in [`landmark_flow`].
+struct Node {
+    /// Tangent frame at the landmark.
+    e: [DVec3; 2],
+    /// Velocity gradient in that frame.
+    g: DMat2,
+    /// Support radius (chord length).
+    radius: f64,
+}
+
+impl Node {
+    /// Landmark `k` of points `lm` moving with velocities `vel`: the gradient fitted to the
+    /// relative velocities of the other landmarks (weights `1/d⁴`, so the nearest dominate),
+    /// the support reaching 1.5 times as far as the third nearest one.
+    fn fit(k: usize, lm: &[DVec3], vel: &[DVec3]) -> Node {
+        let x = lm[k];
+        let e1 = x.any_orthonormal_vector();
+        let e = [e1, x.cross(e1)];
+        let mut dist: Vec<f64> =
+            (0..lm.len()).filter(|&j| j != k).map(|j| (lm[j] - x).length()).collect();
+        dist.sort_by(f64::total_cmp);
+        let radius = dist.get(2).or(dist.last()).map_or(2.0, |d| (1.5 * d).min(2.0));
+        let (mut a, mut b) = (DMat2::ZERO, DMat2::ZERO);
+        for j in (0..lm.len()).filter(|&j| j != k) {
+            let r = lm[j] - x;
+            let d2 = r.length_squared();
+            if d2 == 0.0 {
+                continue;
+            }
+            let w = 1.0 / (d2 * d2);
+            let r2 = DVec2::new(e[0].dot(r), e[1].dot(r));
+            let du = vel[j] - vel[k];
+            let u2 = DVec2::new(e[0].dot(du), e[1].dot(du));
+            a += outer2(r2, r2) * w;
+            b += outer2(u2, r2) * w;
+        }
+        let det = a.determinant();
+        let scale = a.x_axis.x + a.y_axis.y;
+        let g = if det > 1e-6 * scale * scale {
+            b * a.inverse()
+        } else if scale > 0.0 {
+            // The similarity (zoom and turn) fitting best: `Δu ≈ (s I + q J) r`.
+            let s = (b.x_axis.x + b.y_axis.y) / scale;
+            let q = (b.x_axis.y - b.y_axis.x) / scale;
+            DMat2::from_cols(DVec2::new(s, q), DVec2::new(-q, s))
+        } else {
+            DMat2::ZERO
+        };
+        Node { e, g: if g.is_finite() { g } else { DMat2::ZERO }, radius }
+    }
+
+    /// `G (x − x_k)` for `r = x − x_k`, as a 3D vector.
+    fn gradient(&self, r: DVec3) -> DVec3 {
+        let q = self.g * DVec2::new(self.e[0].dot(r), self.e[1].dot(r));
+        self.e[0] * q.x + self.e[1] * q.y
+    }
+}
+
+fn outer2(x: DVec2, y: DVec2) -> DMat2 {
+    DMat2::from_cols(x * y.x, x * y.y)
+}
+
+/// Step 1 of [`place_landmarks`]: the landmarks are *reordered* when neither the landmark
+/// triangulation of A's sphere nor that of B's has, at every landmark, its neighbours in the
+/// same cyclic order around it on the other sphere; the first such landmark of A's
+/// triangulation is returned. They are *mirrored* when moreover A's triangulation, drawn
+/// through B's landmarks, covers the sphere −1 times (signed areas summing to −4π).
+fn reordered(src: &[DVec3], dst: &[DVec3]) -> (Option<usize>, bool) {
+    let Some(on_a) = LandmarkTri::new(dst) else { return (None, false) };
+    let Some(pair) = on_a.first_reordered(src) else { return (None, false) };
+    if LandmarkTri::new(src).is_some_and(|l| l.first_reordered(dst).is_none()) {
+        return (None, false);
+    }
+    let other = on_a.at(src, &rotated(fit_rotation(dst, src), &on_a.aux));
+    (Some(pair), on_a.degree(&other) == -1)
+}
+
+/// A triangulation of the sphere whose vertices are landmark points (indices `0..n`) and a few
+/// auxiliary points (indices `n..`) added when the landmarks alone do not surround the
+/// centre: the convex hull of the points, whose faces project onto a tiling of the sphere.
+struct LandmarkTri {
+    /// The auxiliary points.
+    aux: Vec<DVec3>,
+    /// Faces, positively oriented at the points it was made from.
+    faces: Vec<[u32; 3]>,
+    /// `across[f][k]`: the face on the other side of edge `k → k + 1` of face `f`.
+    across: Vec<[u32; 3]>,
+    /// Landmarks.
+    n: usize,
+}
+
+impl LandmarkTri {
+    /// The triangulation of unit landmark points `p`, with as few auxiliary points as needed
+    /// (none; the point opposite the landmarks' mean; also the two poles of the great circle
+    /// they span; also a full octahedral frame). `None` for degenerate sets (two coincident
+    /// points).
+    fn new(p: &[DVec3]) -> Option<LandmarkTri> {
+        let m = (-p.iter().sum::<DVec3>()).normalize_or_zero();
+        // A normal of the great circle through the landmarks (the widest pair).
+        let mut normal = DVec3::ZERO;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                let c = p[i].cross(p[j]);
+                if c.length_squared() > normal.length_squared() {
+                    normal = c;
+                }
+            }
+        }
+        let normal = if normal.length_squared() > 1e-12 {
+            normal.normalize()
+        } else {
+            let a = p[0].abs();
+            let e = if a.x <= a.y && a.x <= a.z {
+                DVec3::X
+            } else if a.y <= a.z {
+                DVec3::Y
+            } else {
+                DVec3::Z
+            };
+            p[0].cross(e).normalize()
+        };
+        let opposite: Vec<DVec3> = if m == DVec3::ZERO { Vec::new() } else { vec![m] };
+        let band = [opposite.clone(), vec![normal, -normal]].concat();
+        let frame = vec![-p[0], normal, -normal, p[0].cross(normal), -p[0].cross(normal)];
+        for aux in [Vec::new(), opposite, band, frame] {
+            let all = [p, &aux[..]].concat();
+            if let Some(faces) = hull_faces(&all)
+                && certify_embedding(&all, &faces).is_ok()
+            {
+                let across = across(&faces);
+                return Some(LandmarkTri { aux, faces, across, n: p.len() });
+            }
+        }
+        None
+    }
+
+    /// Landmark points `p` followed by auxiliary points `aux`.
+    fn at(&self, p: &[DVec3], aux: &[DVec3]) -> Vec<DVec3> {
+        [p, aux].concat()
+    }
+
+    /// Whether the triangulation is a certified embedding with vertices `p`.
+    fn fits(&self, p: &[DVec3]) -> bool {
+        certify_embedding(p, &self.faces).is_ok()
+    }
+
+    /// How many times the faces drawn through `p` cover the sphere (signed areas over 4π).
+    fn degree(&self, p: &[DVec3]) -> i64 {
+        let area: f64 = self
+            .faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|i| p[i as usize].normalize());
+                2.0 * a.dot(b.cross(c)).atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
+            })
+            .sum();
+        (area / (4.0 * std::f64::consts::PI)).round() as i64
+    }
+
+    /// The first landmark whose landmark neighbours (in the order around it at `at`, where
+    /// the triangulation was made) come in another cyclic order around it at `other`.
+    fn first_reordered(&self, other: &[DVec3]) -> Option<usize> {
+        (0..self.n).find(|&v| {
+            // Neighbours in counter-clockwise order (wedge a → b of face (v, a, b)).
+            let wedges: Vec<(u32, u32)> = self
+                .faces
+                .iter()
+                .filter_map(|f| {
+                    let k = f.iter().position(|&x| x as usize == v)?;
+                    Some((f[(k + 1) % 3], f[(k + 2) % 3]))
+                })
+                .collect();
+            let mut ring = vec![wedges[0].0];
+            while ring.len() < wedges.len() {
+                let last = ring[ring.len() - 1];
+                match wedges.iter().find(|w| w.0 == last) {
+                    Some(w) => ring.push(w.1),
+                    None => break,
+                }
+            }
+            ring.retain(|&x| (x as usize) < self.n);
+            if ring.len() < 3 {
+                return false;
+            }
+            let c = other[v];
+            let dir = |x: u32| {
+                let q = other[x as usize];
+                q - c * c.dot(q)
+            };
+            let e1 = dir(ring[0]).normalize_or_zero();
+            let e2 = c.cross(e1);
+            // Angles from the first neighbour (itself at 0, not at a rounded 2π).
+            let ang: Vec<f64> = ring[1..]
+                .iter()
+                .map(|&x| {
+                    let d = dir(x);
+                    d.dot(e2).atan2(d.dot(e1)).rem_euclid(std::f64::consts::TAU)
+                })
+                .collect();
+            ang.windows(2).any(|w| w[1] <= w[0])
+        })
+    }
+
+    /// `points` carried by the piecewise-linear map taking the faces at `from` onto the faces
+    /// at `to` (both certified embeddings of the triangulation). `None` if a matrix is
+    /// singular or a point maps to zero.
+    fn warp(&self, points: &[DVec3], from: &[DVec3], to: &[DVec3]) -> Option<Vec<DVec3>> {
+        let from: Vec<DVec3> = from.iter().map(|p| p.normalize()).collect();
+        let to: Vec<DVec3> = to.iter().map(|p| p.normalize()).collect();
+        let maps: Vec<DMat3> = self
+            .faces
+            .iter()
+            .map(|f| {
+                let [a, b, c] = f.map(|i| from[i as usize]);
+                let [x, y, z] = f.map(|i| to[i as usize]);
+                DMat3::from_cols(x, y, z) * DMat3::from_cols(a, b, c).inverse()
+            })
+            .collect();
+        if maps.iter().any(|m| !m.is_finite()) {
+            return None;
+        }
+        let mut f = 0usize;
+        let mut out = Vec::with_capacity(points.len());
+        for &p in points {
+            f = self.locate(&from, f, p)?;
+            let q = maps[f] * p;
+            let s = q.abs().max_element();
+            if !q.is_finite() || s == 0.0 {
+                return None;
+            }
+            // Kept near unit length by powers of two (exact), so the lengths cannot drift
+            // over many warps.
+            let e = s.log2().round();
+            out.push(if e == 0.0 { q } else { q * (-e).exp2() });
+        }
+        Some(out)
+    }
+
+    /// The face containing `p` at vertex points `v` (exact signs), walking from `start`.
+    fn locate(&self, v: &[DVec3], start: usize, p: DVec3) -> Option<usize> {
+        let mut f = start;
+        'walk: for _ in 0..4 * self.faces.len() {
+            let t = self.faces[f];
+            for k in 0..3 {
+                if det3_sign(v[t[k] as usize], v[t[(k + 1) % 3] as usize], p) < 0 {
+                    f = self.across[f][k] as usize;
+                    continue 'walk;
+                }
+            }
+            return Some(f);
+        }
+        self.faces.iter().position(|t| {
+            (0..3).all(|k| det3_sign(v[t[k] as usize], v[t[(k + 1) % 3] as usize], p) >= 0)
+        })
+    }
+}
+
+/// `across[f][k]`: the face sharing edge `k → k + 1` of face `f` (reversed) in a closed
+/// triangulation.
+fn across(faces: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    faces
+        .iter()
+        .map(|t| {
+            [0, 1, 2].map(|k| {
+                let (u, v) = (t[k], t[(k + 1) % 3]);
+                faces
+                    .iter()
+                    .position(|g| (0..3).any(|m| g[m] == v && g[(m + 1) % 3] == u))
+                    .unwrap_or(0) as u32
+            })
+        })
+        .collect()
+}
+
+/// The faces of the convex hull of points `d` (incremental construction with exact
+/// `orient3d` signs), when every point is a hull vertex and the hull contains the origin
+/// strictly (every face positive seen from it): then they project onto a triangulation of
+/// the sphere with `2n − 4` faces. `None` otherwise.
+fn hull_faces(d: &[DVec3]) -> Option<Vec<[u32; 3]>> {
+    use geom::predicates::orient3d;
+    let n = d.len();
+    if n < 4 {
+        return None;
+    }
+    let seed = (2..n).find_map(|k| {
+        (k + 1..n).find(|&m| orient3d(d[0], d[1], d[k], d[m]) != 0.0).map(|m| (k, m))
+    })?;
+    let tet = [0, 1, seed.0, seed.1];
+    let mut faces: Vec<[u32; 3]> = (0..4)
+        .map(|skip| {
+            let f: Vec<usize> = (0..4).filter(|&i| i != skip).map(|i| tet[i]).collect();
+            let f = if orient3d(d[f[0]], d[f[1]], d[f[2]], d[tet[skip]]) > 0.0 {
+                [f[0], f[1], f[2]]
+            } else {
+                [f[0], f[2], f[1]]
+            };
+            f.map(|x| x as u32)
+        })
+        .collect();
+    for p in (0..n).filter(|p| !tet.contains(p)) {
+        let seen: Vec<bool> = faces
+            .iter()
+            .map(|f| orient3d(d[f[0] as usize], d[f[1] as usize], d[f[2] as usize], d[p]) < 0.0)
+            .collect();
+        if !seen.contains(&true) {
+            return None;
+        }
+        let mut new = Vec::new();
+        for (f, t) in faces.iter().enumerate() {
+            if !seen[f] {
+                continue;
+            }
+            for k in 0..3 {
+                let (u, v) = (t[k], t[(k + 1) % 3]);
+                let twin =
+                    faces.iter().position(|g| (0..3).any(|m| g[m] == v && g[(m + 1) % 3] == u));
+                if twin.is_some_and(|g| !seen[g]) {
+                    new.push([u, v, p as u32]);
+                }
+            }
+        }
+        faces = faces.into_iter().zip(&seen).filter(|(_, s)| !**s).map(|(f, _)| f).collect();
+        faces.extend(new);
+    }
+    let positive =
+        faces.iter().all(|f| det3_sign(d[f[0] as usize], d[f[1] as usize], d[f[2] as usize]) > 0);
+    (faces.len() == 2 * n - 4 && positive).then_some(faces)
+}
+
+/// The rotation taking unit points `s` best onto `d`: the arc from the mean direction of `s`
+/// to that of `d`, then the turn about the latter that best matches the rest.
+fn fit_rotation(s: &[DVec3], d: &[DVec3]) -> DQuat {
+    let (ms, md) = (s.iter().sum::<DVec3>(), d.iter().sum::<DVec3>());
+    let (ms, md) = if ms.length_squared() > 1e-20 && md.length_squared() > 1e-20 {
+        (ms.normalize(), md.normalize())
+    } else {
+        (s[0], d[0])
+    };
+    let arc = DQuat::from_rotation_arc(ms, md);
+    let (mut sin, mut cos) = (0.0, 0.0);
+    for (p, q) in s.iter().zip(d) {
+        let a = arc * *p;
+        let a = a - md * md.dot(a);
+        let b = *q - md * md.dot(*q);
+        sin += md.dot(a.cross(b));
+        cos += a.dot(b);
+    }
+    let turn = if sin == 0.0 && cos == 0.0 { 0.0 } else { sin.atan2(cos) };
+    (DQuat::from_axis_angle(md, turn) * arc).normalize()
+}
+
+fn rotated(r: DQuat, p: &[DVec3]) -> Vec<DVec3> {
+    p.iter().map(|x| r * *x).collect()
+}
+
+/// The first face of `tris` not positively oriented at `points` (exact signs).
+fn first_flipped(points: &[DVec3], tris: &[[u32; 3]]) -> Option<usize> {
+    tris.iter().position(|t| {
+        det3_sign(points[t[0] as usize], points[t[1] as usize], points[t[2] as usize]) <= 0
+    })
+}
+
+/// A complex number (for [`Mobius`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Complex {
+    re: f64,
+    im: f64,
+}
+
+impl Complex {
+    const ZERO: Complex = Complex { re: 0.0, im: 0.0 };
+
+    fn new(re: f64, im: f64) -> Complex {
+        Complex { re, im }
+    }
+
+    fn conj(self) -> Complex {
+        Complex::new(self.re, -self.im)
+    }
+
+    fn norm2(self) -> f64 {
+        self.re * self.re + self.im * self.im
+    }
+
+    /// Principal square root.
+    fn sqrt(self) -> Complex {
+        let r = self.norm2().sqrt();
+        let re = (0.5 * (r + self.re)).max(0.0).sqrt();
+        let im = (0.5 * (r - self.re)).max(0.0).sqrt();
+        Complex::new(re, if self.im < 0.0 { -im } else { im })
+    }
+
+    /// `self^s` on the principal branch (`0^s = 0`).
+    fn powf(self, s: f64) -> Complex {
+        let r = self.norm2().sqrt();
+        if r == 0.0 {
+            return Complex::ZERO;
+        }
+        let (mag, arg) = (r.powf(s), self.im.atan2(self.re) * s);
+        Complex::new(mag * arg.cos(), mag * arg.sin())
+    }
+}
+
+impl std::ops::Add for Complex {
+    type Output = Complex;
+    fn add(self, o: Complex) -> Complex {
+        Complex::new(self.re + o.re, self.im + o.im)
+    }
+}
+
+impl std::ops::Sub for Complex {
+    type Output = Complex;
+    fn sub(self, o: Complex) -> Complex {
+        Complex::new(self.re - o.re, self.im - o.im)
+    }
+}
+
+impl std::ops::Mul for Complex {
+    type Output = Complex;
+    fn mul(self, o: Complex) -> Complex {
+        Complex::new(self.re * o.re - self.im * o.im, self.re * o.im + self.im * o.re)
+    }
+}
+
+impl std::ops::Neg for Complex {
+    type Output = Complex;
+    fn neg(self) -> Complex {
+        Complex::new(-self.re, -self.im)
+    }
+}
+
+/// A Möbius transformation of the sphere: `[u : v] ↦ [a u + b v : c u + d v]` on the
+/// homogeneous coordinates of the stereographic plane, `[x + iy : 1 − z] = [1 + z : x − iy]`
+/// for a unit point `(x, y, z)` (whichever avoids cancellation). It is conformal and
+/// orientation preserving, and takes any three distinct points to any three.
+#[derive(Clone, Copy, Debug)]
+struct Mobius {
+    m: [[Complex; 2]; 2],
+}
+
+impl Mobius {
+    /// Homogeneous coordinates of the direction of `p`.
+    fn spinor(p: DVec3) -> [Complex; 2] {
+        let p = p.normalize();
+        if p.z > 0.0 {
+            [Complex::new(1.0 + p.z, 0.0), Complex::new(p.x, -p.y)]
+        } else {
+            [Complex::new(p.x, p.y), Complex::new(1.0 - p.z, 0.0)]
+        }
+    }
+
+    /// The unit point of homogeneous coordinates `[u : v]`.
+    fn point([u, v]: [Complex; 2]) -> DVec3 {
+        let (nu, nv) = (u.norm2(), v.norm2());
+        let w = u * v.conj();
+        DVec3::new(2.0 * w.re, 2.0 * w.im, nu - nv) / (nu + nv)
+    }
+
+    /// `det[p, q]` of two homogeneous coordinate pairs.
+    fn det(p: [Complex; 2], q: [Complex; 2]) -> Complex {
+        p[0] * q[1] - p[1] * q[0]
+    }
+
+    /// The transformation taking `p[0], p[1], p[2]` to `0, 1, ∞`.
+    fn to_standard(p: [[Complex; 2]; 3]) -> [[Complex; 2]; 2] {
+        let al = Mobius::det(p[1], p[2]);
+        let be = Mobius::det(p[1], p[0]);
+        [[al * p[0][1], -(al * p[0][0])], [be * p[2][1], -(be * p[2][0])]]
+    }
+
+    /// The transformation taking unit points `s[k]` exactly to `d[k]` (`k < 3`).
+    fn three(s: [DVec3; 3], d: [DVec3; 3]) -> Option<Mobius> {
+        let ts = Mobius::to_standard(s.map(Mobius::spinor));
+        let td = Mobius::to_standard(d.map(Mobius::spinor));
+        // td⁻¹ (up to a factor) · ts.
+        let inv = [[td[1][1], -td[0][1]], [-td[1][0], td[0][0]]];
+        let mut m = [[Complex::ZERO; 2]; 2];
+        for (i, row) in m.iter_mut().enumerate() {
+            for (j, e) in row.iter_mut().enumerate() {
+                *e = inv[i][0] * ts[0][j] + inv[i][1] * ts[1][j];
+            }
+        }
+        let scale = m.iter().flatten().map(|e| e.norm2()).fold(0.0, f64::max).sqrt();
+        if !(scale.is_finite() && scale > 0.0) {
+            return None;
+        }
+        let k = Complex::new(1.0 / scale, 0.0);
+        let m = m.map(|r| r.map(|e| e * k));
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        (det.norm2() > 1e-24).then_some(Mobius { m })
+    }
+
+    /// `self` raised to the power `s` (a fraction of the way from the identity: the same fixed
+    /// points, each multiplier `λ` replaced by `λ^s` on the principal branch). `None` for a
+    /// parabolic transformation (one fixed point) other than the identity.
+    fn power(&self, s: f64) -> Option<Mobius> {
+        if s == 1.0 {
+            return Some(*self);
+        }
+        let [[a, b], [c, d]] = self.m;
+        let det = a * d - b * c;
+        let tr = a + d;
+        let root = (tr * tr - det * Complex::new(4.0, 0.0)).sqrt();
+        let half = Complex::new(0.5, 0.0);
+        let (l1, l2) = ((tr + root) * half, (tr - root) * half);
+        // An eigenvector of each multiplier: (b, λ − a) or (λ − d, c), the larger.
+        let vec = |l: Complex| {
+            let (p, q) = ([b, l - a], [l - d, c]);
+            if p[0].norm2() + p[1].norm2() >= q[0].norm2() + q[1].norm2() { p } else { q }
+        };
+        let (v1, v2) = (vec(l1), vec(l2));
+        let dv = Mobius::det(v1, v2);
+        let size = (v1[0].norm2() + v1[1].norm2()) * (v2[0].norm2() + v2[1].norm2());
+        if dv.norm2().is_nan() || dv.norm2() <= 1e-20 * size {
+            return None;
+        }
+        let (p1, p2) = (l1.powf(s), l2.powf(s));
+        // V diag(p1, p2) V⁻¹ with V = [v1 v2] (columns), up to the factor 1/det V.
+        let m = [
+            [v1[0] * p1 * v2[1] - v2[0] * p2 * v1[1], -(v1[0] * p1 * v2[0]) + v2[0] * p2 * v1[0]],
+            [v1[1] * p1 * v2[1] - v2[1] * p2 * v1[1], -(v1[1] * p1 * v2[0]) + v2[1] * p2 * v1[0]],
+        ];
+        let scale = m.iter().flatten().map(|e| e.norm2()).fold(0.0, f64::max).sqrt();
+        if !(scale.is_finite() && scale > 0.0) {
+            return None;
+        }
+        let k = Complex::new(1.0 / scale, 0.0);
+        Some(Mobius { m: m.map(|r| r.map(|e| e * k)) })
+    }
+
+    /// The image of the direction of `p` (a unit vector).
+    fn apply(&self, p: DVec3) -> DVec3 {
+        let [u, v] = Mobius::spinor(p);
+        let m = &self.m;
+        Mobius::point([m[0][0] * u + m[0][1] * v, m[1][0] * u + m[1][1] * v])
+    }
+
+    /// The three-point transformation (over all triples of landmarks) that brings unit points
+    /// `s` closest to `d` (least sum of squared angles), when it is closer than leaving them
+    /// where they are. `None` for fewer than three landmarks.
+    fn fit(s: &[DVec3], d: &[DVec3]) -> Option<Mobius> {
+        let cost = |f: &dyn Fn(DVec3) -> DVec3| -> f64 {
+            s.iter().zip(d).map(|(p, q)| f(*p).angle_between(*q).powi(2)).sum()
+        };
+        let mut best = (cost(&|p| p), None);
+        let n = s.len();
+        for i in 0..n {
+            for j in i + 1..n {
+                for k in j + 1..n {
+                    let Some(m) = Mobius::three([s[i], s[j], s[k]], [d[i], d[j], d[k]]) else {
+                        continue;
+                    };
+                    let c = cost(&|p| m.apply(p));
+                    if c < best.0 {
+                        best = (c, Some(m));
                     }
                 }
             }
         }
+        best.1
     }
-    (faces.len() == 2 * n - 4).then_some(faces)
 }
 
-/// Step 2 of [`align_sphere_map`]: the map of the sphere that is linear on each triangle of the
-/// spherical triangulation of the landmark points `src` (B's) and carries it onto the same
-/// triangulation of `dst` (A's), applied to `points`.
-///
-/// On a triangle with corners `s` and images `d` the map is `p ↦ [d][s]⁻¹ p`: it sends the
-/// corners to the images, great arcs to great arcs and (with both triangles positive)
-/// keeps every orientation sign, so B's faces inside one landmark triangle stay positive;
-/// faces across landmark arcs are checked by the certificate of the caller. Neighbouring
-/// pieces agree on their common arc, so the warp is a homeomorphism. Unlike dragging
-/// landmarks one by one, it moves whole regions at once, so it also works on Tutte maps that
-/// squeeze parts of the object into tiny regions (where dragging has no room).
-///
-/// `None` if the landmarks do not triangulate the sphere (all in one hemisphere, co-circular
-/// quadruples) or the triangulation of `dst` is not positively oriented at `src`.
-fn landmark_warp(points: &[DVec3], src: &[DVec3], dst: &[DVec3]) -> Option<Vec<DVec3>> {
-    let mut src: Vec<DVec3> = src.iter().map(|p| p.normalize()).collect();
-    let mut dst: Vec<DVec3> = dst.iter().map(|p| p.normalize()).collect();
-    // The hull of either point set, if it is positively oriented at the other one too.
-    let compatible = |src: &[DVec3], dst: &[DVec3]| {
-        let valid = |faces: &[[u32; 3]], p: &[DVec3]| {
-            faces
-                .iter()
-                .all(|f| det3_sign(p[f[0] as usize], p[f[1] as usize], p[f[2] as usize]) > 0)
-                && certify_embedding(p, faces).is_ok()
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(x: f64, y: f64, z: f64) -> DVec3 {
+        DVec3::new(x, y, z).normalize()
+    }
+
+    /// The three-point Möbius map hits its targets, and its square root applied twice is the
+    /// map itself; both keep the cross ratio of a fourth point (an invariant of Möbius maps).
+    #[test]
+    fn mobius_three_points_and_power() {
+        let s = [unit(1.0, 0.2, 0.1), unit(-0.3, 1.0, 0.4), unit(0.1, -0.5, 1.0)];
+        let d = [unit(0.2, 0.9, -0.4), unit(-1.0, 0.1, 0.3), unit(0.4, 0.4, -1.0)];
+        let m = Mobius::three(s, d).unwrap();
+        for k in 0..3 {
+            assert!(m.apply(s[k]).distance(d[k]) < 1e-14, "{k}");
+        }
+        let h = m.power(0.5).unwrap();
+        for p in [unit(0.3, -0.8, 0.2), unit(-0.6, -0.6, -0.5), unit(0.0, 0.0, 1.0)] {
+            assert!(h.apply(h.apply(p)).distance(m.apply(p)) < 1e-13);
+        }
+        // Chordal cross ratio |ac||bd| / (|ad||bc|) is not Möbius invariant on the sphere,
+        // but the complex cross ratio of the stereographic coordinates is.
+        let z = |p: DVec3| {
+            let [u, v] = Mobius::spinor(p);
+            let n = v.norm2();
+            let w = u * v.conj();
+            Complex::new(w.re / n, w.im / n)
         };
-        [spherical_hull(dst), spherical_hull(src)]
-            .into_iter()
-            .flatten()
-            .find(|f| valid(f, src) && valid(f, dst))
-    };
-    let mut faces = compatible(&src, &dst);
-    if faces.is_none() {
-        // Landmarks within one hemisphere: one more corresponding pair, opposite their means.
-        let ms = -src.iter().sum::<DVec3>().normalize_or_zero();
-        let md = -dst.iter().sum::<DVec3>().normalize_or_zero();
-        if ms != DVec3::ZERO && md != DVec3::ZERO {
-            src.push(ms);
-            dst.push(md);
-            faces = compatible(&src, &dst);
+        let ratio = |a: DVec3, b: DVec3, c: DVec3, e: DVec3| {
+            let (a, b, c, e) = (z(a), z(b), z(c), z(e));
+            let num = (a - c) * (b - e);
+            let den = (a - e) * (b - c);
+            let k = 1.0 / den.norm2();
+            let r = num * den.conj();
+            Complex::new(r.re * k, r.im * k)
+        };
+        let e = unit(-0.2, 0.7, 0.7);
+        let before = ratio(s[0], s[1], s[2], e);
+        let after = ratio(d[0], d[1], d[2], m.apply(e));
+        assert!((before - after).norm2().sqrt() < 1e-12 * before.norm2().sqrt());
+    }
+
+    /// The hull of points spread over the sphere triangulates it: `2n − 4` positive faces
+    /// forming a certified embedding; points all in one hemisphere get an auxiliary point.
+    #[test]
+    fn landmark_triangulations_tile_the_sphere() {
+        let pts: Vec<DVec3> = Mesh::icosphere(1.0, 1)
+            .positions
+            .iter()
+            .map(|p| (*p + DVec3::new(0.01, -0.02, 0.015) * p.x * p.y).normalize())
+            .collect();
+        let f = hull_faces(&pts).unwrap();
+        assert_eq!(f.len(), 2 * pts.len() - 4);
+        certify_embedding(&pts, &f).unwrap();
+        let cap: Vec<DVec3> = pts.iter().copied().filter(|p| p.z > 0.3).collect();
+        assert!(hull_faces(&cap).is_none());
+        let l = LandmarkTri::new(&cap).unwrap();
+        assert_eq!(l.aux.len(), 1);
+        assert!(l.fits(&l.at(&cap, &l.aux)));
+        // A reflected set covers the sphere −1 times.
+        let mirror: Vec<DVec3> =
+            l.at(&cap, &l.aux).iter().map(|p| p * DVec3::new(-1.0, 1.0, 1.0)).collect();
+        assert_eq!(l.degree(&mirror), -1);
+        assert_eq!(l.degree(&l.at(&cap, &l.aux)), 1);
+    }
+
+    /// The flow places landmarks that a twist turns against each other (the cap near the north
+    /// pole turned by 1.2 rad, the rest less, the south pole not at all): every landmark lands
+    /// within rounding of its target and the map stays certified.
+    #[test]
+    fn flow_follows_a_twist() {
+        let mesh = Mesh::icosphere(1.0, 3);
+        let tris = mesh.triangles();
+        let twist = |p: DVec3| DQuat::from_rotation_z(0.6 * (1.0 + p.z)) * p;
+        let idx: Vec<usize> = (0..mesh.vertex_count()).step_by(23).collect();
+        let src: Vec<DVec3> = idx.iter().map(|&i| mesh.positions[i]).collect();
+        let dst: Vec<DVec3> = src.iter().map(|&p| twist(p)).collect();
+        let out = landmark_flow(&mesh.positions, &tris, &src, &dst).unwrap();
+        certify_embedding(&out, &tris).unwrap();
+        for (k, &i) in idx.iter().enumerate() {
+            assert!(out[i].normalize().distance(dst[k]) < 1e-9, "{k}");
         }
     }
-    let faces = faces?;
-    let dst_unit = dst;
-    let maps: Vec<DMat3> = faces
-        .iter()
-        .map(|f| {
-            let [a, b, c] = f.map(|i| src[i as usize]);
-            let [x, y, z] = f.map(|i| dst_unit[i as usize]);
-            DMat3::from_cols(x, y, z) * DMat3::from_cols(a, b, c).inverse()
-        })
-        .collect();
-    let mut last = 0usize;
-    let mut out = Vec::with_capacity(points.len());
-    for &p in points {
-        let inside = |f: &[u32; 3]| {
-            let [a, b, c] = f.map(|i| src[i as usize]);
-            det3_sign(a, b, p) >= 0 && det3_sign(b, c, p) >= 0 && det3_sign(c, a, p) >= 0
-        };
-        if !inside(&faces[last]) {
-            last = faces.iter().position(inside)?;
-        }
-        let q = maps[last] * p;
-        if !q.is_finite() || q == DVec3::ZERO {
-            return None;
-        }
-        out.push(q);
-    }
-    Some(out)
 }

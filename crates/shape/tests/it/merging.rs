@@ -390,3 +390,168 @@ fn landmarks_are_placed_on_squeezed_maps() {
         assert_eq!(n, 1, "landmark ({i}, {j}) is one shared vertex");
     }
 }
+
+/// A dumbbell along the x axis (Chen's and Kent's hard case for sphere maps): bulbs of radius
+/// 1 and 0.9 centred at x = ∓2.2, joined by a neck of radius 0.12, as a surface of revolution
+/// with `segments` meridians and `rings` rings (denser towards the tips). Not star-shaped, so
+/// its sphere map is a Tutte map, which squeezes each bulb into a small region of the sphere.
+fn dumbbell(segments: u32, rings: u32) -> Mesh {
+    let radius = |x: f64| {
+        let (c, r) = if x < 0.0 { (-2.2, 1.0f64) } else { (2.2, 0.9) };
+        (r * r - (x - c).powi(2)).max(0.0).sqrt().max(0.12)
+    };
+    // Tips at x = −3.2 and 3.1; rings denser towards them.
+    let xs = |t: f64| if t < 0.0 { 3.2 * t } else { 3.1 * t };
+    let mut p = vec![DVec3::new(-3.2, 0.0, 0.0)];
+    for r in 1..rings {
+        let x = xs(-(std::f64::consts::PI * r as f64 / rings as f64).cos());
+        for s in 0..segments {
+            let ph = std::f64::consts::TAU * s as f64 / segments as f64;
+            p.push(DVec3::new(x, radius(x) * ph.cos(), radius(x) * ph.sin()));
+        }
+    }
+    p.push(DVec3::new(3.1, 0.0, 0.0));
+    let tip = p.len() as u32 - 1;
+    let idx = |r: u32, s: u32| 1 + (r - 1) * segments + s % segments;
+    let mut t = Vec::new();
+    for s in 0..segments {
+        t.push([0, idx(1, s + 1), idx(1, s)]);
+        for r in 1..rings - 1 {
+            t.push([idx(r, s), idx(r, s + 1), idx(r + 1, s + 1)]);
+            t.push([idx(r, s), idx(r + 1, s + 1), idx(r + 1, s)]);
+        }
+        t.push([idx(rings - 1, s), idx(rings - 1, s + 1), tip]);
+    }
+    let m = Mesh::from_triangles(p, &t).unwrap();
+    assert!(m.signed_volume() > 0.0);
+    m
+}
+
+/// A star-shaped blob: an icosphere with a smooth radial bump pattern (like `star_blob` of
+/// `make_meshes.py`).
+fn blob() -> Mesh {
+    let s = Mesh::icosphere(1.0, 3);
+    let p = s
+        .positions
+        .iter()
+        .map(|q| {
+            *q * (1.0 + 0.25 * (3.0 * q.x).sin() * (2.0 * q.y).cos() + 0.15 * (4.0 * q.z).cos())
+        })
+        .collect();
+    Mesh::from_triangles(p, &s.triangles()).unwrap()
+}
+
+/// Pairs each of A's vertices `ia` with B's vertex nearest to it after the affine alignment of
+/// the bounding boxes (what a user picking corresponding points would do), each B vertex at
+/// most once.
+fn nearest_pairs(a: &Mesh, b: &Mesh, ia: &[u32]) -> Vec<(u32, u32)> {
+    use shape::affine_alignment;
+    let boxes = affine_alignment(a, b, &[]).mesh(b);
+    let mut used = vec![false; b.vertex_count()];
+    ia.iter()
+        .map(|&i| {
+            let p = a.positions[i as usize];
+            let j = (0..b.vertex_count())
+                .filter(|&j| !used[j])
+                .min_by(|&u, &v| {
+                    boxes.positions[u].distance(p).total_cmp(&boxes.positions[v].distance(p))
+                })
+                .unwrap();
+            used[j] = true;
+            (i, j as u32)
+        })
+        .collect()
+}
+
+/// Aligns B, places the landmarks and merges; every pair is one shared vertex of an exact
+/// merge.
+fn merge_with_landmarks(a: &Mesh, b: &Mesh, pairs: &[(u32, u32)], what: &str) {
+    use shape::{affine_alignment, align_sphere_map, certify_embedding};
+    let b_aligned = affine_alignment(a, b, pairs).mesh(b);
+    let sa = SphereMap::new(a, SphereMapOptions::DEFAULT).unwrap();
+    let sb = SphereMap::new(&b_aligned, SphereMapOptions::DEFAULT).unwrap();
+    let sb = align_sphere_map(&sa, a, &sb, &b_aligned.positions, pairs)
+        .unwrap_or_else(|e| panic!("{what}: {e}"));
+    certify_embedding(&sb.points, &sb.triangles).unwrap();
+    let m = merge(a, &sa, b, &sb).unwrap();
+    assert_eq!(check_ends(&m, a, b), (0, 0), "{what}");
+    for &(i, j) in pairs {
+        let n = m.provenance.iter().filter(|p| **p == Provenance::Both(i, j)).count();
+        assert_eq!(n, 1, "{what}: landmark ({i}, {j}) is one shared vertex");
+    }
+}
+
+/// The six extreme vertices of an icosphere paired with the nearest vertices of a dumbbell
+/// (B, a Tutte map): the dumbbell's map squeezes one bulb with five of the landmarks into a
+/// small cap, so no triangulation of the landmarks is positive at both ends and the pairs
+/// were refused. The Möbius fit spreads the cap out first; then one piecewise-linear warp
+/// places them.
+#[test]
+fn extreme_landmarks_on_a_dumbbell_are_placed() {
+    let (a, b) = (load("icosphere_l3"), dumbbell(24, 48));
+    let extreme = |f: &dyn Fn(DVec3) -> f64| {
+        (0..a.vertex_count() as u32)
+            .max_by(|&u, &v| f(a.positions[u as usize]).total_cmp(&f(a.positions[v as usize])))
+            .unwrap()
+    };
+    let corners = [
+        extreme(&|p| p.x),
+        extreme(&|p| -p.x),
+        extreme(&|p| p.y),
+        extreme(&|p| -p.y),
+        extreme(&|p| p.z),
+        extreme(&|p| -p.z),
+    ];
+    merge_with_landmarks(&a, &b, &nearest_pairs(&a, &b, &corners), "icosphere × dumbbell");
+}
+
+/// Random sets of up to 32 landmark pairs (A's vertices drawn by a fixed generator, each with
+/// B's nearest vertex) on star-shaped pairs.
+#[test]
+fn random_landmark_sets_become_shared_vertices() {
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut draw = |n: usize, k: usize| {
+        let mut out: Vec<u32> = Vec::new();
+        while out.len() < k {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let v = (state % n as u64) as u32;
+            if !out.contains(&v) {
+                out.push(v);
+            }
+        }
+        out
+    };
+    let (sphere, cube, star) = (load("icosphere_l3"), load("cube"), blob());
+    for k in [8, 16, 32] {
+        let ia = draw(sphere.vertex_count(), k);
+        merge_with_landmarks(&sphere, &star, &nearest_pairs(&sphere, &star, &ia), "sphere × blob");
+    }
+    let all: Vec<u32> = (0..8).collect();
+    merge_with_landmarks(&cube, &star, &nearest_pairs(&cube, &star, &all), "cube × blob");
+}
+
+/// A mirror image cannot be matched by any orientation-preserving map of the sphere: B is A
+/// reflected in the plane x = 0 (faces reversed to keep them outward), and each landmark pairs
+/// a vertex with its own reflection. The pairs are refused, naming a pair.
+#[test]
+fn mirrored_landmarks_are_refused_with_a_pair() {
+    use shape::{LandmarkError, align_sphere_map};
+    let a = load("icosphere_l3");
+    let flip = |p: &DVec3| DVec3::new(-p.x, p.y, p.z);
+    let tris: Vec<[u32; 3]> = a.triangles().iter().map(|t| [t[0], t[2], t[1]]).collect();
+    let b = Mesh::from_triangles(a.positions.iter().map(flip).collect(), &tris).unwrap();
+    // Landmarks away from the mirror plane, on both sides of it.
+    let pairs: Vec<(u32, u32)> = (0..a.vertex_count() as u32)
+        .filter(|&i| a.positions[i as usize].x.abs() > 0.3)
+        .step_by(40)
+        .map(|i| (i, i))
+        .collect();
+    assert!(pairs.len() >= 6);
+    let sa = SphereMap::new(&a, SphereMapOptions::DEFAULT).unwrap();
+    let sb = SphereMap::new(&b, SphereMapOptions::DEFAULT).unwrap();
+    let e = align_sphere_map(&sa, &a, &sb, &b.positions, &pairs).unwrap_err();
+    assert!(matches!(e, LandmarkError::Inconsistent { .. }), "{e}");
+    assert!(e.to_string().starts_with("landmark pair "), "{e}");
+}
