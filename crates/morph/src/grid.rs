@@ -654,20 +654,21 @@ struct EdgeWriter {
 unsafe impl Sync for EdgeWriter {}
 
 impl EdgeWriter {
-    /// Writes `v` at column `x0 + i` of edge row `k`, for `i = 0..v.len()`.
+    /// Writes `v` at the columns `x0 .. x0 + v.len()` of edge row `k`, with non-temporal
+    /// stores where aligned (the maps are read back only after the whole pass: this saves
+    /// reading every line before writing it). The writer calls [`scan::store_fence`] before
+    /// its task ends.
     ///
     /// # Safety
-    /// No other thread writes these columns, and `x0 + v.len() ≤ w`, `k < rows`.
+    /// No other thread writes these columns.
     #[inline(always)]
-    unsafe fn put(&self, k: usize, x0: usize, v: impl ExactSizeIterator<Item = f64>) {
+    unsafe fn put(&self, k: usize, x0: usize, v: &[f64]) {
         assert!(k < self.rows && x0 + v.len() <= self.w, "edge inside the maps");
-        let base = self.ptrs[k / EDGE_ROWS];
-        for (i, x) in v.enumerate() {
-            // SAFETY: group k / EDGE_ROWS has capacity for its rows of w values (see
-            // `column_maps`), and the element is in bounds (asserted); exclusive by the
-            // caller's contract.
-            unsafe { base.add((k % EDGE_ROWS) * self.w + x0 + i).write(x) };
-        }
+        // SAFETY: group k / EDGE_ROWS has capacity for its rows of w values (see `prepare`),
+        // and the piece is in bounds (asserted); exclusive by the caller's contract.
+        let dst = unsafe { self.ptrs[k / EDGE_ROWS].add((k % EDGE_ROWS) * self.w + x0) };
+        // SAFETY: as above.
+        unsafe { scan::stream_store(dst, v) };
     }
 }
 
@@ -727,10 +728,15 @@ fn column_tile_body(
             fin[k] += v * 0.0;
         }
     }
+    let mut row = [0.0f64; TILE];
     for k in 0..hp {
+        for (dx, v) in row[..tw].iter_mut().enumerate() {
+            *v = cols[dx * hp + k];
+        }
         // SAFETY: this tile is the only one with the columns x0 .. x0 + tw.
-        unsafe { out.put(k, x0, (0..tw).map(|dx| cols[dx * hp + k])) };
+        unsafe { out.put(k, x0, &row[..tw]) };
     }
+    scan::store_fence();
     sc.cols = cols;
     let need = (0..h)
         .map(|k| {
@@ -962,7 +968,7 @@ struct Plan {
 const EDGE_PAD: usize = EDGE_CHUNK;
 
 /// Edges written at once by a segment of [`interp_edges`].
-const EDGE_CHUNK: usize = 8;
+const EDGE_CHUNK: usize = 4;
 
 /// [`interp_sorted`] at the pixel edges `k − ½`, `k = 0..=npix`, into `out[..=npix]` (`out` is
 /// scratch of `npix + 1 + EDGE_PAD` values), with the slope of every segment computed once

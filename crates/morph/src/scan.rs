@@ -97,6 +97,46 @@ macro_rules! isa_dispatch {
 }
 pub(crate) use isa_dispatch;
 
+/// Writes `v` at `dst` (`v.len()` writable values), with non-temporal stores when `dst` is
+/// 16-byte aligned (on x86-64): for buffers far larger than the caches that are read back
+/// only much later. The writer calls [`store_fence`] before another thread reads them.
+///
+/// # Safety
+/// `dst .. dst + v.len()` is writable and not otherwise referenced.
+#[inline(always)]
+pub(crate) unsafe fn stream_store(dst: *mut f64, v: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if (dst as usize).is_multiple_of(16) {
+        use std::arch::x86_64::{_mm_loadu_pd, _mm_stream_pd};
+        let pairs = v.len() / 2;
+        for i in 0..pairs {
+            // SAFETY: dst + 2i is 16-byte aligned and writable (caller), v[2i..2i + 2] is
+            // readable; SSE2 is baseline on x86-64.
+            unsafe { _mm_stream_pd(dst.add(2 * i), _mm_loadu_pd(v.as_ptr().add(2 * i))) };
+        }
+        if v.len() % 2 == 1 {
+            // SAFETY: as above.
+            unsafe { dst.add(v.len() - 1).write(v[v.len() - 1]) };
+        }
+        return;
+    }
+    for (i, &x) in v.iter().enumerate() {
+        // SAFETY: writable (caller).
+        unsafe { dst.add(i).write(x) };
+    }
+}
+
+/// Orders the non-temporal stores of [`stream_store`] before everything after (a no-op
+/// elsewhere than x86-64).
+#[inline(always)]
+pub(crate) fn store_fence() {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: `sfence` has no preconditions (SSE is baseline on x86-64).
+    unsafe {
+        std::arch::x86_64::_mm_sfence()
+    };
+}
+
 /// Asks the L2 cache for the line of `v` (a no-op elsewhere than x86-64).
 #[inline(always)]
 fn prefetch_l2<T>(v: &T) {
@@ -351,15 +391,25 @@ pub(crate) fn resample_columns(
     let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
     if !special {
         // The usual case: no scalar call in the loop, so its pointers stay in registers.
-        for i in 0..len {
-            // Offsets (row & mask) · stride + x0 + i, row clamped to 0..n by `taps_at`.
-            let (i0, i1, i2) =
-                (t0[i] as u32 as usize, t1[i] as u32 as usize, t2[i] as u32 as usize);
-            // SAFETY: (row & mask) < stored and x0 + i < stride, so every offset is below
-            // stride · stored ≤ img.len() (asserted), and fits in u32 (checked above).
-            let (p0, p1, p2) =
-                unsafe { (img.get_unchecked(i0), img.get_unchecked(i1), img.get_unchecked(i2)) };
-            out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
+        // Every 4 pixels (a cache line), the line below the middle tap is asked for: the
+        // next output row's taps are usually one row further down, in a row the cache may
+        // have let go since pass 1 wrote it.
+        let span = stride * stored;
+        for start in (0..len).step_by(4) {
+            let end = (start + 4).min(len);
+            for i in start..end {
+                // Offsets (row & mask) · stride + x0 + i, row clamped to 0..n by `taps_at`.
+                let (i0, i1, i2) =
+                    (t0[i] as u32 as usize, t1[i] as u32 as usize, t2[i] as u32 as usize);
+                // SAFETY: (row & mask) < stored and x0 + i < stride, so every offset is below
+                // stride · stored ≤ img.len() (asserted), and fits in u32 (checked above).
+                let (p0, p1, p2) = unsafe {
+                    (img.get_unchecked(i0), img.get_unchecked(i1), img.get_unchecked(i2))
+                };
+                out[i] = sum3(p0, p1, p2, w0[i], w1[i], w2[i]);
+            }
+            let below = t1[start] as u32 as usize + stride;
+            prefetch_l2(&img[if below >= span { below - span } else { below }]);
         }
         return;
     }
