@@ -12,7 +12,8 @@
 //!   1. a **Möbius transformation** (conformal, so it keeps the shape of small faces), the
 //!      three-point one of the triple of landmarks that brings all of them closest. It undoes
 //!      the uneven scale of Tutte maps, which squeeze a protrusion (a dumbbell's bulb with its
-//!      landmarks) into a tiny region of the sphere;
+//!      landmarks) into a tiny region of the sphere. Steps 2–3 start from it, else from half
+//!      or a quarter of it (its powers), else from no Möbius map at all;
 //!   2. a consistency check: a mirrored set is refused, naming a landmark pair; a set whose
 //!      landmarks come in another cyclic order around each other on the two spheres is refused
 //!      only if it cannot be placed;
@@ -255,20 +256,35 @@ pub fn align_sphere_map(
         let dst: Vec<DVec3> =
             landmarks.iter().map(|&(i, _)| unit(map_a.points[i as usize])).collect();
         let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(points[j as usize])).collect();
-        // The fitted Möbius map, else a fraction of it (it bends great arcs, which can flip
-        // the largest faces).
-        if let Some(m) = Mobius::fit(&src, &dst) {
-            for s in [1.0, 0.5, 0.25] {
-                let Some(ms) = m.power(s) else { break };
-                let moved: Vec<DVec3> = points.iter().map(|&p| ms.apply(p)).collect();
-                if certify_embedding(&moved, &map_b.triangles).is_ok() {
-                    points = moved;
+        // Pre-alignments, in order: the fitted Möbius map, fractions of it (it bends great
+        // arcs, which can flip the largest faces), none. Each certified one is tried until the
+        // landmarks are placed; the first error is reported.
+        let mobius = Mobius::fit(&src, &dst);
+        let starts = [1.0, 0.5, 0.25]
+            .into_iter()
+            .filter_map(|s| mobius.and_then(|m| m.power(s)))
+            .map(|m| points.iter().map(|&p| m.apply(p)).collect::<Vec<DVec3>>())
+            .filter(|moved| certify_embedding(moved, &map_b.triangles).is_ok())
+            .chain(std::iter::once(points.clone()));
+        let mut placed = None;
+        let mut first_error = None;
+        for start in starts {
+            let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(start[j as usize])).collect();
+            match place_landmarks(&start, &map_b.triangles, &src, &dst) {
+                Ok(p) => {
+                    placed = Some(p);
                     break;
+                }
+                Err(e) => {
+                    first_error.get_or_insert(e);
                 }
             }
         }
-        let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(points[j as usize])).collect();
-        points = place_landmarks(&points, &map_b.triangles, &src, &dst)?;
+        points = match (placed, first_error) {
+            (Some(p), _) => p,
+            (None, Some(e)) => return Err(e),
+            (None, None) => return Err(LandmarkError::Unreachable { pair: 0 }),
+        };
         // Exactly onto the A points (the merge then sees one coincident vertex each).
         for &(ia, jb) in landmarks {
             points[jb as usize] = map_a.points[ia as usize];
