@@ -318,11 +318,11 @@ pub(crate) fn resample_line(
     let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
     if !special {
         // The usual case: no scalar call in the loop, so its pointers stay in registers.
-        // In blocks, each after asking for the same pixels of the next line (spread out, as
-        // the cache's queue of misses is short).
-        for start in (0..len).step_by(64) {
-            let end = (start + 64).min(len);
-            for px in next.get(start..end.min(next.len())).unwrap_or(&[]).iter().step_by(4) {
+        // In blocks of a cache line, each after asking for the same pixels of the next line
+        // (spread out, as the cache's queue of misses is short).
+        for start in (0..len).step_by(4) {
+            let end = (start + 4).min(len);
+            if let Some(px) = next.get(start) {
                 prefetch_l2(px);
             }
             for i in start..end {
