@@ -57,6 +57,11 @@ fn main() {
         let p = posed(&rest, 0.05);
         let bound = FfdBinding::with_options(&verts, &rest, opts).expect("bind");
         time(name, &mut || bound.apply(&p, &mut out).expect("apply"));
+        // Binding (once per mesh): the rest positions copied, and the per-vertex work that does
+        // not depend on the posed lattice (cell order, or Bernstein local coordinates).
+        time(&format!("{name}_bind"), &mut || {
+            std::hint::black_box(FfdBinding::with_options(&verts, &rest, opts).expect("bind"));
+        });
     }
     for (name, mode, amount) in [
         ("simple_deform_twist", SimpleDeformMode::Twist, std::f64::consts::PI),
