@@ -54,13 +54,48 @@
 //! combinatorial, and exact `orient2d` only certifies the triangles mapped into flat pieces.
 
 use std::cmp::Ordering;
-use std::collections::{BinaryHeap, HashMap, HashSet, VecDeque};
+use std::collections::{BinaryHeap, VecDeque};
 use std::fmt;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use geom::{DVec2, DVec3, Mesh};
 
 use crate::input::{InputError, check_closed_genus0};
 use crate::merge::{MergedMesh, Provenance};
+
+/// Maps and sets keyed by vertex and face numbers, with [`FastHasher`].
+type HashMap<K, V> = std::collections::HashMap<K, V, BuildHasherDefault<FastHasher>>;
+type HashSet<K> = std::collections::HashSet<K, BuildHasherDefault<FastHasher>>;
+
+/// A multiplicative hash for small integer keys (the Fx hash): the edge and vertex lookups
+/// dominate the run time, and `SipHash`'s resistance to chosen keys is not needed here. Fixed,
+/// so any iteration order is also the same every run.
+#[derive(Default)]
+struct FastHasher(u64);
+
+impl Hasher for FastHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u32(&mut self, i: u32) {
+        self.write_u64(u64::from(i));
+    }
+
+    fn write_u64(&mut self, i: u64) {
+        self.0 = (self.0.rotate_left(5) ^ i).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+
+    fn write_usize(&mut self, i: usize) {
+        self.write_u64(i as u64);
+    }
+
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
 
 /// Why recursive subdivision failed.
 #[derive(Clone, Debug, PartialEq)]
@@ -132,7 +167,7 @@ struct Work {
 impl Work {
     fn new(mesh: &Mesh) -> Work {
         let tris = mesh.triangles();
-        let mut he = HashMap::with_capacity(tris.len() * 3);
+        let mut he = HashMap::with_capacity_and_hasher(tris.len() * 3, Default::default());
         for (f, t) in tris.iter().enumerate() {
             for k in 0..3 {
                 he.insert((t[k], t[(k + 1) % 3]), f as u32);
@@ -237,7 +272,7 @@ impl Work {
             .he
             .get(&(cycle[0], cycle[1 % n]))
             .ok_or_else(|| internal("a boundary edge of a piece does not exist"))?;
-        let mut seen = HashSet::from([start]);
+        let mut seen = [start].into_iter().collect::<HashSet<_>>();
         let mut queue = VecDeque::from([start]);
         let mut out = Vec::new();
         while let Some(f) = queue.pop_front() {
@@ -308,7 +343,7 @@ fn shortest_path<N: Copy + Ord + std::hash::Hash>(
             o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
         }
     }
-    let mut dist: HashMap<N, (f64, N)> = HashMap::from([(start, (0.0, start))]);
+    let mut dist: HashMap<N, (f64, N)> = [(start, (0.0, start))].into_iter().collect();
     let mut heap = BinaryHeap::from([Item(0.0, start)]);
     let mut out = Vec::new();
     while let Some(Item(d, x)) = heap.pop() {
@@ -338,7 +373,7 @@ fn shortest_path<N: Copy + Ord + std::hash::Hash>(
 }
 
 fn adjacency_of(w: &Work, faces: &[u32]) -> HashMap<u32, Vec<u32>> {
-    let mut adj: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut adj: HashMap<u32, Vec<u32>> = HashMap::default();
     for &f in faces {
         let t = w.tris[f as usize];
         for k in 0..3 {
@@ -617,7 +652,7 @@ impl Piece {
         let faces = w.disc(cycle)?;
         let adj = adjacency_of(w, &faces);
         let on_boundary: HashSet<u32> = cycle.iter().copied().collect();
-        let mut comp = HashMap::new();
+        let mut comp = HashMap::default();
         let mut keys: Vec<u32> = adj.keys().copied().filter(|v| !on_boundary.contains(v)).collect();
         keys.sort_unstable();
         let mut next = 0u32;
@@ -691,7 +726,7 @@ fn make_path(w: &mut Work, piece: &Piece, u: u32, v: u32) -> Result<Vec<u32>, Re
                 && w.he.get(&(b, a)).is_none_or(|g| !inside.contains(g)))
     };
     // Breadth-first walk over faces from those at u, crossing interior edges not at u or v.
-    let mut prev: HashMap<u32, (u32, u32, u32)> = HashMap::new();
+    let mut prev: HashMap<u32, (u32, u32, u32)> = HashMap::default();
     let mut queue = VecDeque::new();
     for &f in &piece.faces {
         if w.tris[f as usize].contains(&u) {
@@ -898,7 +933,7 @@ fn corner_loop(
         sections.push(p);
     }
     // The same edge twice (a loop of two sections along one edge) is not a simple cycle.
-    let mut edges = HashSet::new();
+    let mut edges = HashSet::default();
     for s in &sections {
         for e in s.windows(2) {
             if !edges.insert((e[0].min(e[1]), e[0].max(e[1]))) {
@@ -952,9 +987,9 @@ pub fn recursive_subdivision(
         of_a: Vec::new(),
         of_b: Vec::new(),
         pairs: Vec::new(),
-        free: HashMap::new(),
-        placed_b: HashMap::new(),
-        placed_a: HashMap::new(),
+        free: HashMap::default(),
+        placed_b: HashMap::default(),
+        placed_a: HashMap::default(),
     };
     let (cycle_a, cycle_b) = match loops {
         Some((sa, sb)) => {
@@ -1158,7 +1193,7 @@ fn balanced_split(
         let half = n / 2;
         let spread = (n / 6).max(1);
         let stride = n.div_ceil(40).max(1);
-        let mut seen = HashSet::new();
+        let mut seen = HashSet::default();
         for dd in 0..=spread {
             for d in [half + dd, half.wrapping_sub(dd)] {
                 if d < 2 || d + 2 > n {
@@ -1304,7 +1339,7 @@ enum Node {
 /// new vertices as possible. `None` when the disc has no such path (a single face).
 fn escape_plan(w: &Work, piece: &Piece, u: u32, v: u32) -> Option<Vec<Node>> {
     let inside: HashSet<u32> = piece.faces.iter().copied().collect();
-    let mut faces_at: HashMap<u32, Vec<u32>> = HashMap::new();
+    let mut faces_at: HashMap<u32, Vec<u32>> = HashMap::default();
     for &f in &piece.faces {
         for x in w.tris[f as usize] {
             faces_at.entry(x).or_default().push(f);
@@ -1474,7 +1509,7 @@ fn check_landmarks(l: &[(u32, u32)], na: usize, nb: usize) -> Result<(), Recursi
             what: format!("recursive subdivision needs at least 3 landmark pairs, got {}", l.len()),
         });
     }
-    let (mut sa, mut sb) = (HashSet::new(), HashSet::new());
+    let (mut sa, mut sb) = (HashSet::default(), HashSet::default());
     for (k, &(x, y)) in l.iter().enumerate() {
         if x as usize >= na || y as usize >= nb {
             return Err(RecursiveError::Landmark {
@@ -1737,7 +1772,7 @@ fn overlay_with(
     }
     // Faces: orbits of next(u→v) = v→(neighbour of v after u), counter-clockwise.
     let nv = rot.len();
-    let mut seen: HashSet<(usize, usize)> = HashSet::new();
+    let mut seen: HashSet<(usize, usize)> = HashSet::default();
     let mut cells: Vec<Vec<usize>> = Vec::new();
     for v in 0..nv {
         for &w0 in &rot[v] {
@@ -1933,6 +1968,42 @@ impl FlatPolygon {
         Some(FlatPolygon { origin, u, v, p: p.to_vec(), q, sides, next_side: count })
     }
 
+    /// The chords between corners `i < j` on different sides (one corner in `step` as `i`,
+    /// at most 160 of them), each with the share of the polygon's area on the side of corners
+    /// `i..=j`, strictly between 0 and 1: `(|share − ½|, i, j, share)`, most even first.
+    fn chords(&self) -> Vec<(f64, usize, usize, f64)> {
+        let n = self.q.len();
+        // Areas from coordinates relative to the polygon's first corner (absolute ones cancel
+        // catastrophically on small pieces far from the plane's origin, as pieces cut from a
+        // large flat face are).
+        let q0 = self.q[0];
+        let cross: Vec<f64> =
+            (0..n).map(|k| (self.q[k] - q0).perp_dot(self.q[(k + 1) % n] - q0)).collect();
+        let total: f64 = cross.iter().sum();
+        let step = n.div_ceil(160).max(1);
+        let mut candidates = Vec::new();
+        for i in (0..n).step_by(step) {
+            let mut acc = 0.0;
+            for d in 1..n - 1 {
+                acc += cross[(i + d - 1) % n];
+                let j = (i + d) % n;
+                if d < 2 || j < i || self.share_side(i, j) {
+                    continue;
+                }
+                // Twice the area of corners i..=j: the fan from q0 over i..j, closed by the
+                // triangle (q0, q[j], q[i]).
+                let part = acc + (self.q[j] - q0).perp_dot(self.q[i] - q0);
+                let ratio = part / total;
+                if ratio <= 0.0 || ratio >= 1.0 {
+                    continue;
+                }
+                candidates.push(((ratio - 0.5).abs(), i, j, ratio));
+            }
+        }
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        candidates
+    }
+
     fn share_side(&self, i: usize, j: usize) -> bool {
         self.sides[i].iter().any(|s| self.sides[j].contains(s))
     }
@@ -2019,7 +2090,6 @@ fn run_flat(
     while let Some(FlatTask { fine, cycle, poly }) = stack.pop() {
         let w = if fine == Side::A { wa } else { wb };
         let piece = Piece::new(w, &cycle)?;
-        let n = cycle.len();
         if let Some(placed) = tutte(&piece, &cycle, &poly, w, false, floor) {
             for (v, at) in placed {
                 assoc.add_placed(fine, v, at)?;
@@ -2040,27 +2110,7 @@ fn run_flat(
         }
         // A chord between two boundary vertices on different sides, joined inside, cutting
         // the polygon's area most evenly.
-        let cross: Vec<f64> = (0..n).map(|k| poly.q[k].perp_dot(poly.q[(k + 1) % n])).collect();
-        let total: f64 = cross.iter().sum();
-        let step = n.div_ceil(160).max(1);
-        let mut candidates = Vec::new();
-        for i in (0..n).step_by(step) {
-            let mut acc = 0.0;
-            for d in 1..n - 1 {
-                acc += cross[(i + d - 1) % n];
-                let j = (i + d) % n;
-                if d < 2 || j < i || poly.share_side(i, j) {
-                    continue;
-                }
-                let part = acc + poly.q[j].perp_dot(poly.q[i]);
-                let ratio = part / total;
-                if ratio <= 0.0 || ratio >= 1.0 {
-                    continue;
-                }
-                candidates.push(((ratio - 0.5).abs(), i, j, ratio));
-            }
-        }
-        candidates.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
+        let candidates = poly.chords();
         // Of the most balanced chords with a path, the one whose path divides the faces in
         // the same ratio as the chord divides the area (so the density of the fine vertices
         // stays even and no part gets crowded), then the most balanced.
@@ -2280,7 +2330,7 @@ fn flat_with_inner(
         let Some(placed) = tutte(pf, cf, &poly, wf, false, floor_coarse) else { continue };
         // Local vertices: fine vertices of the disc (boundary and interior), then the coarse
         // interior vertices; positions on the fine object (`pf_`) and in the polygon (`q`).
-        let mut local: HashMap<u32, usize> = HashMap::new();
+        let mut local: HashMap<u32, usize> = HashMap::default();
         let mut on_fine: Vec<DVec3> = Vec::new();
         let mut on_coarse: Vec<DVec3> = Vec::new();
         for (k, &v) in cf.iter().enumerate() {
@@ -2352,4 +2402,47 @@ fn flat_with_inner(
         return Ok(true);
     }
     Ok(false)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sliver triangle 1e-8 across, far (0.45) from the origin of its plane coordinates, as
+    /// the pieces cut from a large flat face are, with points on two sides at known
+    /// fractions: the chord from the point at `s` on corner 0 → 1 to the point at `t` on
+    /// 0 → 2 cuts off a triangle of `s t` of the area (closed form). Absolute coordinates
+    /// lost every ratio to cancellation here (no chord at all: the error of `hand × l_block`).
+    #[test]
+    fn chord_shares_of_a_small_polygon_far_from_its_origin() {
+        let o = DVec3::ZERO;
+        let (a, b, c) = (o, o + DVec3::new(1e-8, 0.0, 0.0), o + DVec3::new(0.3e-8, 0.9e-8, 0.0));
+        let k = 8;
+        // 0 (corner a), k − 1 points on a → b, corner b, corner c, k − 1 points on c → a.
+        let mut p = vec![a];
+        p.extend((1..k).map(|m| a.lerp(b, m as f64 / k as f64)));
+        p.push(b);
+        p.push(c);
+        p.extend((1..k).map(|m| c.lerp(a, m as f64 / k as f64)));
+        let mut poly = FlatPolygon::new(&p).unwrap();
+        // Plane coordinates from a far origin, as after cuts of a large polygon.
+        let far = DVec3::new(-0.43, -0.13, 0.0);
+        poly.origin = far;
+        poly.q = p.iter().map(|x| poly.project(*x)).collect();
+        let chords = poly.chords();
+        let n = p.len();
+        for m in 1..k {
+            for l in 1..k {
+                // Corner index of the point at s = m/k on a → b and of t = l/k on a → c.
+                let (i, j) = (m, n - l);
+                let (s, t) = (m as f64 / k as f64, l as f64 / k as f64);
+                let got = chords.iter().find(|x| (x.1, x.2) == (i, j)).map(|x| x.3);
+                // Corners i..=j run from the point on a → b round through b and c: the rest
+                // of the triangle.
+                let want = 1.0 - s * t;
+                let got = got.unwrap_or_else(|| panic!("chord ({i}, {j}) missing"));
+                assert!((got - want).abs() < 1e-6, "chord ({i}, {j}): {got} vs {want}");
+            }
+        }
+    }
 }
