@@ -268,9 +268,10 @@ pub fn align_sphere_map(
             .chain(std::iter::once(points.clone()));
         let mut placed = None;
         let mut first_error = None;
+        let mut budget = FLOW_BUDGET;
         for start in starts {
             let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(start[j as usize])).collect();
-            match place_landmarks(&start, &map_b.triangles, &src, &dst) {
+            match place_landmarks(&start, &map_b.triangles, &src, &dst, &mut budget) {
                 Ok(p) => {
                     placed = Some(p);
                     break;
@@ -302,6 +303,11 @@ pub fn align_sphere_map(
 /// Most steps of [`landmark_flow`].
 const MAX_STEPS: usize = 400;
 
+/// Most trial steps of [`landmark_flow`] (each moves every point of B) over all the starts of
+/// [`align_sphere_map`], so a set that cannot be placed fails in bounded time (about a second
+/// for a map of 100k faces).
+const FLOW_BUDGET: usize = 120;
+
 /// Halvings of a step of [`landmark_flow`] that would fold a face of B.
 const HALVINGS: usize = 16;
 
@@ -332,6 +338,7 @@ fn place_landmarks(
     tris: &[[u32; 3]],
     src: &[DVec3],
     dst: &[DVec3],
+    budget: &mut usize,
 ) -> Result<Vec<DVec3>, LandmarkError> {
     let (order, mirrored) = reordered(src, dst);
     if let (Some(pair), true) = (order, mirrored) {
@@ -353,7 +360,7 @@ fn place_landmarks(
             return Ok(w);
         }
     }
-    landmark_flow(points, tris, src, dst).map_err(|e| match (e, order) {
+    landmark_flow(points, tris, src, dst, budget).map_err(|e| match (e, order) {
         (LandmarkError::Unreachable { .. }, Some(pair)) => LandmarkError::Inconsistent { pair },
         (e, _) => e,
     })
@@ -375,7 +382,8 @@ fn place_landmarks(
 /// out like a zoom (its faces scaled, not sheared) while the rest of the sphere moves
 /// rigidly. A step of length `h` moves every point along its great circle by `h |v(x)|`;
 /// `h` keeps every pair of landmarks from closing more than a quarter of its distance and is
-/// halved while a face of B would not stay positively oriented (exact signs). A small face is
+/// halved while a face of B would not stay positively oriented (exact signs); at most
+/// `budget` trial steps are taken. A small face is
 /// deformed by a nearly affine map with positive determinant, so it does not flip, unlike
 /// under a piecewise-linear warp, whose gradient jumps across the landmark arcs.
 fn landmark_flow(
@@ -383,6 +391,7 @@ fn landmark_flow(
     tris: &[[u32; 3]],
     src: &[DVec3],
     dst: &[DVec3],
+    budget: &mut usize,
 ) -> Result<Vec<DVec3>, LandmarkError> {
     let n = src.len();
     let mut pts = points.to_vec();
@@ -441,6 +450,10 @@ fn landmark_flow(
         };
         let mut accepted = None;
         for _ in 0..HALVINGS {
+            if *budget == 0 {
+                return Err(LandmarkError::Unreachable { pair: worst });
+            }
+            *budget -= 1;
             let moved: Vec<DVec3> = pts
                 .iter()
                 .map(|&p| {
@@ -1127,7 +1140,9 @@ mod tests {
         let idx: Vec<usize> = (0..mesh.vertex_count()).step_by(23).collect();
         let src: Vec<DVec3> = idx.iter().map(|&i| mesh.positions[i]).collect();
         let dst: Vec<DVec3> = src.iter().map(|&p| twist(p)).collect();
-        let out = landmark_flow(&mesh.positions, &tris, &src, &dst).unwrap();
+        let mut budget = FLOW_BUDGET;
+        let out = landmark_flow(&mesh.positions, &tris, &src, &dst, &mut budget).unwrap();
+        assert!(budget > 0);
         certify_embedding(&out, &tris).unwrap();
         for (k, &i) in idx.iter().enumerate() {
             assert!(out[i].normalize().distance(dst[k]) < 1e-9, "{k}");
