@@ -16,7 +16,10 @@ What is timed (file I/O and scene setup excluded everywhere):
     its output is checked against the anchors' ref_formulas.bernstein_ffd (PyGeM-exact to
     5e-9). If `pygem` is importable it is timed instead.
   * Ours: `cargo bench -p inbetween-benches --bench deform` (criterion, 2 threads); the medians
-    are read from target/criterion/deform_1M_2threads/*/new/estimates.json.
+    are read from target/criterion/deform_1M_2threads/*/new/estimates.json. They time `apply`
+    of a mesh bound once (bind once, apply per frame); the binding itself (the rest copy, and
+    per-vertex work that does not depend on the posed lattice, e.g. the Bernstein local
+    coordinates) is timed by `benches/examples/deform_perf.rs` (`*_bind`).
 Prints one table and writes it as JSON to benches/peers/deform_peers.json.
 """
 
