@@ -1833,6 +1833,13 @@ fn overlay_with(
         if m < 3 {
             return Err(internal("polygon overlay cell with fewer than 3 corners"));
         }
+        // A cell lies in one face (or input face) of each object, so it is planar at both
+        // ends, but not always convex (a piece of a flat face bounded by bent paths): ears
+        // positive at both ends first, a fan only when they run out.
+        if let Some(tris) = ears_both(cell, &qa, &qb) {
+            out.extend(tris.into_iter().map(|t| t.map(|k| id[k])));
+            continue;
+        }
         let mut best = (f64::NEG_INFINITY, 0usize);
         for apex in 0..m {
             let mut worst = f64::INFINITY;
@@ -1862,6 +1869,49 @@ fn overlay_with(
         }
     }
     Ok(())
+}
+
+/// A triangulation of the planar polygon `cell` (indices into both position lists) that is
+/// positively oriented at both ends, by ear clipping: an ear is a corner whose triangle is
+/// positive at both ends (against each end's polygon normal) and holds no other corner at
+/// either end. `None` when no ear is left before the end.
+fn ears_both(cell: &[usize], qa: &[DVec3], qb: &[DVec3]) -> Option<Vec<[usize; 3]>> {
+    let newell = |q: &[DVec3]| {
+        let o = q[cell[0]];
+        (1..cell.len() - 1)
+            .fold(DVec3::ZERO, |acc, s| acc + (q[cell[s]] - o).cross(q[cell[s + 1]] - o))
+    };
+    let (na, nb) = (newell(qa).try_normalize()?, newell(qb).try_normalize()?);
+    let size = |q: &[DVec3]| cell.iter().map(|&i| q[i].distance(q[cell[0]])).fold(0.0, f64::max);
+    let (ta, tb) = (1e-9 * size(qa).powi(2), 1e-9 * size(qb).powi(2));
+    let orient = |q: &[DVec3], n: DVec3, i: usize, j: usize, k: usize| {
+        (q[j] - q[i]).cross(q[k] - q[i]).dot(n)
+    };
+    let mut left: Vec<usize> = cell.to_vec();
+    let mut out = Vec::with_capacity(cell.len() - 2);
+    while left.len() > 3 {
+        let m = left.len();
+        let ear = (0..m).find(|&s| {
+            let (i, j, k) = (left[(s + m - 1) % m], left[s], left[(s + 1) % m]);
+            [(qa, na, ta), (qb, nb, tb)].iter().all(|&(q, n, t)| {
+                orient(q, n, i, j, k) > t
+                    && left.iter().all(|&p| {
+                        p == i
+                            || p == j
+                            || p == k
+                            || orient(q, n, i, j, p) < 0.0
+                            || orient(q, n, j, k, p) < 0.0
+                            || orient(q, n, k, i, p) < 0.0
+                    })
+            })
+        })?;
+        out.push([left[(ear + m - 1) % m], left[ear], left[(ear + 1) % m]]);
+        left.remove(ear);
+    }
+    let (i, j, k) = (left[0], left[1], left[2]);
+    (orient(qa, na, i, j, k) > ta && orient(qb, nb, i, j, k) > tb).then_some(())?;
+    out.push([i, j, k]);
+    Some(out)
 }
 
 /// The common normal of triangles (index triples into `q`) that all lie in one plane (to
@@ -2407,6 +2457,51 @@ fn flat_with_inner(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A C-shaped planar cell (a piece of a flat face bounded by bent paths) is visible from
+    /// none of its corners, so no fan triangulates it; the ears do, positively at both ends
+    /// (B an affine image of A), covering both by area (7 at A, 7 · det at B).
+    #[test]
+    fn ears_triangulate_a_cell_no_fan_can() {
+        let c = [
+            (0.0, 0.0),
+            (3.0, 0.0),
+            (3.0, 1.0),
+            (1.0, 1.0),
+            (1.0, 2.0),
+            (3.0, 2.0),
+            (3.0, 3.0),
+            (0.0, 3.0),
+        ];
+        let qa: Vec<DVec3> = c.iter().map(|&(x, y)| DVec3::new(x, y, 0.0)).collect();
+        let m = geom::DMat3::from_cols(
+            DVec3::new(1.2, 0.1, 0.3),
+            DVec3::new(-0.2, 0.9, 0.1),
+            DVec3::new(0.0, 0.0, 1.0),
+        );
+        let qb: Vec<DVec3> = qa.iter().map(|&p| m * p + DVec3::new(5.0, -1.0, 2.0)).collect();
+        let cell: Vec<usize> = (0..c.len()).collect();
+        let signed = |q: &[DVec3], t: [usize; 3], n: DVec3| {
+            (q[t[1]] - q[t[0]]).cross(q[t[2]] - q[t[0]]).dot(n) / 2.0
+        };
+        let (na, nb) = (DVec3::Z, m.col(0).cross(m.col(1)).normalize());
+        let fan_ok = (0..8).any(|apex| {
+            (1..7).all(|s| signed(&qa, [apex, (apex + s) % 8, (apex + s + 1) % 8], na) > 0.0)
+        });
+        assert!(!fan_ok, "some corner sees the whole C");
+        let tris = ears_both(&cell, &qa, &qb).expect("ears");
+        assert_eq!(tris.len(), 6);
+        let (mut area_a, mut area_b) = (0.0, 0.0);
+        for &t in &tris {
+            let (sa, sb) = (signed(&qa, t, na), signed(&qb, t, nb));
+            assert!(sa > 0.0 && sb > 0.0, "{t:?}: {sa} {sb}");
+            area_a += sa;
+            area_b += sb;
+        }
+        let det = m.col(0).cross(m.col(1)).length();
+        assert!((area_a - 7.0).abs() < 1e-12, "{area_a}");
+        assert!((area_b - 7.0 * det).abs() < 1e-12, "{area_b}");
+    }
 
     /// A sliver triangle 1e-8 across, far (0.45) from the origin of its plane coordinates, as
     /// the pieces cut from a large flat face are, with points on two sides at known
