@@ -1833,13 +1833,6 @@ fn overlay_with(
         if m < 3 {
             return Err(internal("polygon overlay cell with fewer than 3 corners"));
         }
-        // A cell lies in one face (or input face) of each object, so it is planar at both
-        // ends, but not always convex (a piece of a flat face bounded by bent paths): ears
-        // positive at both ends first, a fan only when they run out.
-        if let Some(tris) = ears_both(cell, &qa, &qb) {
-            out.extend(tris.into_iter().map(|t| t.map(|k| id[k])));
-            continue;
-        }
         let mut best = (f64::NEG_INFINITY, 0usize);
         for apex in 0..m {
             let mut worst = f64::INFINITY;
@@ -1850,6 +1843,24 @@ fn overlay_with(
             if worst > best.0 {
                 best = (worst, apex);
             }
+        }
+        // A cell lies in one face (or input face) of each object, so it is planar at both
+        // ends, but not always convex (a piece of a flat face bounded by bent paths): where
+        // the fan folds at an end, ears positive at both ends.
+        let folds = |q: &[DVec3]| {
+            let o = q[cell[0]];
+            let normal = (1..m - 1)
+                .fold(DVec3::ZERO, |acc, s| acc + (q[cell[s]] - o).cross(q[cell[s + 1]] - o));
+            (1..m - 1).any(|s| {
+                let (i, j, k) = (cell[best.1], cell[(best.1 + s) % m], cell[(best.1 + s + 1) % m]);
+                (q[j] - q[i]).cross(q[k] - q[i]).dot(normal) <= 0.0
+            })
+        };
+        if (folds(&qa) || folds(&qb))
+            && let Some(tris) = ears_both(cell, &qa, &qb)
+        {
+            out.extend(tris.into_iter().map(|t| t.map(|k| id[k])));
+            continue;
         }
         let scale =
             |q: &[DVec3]| cell.iter().map(|&i| q[i].distance(q[cell[0]])).fold(0.0f64, f64::max);
