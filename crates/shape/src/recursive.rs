@@ -2291,8 +2291,8 @@ fn cut_flat(
 
 /// Tutte's embedding of `piece` with its boundary fixed at `coarse`: the positions of the
 /// interior vertices, when every face comes out positively oriented in the polygon's plane
-/// (twice its area above `1e-12` of the polygon's squared size and above `floor`, unless
-/// `lenient`), else `None`.
+/// (twice its area above `1e-12` of the polygon's squared size and above `floor`, or only
+/// above a tenth of `floor` when `lenient`), else `None`.
 fn tutte(
     piece: &Piece,
     cycle: &[u32],
@@ -2330,7 +2330,9 @@ fn tutte(
         }
     }
     let size = poly.q.iter().map(|p| p.distance(poly.q[0])).fold(0.0f64, f64::max);
-    let tiny = if lenient { 0.0 } else { (1e-12 * size * size).max(floor) };
+    // Lenient: down to the degeneracy threshold of `check_interp.py` (a tenth of the floor),
+    // never below: a piece that does not fit is an error, not degenerate output.
+    let tiny = if lenient { 0.1 * floor } else { (1e-12 * size * size).max(floor) };
     for &f in &piece.faces {
         let [x, y, z] = w.tris[f as usize].map(|v| poly.project(pos[&v]));
         let o = geom::predicates::orient2d(x, y, z);
