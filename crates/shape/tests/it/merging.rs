@@ -173,13 +173,7 @@ fn landmarks_become_shared_vertices_of_the_merge() {
     {
         let (a, b) = (load(x), load(y));
         let boxes = affine_alignment(&a, &b, &[]).mesh(&b);
-        let extreme = |f: &dyn Fn(DVec3) -> f64| {
-            (0..a.vertex_count() as u32)
-                .max_by(|&u, &v| f(a.positions[u as usize]).total_cmp(&f(a.positions[v as usize])))
-                .unwrap()
-        };
-        let corners =
-            [extreme(&|p| p.x), extreme(&|p| -p.x), extreme(&|p| p.y), extreme(&|p| -p.y)];
+        let corners: [u32; 4] = extremes(&a)[..4].try_into().unwrap();
         let pairs: Vec<(u32, u32)> = corners
             .iter()
             .map(|&i| {
@@ -355,19 +349,7 @@ fn landmarks_are_placed_on_squeezed_maps() {
         *p = DVec3::new(r.x, r.y * 1e-6, r.z);
     }
     certify_embedding(&sb.points, &sb.triangles).unwrap();
-    let extreme = |f: &dyn Fn(DVec3) -> f64| {
-        (0..a.vertex_count() as u32)
-            .max_by(|&u, &v| f(a.positions[u as usize]).total_cmp(&f(a.positions[v as usize])))
-            .unwrap()
-    };
-    let corners = [
-        extreme(&|p| p.x),
-        extreme(&|p| -p.x),
-        extreme(&|p| p.y),
-        extreme(&|p| -p.y),
-        extreme(&|p| p.z),
-        extreme(&|p| -p.z),
-    ];
+    let corners = extremes(&a);
     let pairs: Vec<(u32, u32)> = corners
         .iter()
         .map(|&i| {
@@ -441,6 +423,23 @@ fn blob() -> Mesh {
     Mesh::from_triangles(p, &s.triangles()).unwrap()
 }
 
+/// The vertices of `m` with the largest x, −x, y, −y, z and −z (the first of equals).
+fn extremes(m: &Mesh) -> [u32; 6] {
+    let extreme = |f: &dyn Fn(DVec3) -> f64| {
+        (0..m.vertex_count() as u32)
+            .max_by(|&u, &v| f(m.positions[u as usize]).total_cmp(&f(m.positions[v as usize])))
+            .unwrap()
+    };
+    [
+        extreme(&|p| p.x),
+        extreme(&|p| -p.x),
+        extreme(&|p| p.y),
+        extreme(&|p| -p.y),
+        extreme(&|p| p.z),
+        extreme(&|p| -p.z),
+    ]
+}
+
 /// Pairs each of A's vertices `ia` with B's vertex nearest to it after the affine alignment of
 /// the bounding boxes (what a user picking corresponding points would do), each B vertex at
 /// most once.
@@ -489,19 +488,7 @@ fn merge_with_landmarks(a: &Mesh, b: &Mesh, pairs: &[(u32, u32)], what: &str) {
 #[test]
 fn extreme_landmarks_on_a_dumbbell_are_placed() {
     let (a, b) = (load("icosphere_l3"), dumbbell(24, 48));
-    let extreme = |f: &dyn Fn(DVec3) -> f64| {
-        (0..a.vertex_count() as u32)
-            .max_by(|&u, &v| f(a.positions[u as usize]).total_cmp(&f(a.positions[v as usize])))
-            .unwrap()
-    };
-    let corners = [
-        extreme(&|p| p.x),
-        extreme(&|p| -p.x),
-        extreme(&|p| p.y),
-        extreme(&|p| -p.y),
-        extreme(&|p| p.z),
-        extreme(&|p| -p.z),
-    ];
+    let corners = extremes(&a);
     merge_with_landmarks(&a, &b, &nearest_pairs(&a, &b, &corners), "icosphere × dumbbell");
 }
 
