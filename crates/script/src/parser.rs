@@ -836,22 +836,31 @@ impl<'a> Parser<'a> {
         Some(FrameSpan::Range(a, b))
     }
 
+    /// An optional argument list `( EXPR, … )` (a trailing comma allowed): the arguments and
+    /// the span from `(` to `)`, or `None` when the next token is not `(`.
+    fn opt_args(&mut self) -> R<Option<(Vec<Expr>, Span)>> {
+        if self.peek() != Tok::LParen {
+            return Some(None);
+        }
+        let open = self.span();
+        self.bump();
+        let mut args = Vec::new();
+        while self.peek() != Tok::RParen {
+            args.push(self.expr()?);
+            if !self.eat(Tok::Comma) {
+                break;
+            }
+        }
+        self.expect(Tok::RParen, "`)`")?;
+        Some(Some((args, open.to(self.prev_span()))))
+    }
+
     fn ease(&mut self) -> R<Option<EaseSpec>> {
         if !self.eat_word("ease") {
             return Some(None);
         }
         let name = self.ident("an easing name")?;
-        let mut args = Vec::new();
-        if self.peek() == Tok::LParen {
-            self.bump();
-            while self.peek() != Tok::RParen {
-                args.push(self.expr()?);
-                if !self.eat(Tok::Comma) {
-                    break;
-                }
-            }
-            self.expect(Tok::RParen, "`)`")?;
-        }
+        let args = self.opt_args()?.map_or_else(Vec::new, |(args, _)| args);
         let mode = if matches!(self.text_at(0), "in" | "out" | "inout") {
             Some(self.ident("a mode")?)
         } else {
@@ -914,19 +923,10 @@ impl<'a> Parser<'a> {
         let start = self.span();
         self.bump();
         let family = self.ident("a Penner family (sine, quad, cubic, …)")?;
-        let (mut args, mut args_span) = (Vec::new(), None);
-        if self.peek() == Tok::LParen {
-            let open = self.span();
-            self.bump();
-            while self.peek() != Tok::RParen {
-                args.push(self.expr()?);
-                if !self.eat(Tok::Comma) {
-                    break;
-                }
-            }
-            self.expect(Tok::RParen, "`)`")?;
-            args_span = Some(open.to(self.prev_span()));
-        }
+        let (args, args_span) = match self.opt_args()? {
+            Some((args, span)) => (args, Some(span)),
+            None => (Vec::new(), None),
+        };
         let mode = if matches!(self.text_at(0), "in" | "out" | "inout" | "in_out") {
             Some(self.ident("a mode")?)
         } else {
@@ -1263,16 +1263,7 @@ impl<'a> Parser<'a> {
             "send" => {
                 self.bump();
                 let msg = self.ident("a message name")?;
-                let mut args = Vec::new();
-                if self.eat(Tok::LParen) {
-                    while self.peek() != Tok::RParen {
-                        args.push(self.expr()?);
-                        if !self.eat(Tok::Comma) {
-                            break;
-                        }
-                    }
-                    self.expect(Tok::RParen, "`)`")?;
-                }
+                let args = self.opt_args()?.map_or_else(Vec::new, |(args, _)| args);
                 self.expect_word("to")?;
                 let to = self.ident("an actor name")?;
                 Some(Stmt::Send { msg, args, to, span: start.to(self.prev_span()) })
