@@ -509,11 +509,8 @@ impl<'a> Compiler<'a> {
                     }
                     _ => {
                         let names: Vec<&str> = self.lets.keys().map(String::as_str).collect();
-                        let mut d =
-                            err("E0104", format!("unknown name `{n}`"), e.span, "not defined");
-                        if let Some(c) = closest(n, &names) {
-                            d = d.with_help(format!("did you mean `{c}`?"));
-                        }
+                        let d = err("E0104", format!("unknown name `{n}`"), e.span, "not defined")
+                            .with_closest(n, &names);
                         return Err(d);
                     }
                 },
@@ -607,16 +604,8 @@ impl<'a> Compiler<'a> {
     fn unknown_function(&self, f: &Ident) -> Diagnostic {
         let mut names: Vec<&str> = Builtin::ALL.iter().map(|b| b.1).collect();
         names.extend(["prev", "dist"]);
-        let mut d = err(
-            "E0105",
-            format!("unknown function `{}`", f.name),
-            f.span,
-            "not a built-in function",
-        );
-        if let Some(c) = closest(&f.name, &names) {
-            d = d.with_help(format!("did you mean `{c}`?"));
-        }
-        d
+        err("E0105", format!("unknown function `{}`", f.name), f.span, "not a built-in function")
+            .with_closest(&f.name, &names)
     }
 
     // ------------------------------------------------------------------ objects
@@ -1152,17 +1141,14 @@ impl<'a> Compiler<'a> {
                     )
                     .with_help("write the handles without the axis, e.g. `handles aligned (-2, 1) (2, -1)`")
                 } else {
-                    let mut d = err(
+                    err(
                         "E0106",
                         format!("`{what}` has no channel `{}`", g.axis.name),
                         g.axis.span,
                         "not an axis of this key",
                     )
-                    .with_help(format!("its channels: {}", axes.join(", ")));
-                    if let Some(c) = closest(&g.axis.name, &axes) {
-                        d = d.with_help(format!("did you mean `{c}`?"));
-                    }
-                    d
+                    .with_help(format!("its channels: {}", axes.join(", ")))
+                    .with_closest(&g.axis.name, &axes)
                 };
                 return Err(d);
             };
@@ -1195,16 +1181,14 @@ impl<'a> Compiler<'a> {
             match handle_type(&t.name) {
                 Some(ht) => types.push(ht),
                 None => {
-                    let mut d = err(
+                    let d = err(
                         "E0106",
                         format!("unknown handle type `{}`", t.name),
                         t.span,
                         "not a handle type",
                     )
-                    .with_help(format!("handle types: {}", HANDLE_TYPES.join(", ")));
-                    if let Some(c) = closest(&t.name, &HANDLE_TYPES) {
-                        d = d.with_help(format!("did you mean `{c}`?"));
-                    }
+                    .with_help(format!("handle types: {}", HANDLE_TYPES.join(", ")))
+                    .with_closest(&t.name, &HANDLE_TYPES);
                     return Err(d);
                 }
             }
@@ -1323,12 +1307,10 @@ impl<'a> Compiler<'a> {
                     "bounce",
                     "elastic",
                 ];
-                let mut d = err("E0106", format!("unknown easing `{n}` or wrong arguments"), e.name.span, "here").with_help(
+                let d = err("E0106", format!("unknown easing `{n}` or wrong arguments"), e.name.span, "here").with_help(
                     "easings: linear, sine, smooth, in, out, inout, bezier(x1, y1, x2, y2), spring(damping, stiffness), or a Penner family (quad … elastic) with in/out/inout",
-                );
-                if let Some(c) = closest(n, &NAMES) {
-                    d = d.with_help(format!("did you mean `{c}`?"));
-                }
+                )
+                .with_closest(n, &NAMES);
                 Err(d)
             }
         }
@@ -1337,7 +1319,7 @@ impl<'a> Compiler<'a> {
     /// The interpolation, mode and parameters of a key's `ease` clause.
     fn key_ease(&self, e: &KeyEase) -> Result<Segment, Diagnostic> {
         let Some(family) = ease_family(&e.family.name) else {
-            let mut d = err(
+            let d = err(
                 "E0106",
                 format!("unknown easing `{}` for a key", e.family.name),
                 e.family.span,
@@ -1346,10 +1328,8 @@ impl<'a> Compiler<'a> {
             .with_help(format!(
                 "a key's easing is a Penner family with an optional mode: {} (then in, out or inout)",
                 EASE_FAMILIES.join(", ")
-            ));
-            if let Some(c) = closest(&e.family.name, &EASE_FAMILIES) {
-                d = d.with_help(format!("did you mean `{c}`?"));
-            }
+            ))
+            .with_closest(&e.family.name, &EASE_FAMILIES);
             return Err(d);
         };
         let args: Vec<f64> = e.args.iter().map(|a| self.const_num(a)).collect::<Result<_, _>>()?;
@@ -1374,16 +1354,14 @@ impl<'a> Compiler<'a> {
          -> Result<Option<curves::Extrapolation>, Diagnostic> {
             let Some(i) = i else { return Ok(None) };
             if !EXTRAPOLATIONS.contains(&i.name.as_str()) {
-                let mut d = err(
+                let d = err(
                     "E0106",
                     format!("unknown extrapolation `{}`", i.name),
                     i.span,
                     "not an extrapolation",
                 )
-                .with_help(format!("extrapolations: {}", EXTRAPOLATIONS.join(", ")));
-                if let Some(c) = closest(&i.name, &EXTRAPOLATIONS) {
-                    d = d.with_help(format!("did you mean `{c}`?"));
-                }
+                .with_help(format!("extrapolations: {}", EXTRAPOLATIONS.join(", ")))
+                .with_closest(&i.name, &EXTRAPOLATIONS);
                 return Err(d);
             }
             let n = match a {
@@ -2297,15 +2275,13 @@ impl<'c, 'a> Lower<'c, 'a> {
                 let Some(&(_, index)) = self.c.actors.get(to.name.as_str()) else {
                     let names: Vec<String> = self.c.actors.keys().cloned().collect();
                     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-                    let mut d = err(
+                    let d = err(
                         "E0701",
                         format!("`{}` is not an actor", to.name),
                         to.span,
                         "messages go to actors",
-                    );
-                    if let Some(c) = closest(&to.name, &refs) {
-                        d = d.with_help(format!("did you mean `{c}`?"));
-                    }
+                    )
+                    .with_closest(&to.name, &refs);
                     self.c.diags.push(d);
                     return None;
                 };
@@ -2458,11 +2434,8 @@ impl<'c, 'a> Lower<'c, 'a> {
                         }
                         names.extend(self.state_names.keys().cloned());
                         let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-                        let mut d =
-                            err("E0104", format!("unknown name `{n}`"), e.span, "not defined");
-                        if let Some(c) = closest(n, &refs) {
-                            d = d.with_help(format!("did you mean `{c}`?"));
-                        }
+                        let d = err("E0104", format!("unknown name `{n}`"), e.span, "not defined")
+                            .with_closest(n, &refs);
                         return Err(d);
                     }
                 }

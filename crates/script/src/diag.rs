@@ -113,6 +113,15 @@ impl Diagnostic {
         self
     }
 
+    /// Adds the help "did you mean `c`?" when `c`, one of `candidates`, is a likely typo of
+    /// `word` ([`closest`]); otherwise the diagnostic is unchanged.
+    pub fn with_closest(self, word: &str, candidates: &[&str]) -> Self {
+        match closest(word, candidates) {
+            Some(c) => self.with_help(format!("did you mean `{c}`?")),
+            None => self,
+        }
+    }
+
     /// The diagnostic as a JSON object (file, line and column resolved).
     pub fn to_json(&self, sources: &Sources) -> String {
         let (line, col) = sources.line_col(self.primary.0);
