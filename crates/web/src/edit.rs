@@ -1487,6 +1487,16 @@ mod tests {
         }
     }
 
+    /// An edit of key `k` of `src` left the bytes outside the key's terms and clause (from
+    /// its first value term to the end of its `handles` clause, or of its frame) unchanged.
+    fn assert_same_outside_key(src: &str, out: &str, k: &StmtKey) {
+        let first = k.values_span.0;
+        let last = k.handles.as_ref().map_or(k.frame_span.1, |h| h.span.1);
+        assert_eq!(&out[..first], &src[..first], "{out}");
+        let tail = src.len() - last;
+        assert_eq!(&out[out.len() - tail..], &src[last..], "{out}");
+    }
+
     /// The computed handles of the key at `frame` of `ch` in the scene of `text`.
     fn handles_at(text: &str, ch: &str, frame: f64) -> (DVec2, DVec2, HandleType, HandleType) {
         let s = scene(text);
@@ -1542,12 +1552,7 @@ mod tests {
                         let t = i as f64 * 0.8;
                         assert_eq!(eval(&out, ch, t), curve.eval(t), "{ch} at {t}\n{out}");
                     }
-                    // Outside the key's terms and clause the bytes are the same.
-                    let first = k.values_span.0;
-                    let last = k.handles.as_ref().map_or(k.frame_span.1, |h| h.span.1);
-                    assert_eq!(&out[..first], &src[..first]);
-                    let tail = src.len() - last;
-                    assert_eq!(&out[out.len() - tail..], &src[last..], "{out}");
+                    assert_same_outside_key(src, &out, k);
                     n += 1;
                 }
             }
@@ -1611,11 +1616,7 @@ mod tests {
                             let t = 1.0 + i as f64 * 0.7;
                             assert_eq!(eval(&out, ch, t), curve.eval(t), "{ch} at {t}\n{out}");
                         }
-                        let first = k.values_span.0;
-                        let last = k.handles.as_ref().map_or(k.frame_span.1, |h| h.span.1);
-                        assert_eq!(&out[..first], &src[..first]);
-                        let tail = src.len() - last;
-                        assert_eq!(&out[out.len() - tail..], &src[last..], "{out}");
+                        assert_same_outside_key(src, &out, k);
                         n += 1;
                     }
                 }
