@@ -1848,9 +1848,7 @@ fn overlay_with(
         // ends, but not always convex (a piece of a flat face bounded by bent paths): where
         // the fan folds at an end, ears positive at both ends.
         let folds = |q: &[DVec3]| {
-            let o = q[cell[0]];
-            let normal = (1..m - 1)
-                .fold(DVec3::ZERO, |acc, s| acc + (q[cell[s]] - o).cross(q[cell[s + 1]] - o));
+            let normal = fan_normal(cell, q);
             (1..m - 1).any(|s| {
                 let (i, j, k) = (cell[best.1], cell[(best.1 + s) % m], cell[(best.1 + s + 1) % m]);
                 (q[j] - q[i]).cross(q[k] - q[i]).dot(normal) <= 0.0
@@ -1882,17 +1880,19 @@ fn overlay_with(
     Ok(())
 }
 
+/// Twice the vector area of the polygon `cell` (indices into `q`): the sum of the cross
+/// products of its fan from the first corner (Newell's normal, unnormalised).
+fn fan_normal(cell: &[usize], q: &[DVec3]) -> DVec3 {
+    let o = q[cell[0]];
+    (1..cell.len() - 1).fold(DVec3::ZERO, |acc, s| acc + (q[cell[s]] - o).cross(q[cell[s + 1]] - o))
+}
+
 /// A triangulation of the planar polygon `cell` (indices into both position lists) that is
 /// positively oriented at both ends, by ear clipping: an ear is a corner whose triangle is
 /// positive at both ends (against each end's polygon normal) and holds no other corner at
 /// either end. `None` when no ear is left before the end.
 fn ears_both(cell: &[usize], qa: &[DVec3], qb: &[DVec3]) -> Option<Vec<[usize; 3]>> {
-    let newell = |q: &[DVec3]| {
-        let o = q[cell[0]];
-        (1..cell.len() - 1)
-            .fold(DVec3::ZERO, |acc, s| acc + (q[cell[s]] - o).cross(q[cell[s + 1]] - o))
-    };
-    let (na, nb) = (newell(qa).try_normalize()?, newell(qb).try_normalize()?);
+    let (na, nb) = (fan_normal(cell, qa).try_normalize()?, fan_normal(cell, qb).try_normalize()?);
     let size = |q: &[DVec3]| cell.iter().map(|&i| q[i].distance(q[cell[0]])).fold(0.0, f64::max);
     let (ta, tb) = (1e-9 * size(qa).powi(2), 1e-9 * size(qb).powi(2));
     let orient = |q: &[DVec3], n: DVec3, i: usize, j: usize, k: usize| {
