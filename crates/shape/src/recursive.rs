@@ -195,12 +195,6 @@ impl Work {
         }
     }
 
-    /// Splits edge `u v` at its midpoint; both faces are split in two.
-    fn split_edge(&mut self, u: u32, v: u32) -> Result<u32, RecursiveError> {
-        let mid = self.pos[u as usize].lerp(self.pos[v as usize], 0.5);
-        self.split_edge_at(u, v, mid)
-    }
-
     /// Splits edge `u v` at `at` (a point of the segment); both faces are split in two.
     fn split_edge_at(&mut self, u: u32, v: u32, at: DVec3) -> Result<u32, RecursiveError> {
         let (Some(&f), Some(&g)) = (self.he.get(&(u, v)), self.he.get(&(v, u))) else {
@@ -765,9 +759,10 @@ fn make_path(w: &mut Work, piece: &Piece, u: u32, v: u32) -> Result<Vec<u32>, Re
             cur = f;
         }
         crossed.reverse();
+        let at = straight_crossings(w, u, v, &crossed);
         let mut path = vec![u];
-        for (a, b) in crossed {
-            path.push(w.split_edge(a, b)?);
+        for ((a, b), x) in crossed.into_iter().zip(at) {
+            path.push(w.split_edge_at(a, b, x)?);
         }
         path.push(v);
         return Ok(path);
@@ -1314,15 +1309,67 @@ impl Plan {
     fn realize(self, w: &mut Work) -> Result<Vec<u32>, RecursiveError> {
         match self {
             Plan::Path(p) => Ok(p),
-            Plan::Escape(plan) => plan
-                .into_iter()
-                .map(|x| match x {
-                    Node::V(v) => Ok(v),
-                    Node::E(a, b) => w.split_edge(a, b),
-                })
-                .collect(),
+            Plan::Escape(plan) => {
+                // Each run of crossed edges between two vertices of the plan is placed on
+                // one straight line where the faces are flat (see [`straight_crossings`]).
+                let mut at = vec![DVec3::ZERO; plan.len()];
+                let (mut last, mut from) = (0, None);
+                for (k, node) in plan.iter().enumerate() {
+                    let Node::V(y) = *node else { continue };
+                    if let Some(x) = from {
+                        let run: Vec<(u32, u32)> = plan[last + 1..k]
+                            .iter()
+                            .filter_map(|n| match *n {
+                                Node::E(a, b) => Some((a, b)),
+                                Node::V(_) => None,
+                            })
+                            .collect();
+                        for (o, p) in straight_crossings(w, x, y, &run).into_iter().enumerate() {
+                            at[last + 1 + o] = p;
+                        }
+                    }
+                    (last, from) = (k, Some(y));
+                }
+                plan.into_iter()
+                    .zip(at)
+                    .map(|(x, p)| match x {
+                        Node::V(v) => Ok(v),
+                        Node::E(a, b) => w.split_edge_at(a, b, p),
+                    })
+                    .collect()
+            }
         }
     }
+}
+
+/// The points where a path from `u` to `v` crosses the edges `crossed` (in order): where
+/// the plane through `u` and `v` along the faces' mean normal meets each edge, so that a path
+/// inside one flat region is one straight segment (the pieces it bounds stay convex and can
+/// take the other object's triangles, see [`run_flat`]); the midpoint where that plane meets
+/// an edge too near an end or not at all.
+fn straight_crossings(w: &Work, u: u32, v: u32, crossed: &[(u32, u32)]) -> Vec<DVec3> {
+    let (pu, pv) = (w.pos[u as usize], w.pos[v as usize]);
+    let mut normal = DVec3::ZERO;
+    for &(a, b) in crossed {
+        for f in [w.he.get(&(a, b)), w.he.get(&(b, a))].into_iter().flatten() {
+            let [x, y, z] = w.tris[*f as usize].map(|k| w.pos[k as usize]);
+            normal += (y - x).cross(z - x);
+        }
+    }
+    let plane = (pv - pu).cross(normal);
+    crossed
+        .iter()
+        .map(|&(a, b)| {
+            let (pa, pb) = (w.pos[a as usize], w.pos[b as usize]);
+            let den = plane.dot(pb - pa);
+            let t = plane.dot(pu - pa) / den;
+            if t.is_finite() && (0.05..=0.95).contains(&t) {
+                pa.lerp(pb, t)
+            } else {
+                pa.lerp(pb, 0.5)
+            }
+        })
+        .collect()
 }
 
 /// A step of an escape plan: a vertex, or the midpoint of an edge to split.
