@@ -23,9 +23,20 @@ use crate::lattice::{Lattice, LatticeError};
 
 mod local_lanes;
 
-/// Tolerance on the `[0, 1]` membership test of [`OutsidePolicy::Untouched`]: points within
-/// 4 ulp of a box face count as inside, so points exactly on a face do deform (`PyGeM` #272).
+/// Tolerance on the `[0, 1]` membership test of [`OutsidePolicy::Untouched`] in the kernels
+/// and [`ffd_point`]: points within 4 ulp of a box face count as inside.
+///
+/// A binding ([`FfdBinding`]) on a box decides the vertices within [`FACE_MARGIN`] of a face once more
+/// with the anchors' own arithmetic ([`Parallelepiped::membership_local`](crate::Parallelepiped::membership_local),
+/// exactly `0 ≤ s, t, u ≤ 1`), so that a point on a face moves exactly when `PyGeM`'s
+/// (`ref_formulas.bernstein_ffd`) moves it: round-off puts half of the points placed on a
+/// rotated box's faces a few ulp outside (`PyGeM` #272), and there the result jumps by the
+/// whole displacement of the boundary control points.
 pub const MEMBERSHIP_EPS: f64 = 4.0 * f64::EPSILON;
+
+/// Vertices whose local coordinates are within this distance of a box face get the exact
+/// membership test of [`MEMBERSHIP_EPS`]'s note.
+pub const FACE_MARGIN: f64 = 1e-12;
 
 /// What happens to points outside the rest box (`(s, t, u) ∉ [0, 1]³`).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
@@ -220,6 +231,9 @@ pub struct FfdBinding {
     cells: Option<local_lanes::CellOrder>,
     /// Low-degree Bernstein lattices: the local coordinates of the vertices, found once.
     local: Option<BernLocal>,
+    /// [`OutsidePolicy::Untouched`]: the vertices within [`FACE_MARGIN`] of a box face and
+    /// whether the anchors' test puts them inside; `apply` redoes them after the kernels.
+    faces: Vec<(u32, bool)>,
 }
 
 impl FfdBinding {
@@ -246,6 +260,7 @@ impl FfdBinding {
             weights: None,
             cells: local_lanes::CellOrder::new(rest, lattice, &options),
             local: BernLocal::new(rest, lattice, &options),
+            faces: face_vertices(rest, lattice, &options),
         })
     }
 
@@ -285,6 +300,33 @@ impl FfdBinding {
 
     /// [`apply`](FfdBinding::apply) with the given vector extension (tests compare them).
     fn apply_simd(&self, posed: &Lattice, out: &mut [DVec3], simd: Simd) -> Result<(), FfdError> {
+        self.apply_kernels(posed, out, simd)?;
+        if self.faces.is_empty() {
+            return Ok(());
+        }
+        // The vertices on the faces: inside ones take the clamped (`Extend`) value, which is
+        // the inside polynomial at most a few ulp away; outside ones stay where they are.
+        let opts = FfdOptions { outside: OutsidePolicy::Extend, ..self.options };
+        let kernel = Kernel::new(&self.lattice, &self.rest_points, posed, &opts)?;
+        for &(v, inside) in &self.faces {
+            let v = v as usize;
+            if inside {
+                let w = self.weights.as_deref().map(|w| &w[v..v + 1]);
+                run_chunk(&kernel, &self.rest[v..v + 1], w, None, &mut out[v..v + 1]);
+            } else {
+                out[v] = self.rest[v];
+            }
+        }
+        Ok(())
+    }
+
+    /// The kernels' part of [`apply_simd`](FfdBinding::apply_simd).
+    fn apply_kernels(
+        &self,
+        posed: &Lattice,
+        out: &mut [DVec3],
+        simd: Simd,
+    ) -> Result<(), FfdError> {
         if out.len() != self.rest.len() {
             return Err(FfdError::OutputLength { expected: self.rest.len(), got: out.len() });
         }
@@ -388,6 +430,29 @@ impl SharedOut {
     fn get(self) -> *mut DVec3 {
         self.0
     }
+}
+
+/// The vertices within [`FACE_MARGIN`] of a face of the rest box, with the anchors' inside
+/// test ([`MEMBERSHIP_EPS`]'s note); empty unless the policy is [`OutsidePolicy::Untouched`]
+/// and the frame is a box (a sheared frame has no anchor: it keeps the 4-ulp band).
+fn face_vertices(rest: &[DVec3], lattice: &Lattice, o: &FfdOptions) -> Vec<(u32, bool)> {
+    let frame = lattice.frame();
+    if o.outside != OutsidePolicy::Untouched || !frame.is_box() {
+        return Vec::new();
+    }
+    let (lo, hi) = (-FACE_MARGIN, 1.0 + FACE_MARGIN);
+    rest.par_iter()
+        .enumerate()
+        .filter_map(|(v, &p)| {
+            let q = frame.membership_local(p);
+            let near = q.cmpge(DVec3::splat(lo)).all()
+                && q.cmple(DVec3::splat(hi)).all()
+                && !(q.cmpge(DVec3::splat(FACE_MARGIN)).all()
+                    && q.cmple(DVec3::splat(1.0 - FACE_MARGIN)).all());
+            let inside = q.cmpge(DVec3::ZERO).all() && q.cmple(DVec3::ONE).all();
+            near.then_some((v as u32, inside))
+        })
+        .collect()
 }
 
 fn check_options(o: &FfdOptions) -> Result<(), FfdError> {

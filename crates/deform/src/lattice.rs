@@ -95,6 +95,10 @@ pub struct Parallelepiped {
     axes: DMat3,
     /// Rows: the dual vectors `(T×U)/((T×U)·S)`, … ; `inv · (P − P₀) = (s, t, u)`.
     inv: DMat3,
+    /// For [`from_box`](Parallelepiped::from_box): the rotation `R` and the edge lengths, so
+    /// that [`membership_local`](Parallelepiped::membership_local) can use latspec.py's
+    /// arithmetic.
+    boxed: Option<(DMat3, DVec3)>,
 }
 
 impl Parallelepiped {
@@ -119,6 +123,7 @@ impl Parallelepiped {
             origin,
             axes: DMat3::from_cols(s, t, u),
             inv: DMat3::from_cols(ns, nt, nu).transpose(),
+            boxed: None,
         })
     }
 
@@ -132,7 +137,32 @@ impl Parallelepiped {
             return Err(LatticeError::NonFinite { field: "rotation_deg" });
         }
         let r = rotation_xyz(rotation);
-        Parallelepiped::new(origin, r.x_axis * size.x, r.y_axis * size.y, r.z_axis * size.z)
+        let mut p =
+            Parallelepiped::new(origin, r.x_axis * size.x, r.y_axis * size.y, r.z_axis * size.z)?;
+        p.boxed = Some((r, size));
+        Ok(p)
+    }
+
+    /// Whether the frame was made by [`from_box`](Parallelepiped::from_box) (an oriented box).
+    pub fn is_box(&self) -> bool {
+        self.boxed.is_some()
+    }
+
+    /// `(s, t, u)` as the anchors compute them, for the `[0, 1]³` membership test of
+    /// [`OutsidePolicy::Untouched`](crate::OutsidePolicy::Untouched): for a box,
+    /// `((p − origin) @ R) / size` with numpy's `matmul` arithmetic (each column an FMA chain
+    /// `fma(d_z, R_2a, fma(d_y, R_1a, d_x R_0a))`, as `OpenBLAS`'s `dgemm` kernels sum), which
+    /// is `ref_formulas.bernstein_ffd`'s (`PyGeM`-exact) `to_local01` bit for bit; for a
+    /// general parallelepiped, [`to_local`](Parallelepiped::to_local).
+    pub fn membership_local(&self, p: DVec3) -> DVec3 {
+        match self.boxed {
+            Some((r, size)) => {
+                let d = p - self.origin;
+                let col = |c: DVec3| d.z.mul_add(c.z, d.y.mul_add(c.y, d.x * c.x));
+                DVec3::new(col(r.x_axis), col(r.y_axis), col(r.z_axis)) / size
+            }
+            None => self.to_local(p),
+        }
     }
 
     /// The axis-aligned box `[min, max]`.
@@ -190,11 +220,29 @@ impl Parallelepiped {
     }
 }
 
-/// `Rx(ax)·Ry(ay)·Rz(az)` (radians), the box rotation of `PyGeM` and latspec.py.
+/// `Rx(ax)·Ry(ay)·Rz(az)` (radians), the box rotation of `PyGeM` and latspec.py, with the
+/// bits of latspec.py's `rot_xyz_deg`: `(Rx @ Ry) @ Rz` with numpy's `matmul` arithmetic (each
+/// entry an FMA chain over the inner index), so that the membership test of a box agrees with
+/// the anchors' even for points on its faces.
 pub fn rotation_xyz(angles: DVec3) -> DMat3 {
-    DMat3::from_rotation_x(angles.x)
-        * DMat3::from_rotation_y(angles.y)
-        * DMat3::from_rotation_z(angles.z)
+    fn matmul(a: DMat3, b: DMat3) -> DMat3 {
+        let e = |r: usize, c: usize| {
+            let (a, b) = (a.row(r), b.col(c));
+            a.z.mul_add(b.z, a.y.mul_add(b.y, a.x * b.x))
+        };
+        DMat3::from_cols(
+            DVec3::new(e(0, 0), e(1, 0), e(2, 0)),
+            DVec3::new(e(0, 1), e(1, 1), e(2, 1)),
+            DVec3::new(e(0, 2), e(1, 2), e(2, 2)),
+        )
+    }
+    let (sx, cx) = (angles.x.sin(), angles.x.cos());
+    let (sy, cy) = (angles.y.sin(), angles.y.cos());
+    let (sz, cz) = (angles.z.sin(), angles.z.cos());
+    let rx = DMat3::from_cols(DVec3::X, DVec3::new(0.0, cx, sx), DVec3::new(0.0, -sx, cx));
+    let ry = DMat3::from_cols(DVec3::new(cy, 0.0, -sy), DVec3::Y, DVec3::new(sy, 0.0, cy));
+    let rz = DMat3::from_cols(DVec3::new(cz, sz, 0.0), DVec3::new(-sz, cz, 0.0), DVec3::Z);
+    matmul(matmul(rx, ry), rz)
 }
 
 /// An FFD control lattice: a [`Parallelepiped`] frame and `nu × nv × nw` control points.

@@ -61,7 +61,8 @@ pub use compose::{
 };
 pub use curvilinear::{CurvilinearError, CurvilinearKind, CurvilinearLattice};
 pub use ffd::{
-    FfdBinding, FfdError, FfdOptions, MEMBERSHIP_EPS, OutsidePolicy, ffd_jacobian, ffd_point,
+    FACE_MARGIN, FfdBinding, FfdError, FfdOptions, MEMBERSHIP_EPS, OutsidePolicy, ffd_jacobian,
+    ffd_point,
 };
 pub use grid2d::{Grid2, Grid2Binding, GridError, bilinear_weights};
 pub use inverse::{InverseError, inverse_ffd};

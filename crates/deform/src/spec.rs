@@ -25,8 +25,8 @@
 //! value], ...]}` (values are numbers or arrays of numbers, linearly interpolated and held
 //! beyond the ends); [`Spec::at_frame`] resolves them.
 //!
-//! `random` uses this crate's own deterministic generator (`SplitMix64`), not numpy's, so
-//! goldens carry explicit displacements.
+//! `random` draws exactly numpy's `default_rng(seed).uniform(-1, 1, (nu, nv, nw, 3))`, as
+//! latspec.py does, so a spec with `random` is the anchors' lattice.
 
 use std::fmt;
 
@@ -577,16 +577,89 @@ fn parse_stage(i: usize, v: &Value) -> Result<Stage, SpecError> {
     })
 }
 
-/// `SplitMix64` uniform numbers in `[-1, 1)`.
-struct SplitMix(u64);
-impl SplitMix {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+/// numpy's `default_rng(seed).uniform(-1, 1)`, bit for bit: `SeedSequence(seed)` (the
+/// `seed_seq_fe` hash, a pool of four 32-bit words) seeds `PCG64` (128-bit LCG, XSL-RR output),
+/// and each draw is `−1 + 2 · (next_u64 >> 11) · 2⁻⁵³`. latspec.py's `random` field uses it, so
+/// a spec with `random` moves the control points exactly as the anchors do.
+pub(crate) struct NumpyUniform {
+    state: u128,
+    inc: u128,
+}
+
+impl NumpyUniform {
+    const MULT: u128 = (2_549_297_995_355_413_924u128 << 64) + 4_865_540_595_714_422_341;
+
+    /// `numpy.random.default_rng(seed)`.
+    pub(crate) fn new(seed: u64) -> Self {
+        const INIT_A: u32 = 0x43b0_d7e5;
+        const MULT_A: u32 = 0x931e_8875;
+        const INIT_B: u32 = 0x8b51_f9dd;
+        const MULT_B: u32 = 0x58f3_8ded;
+        const MIX_L: u32 = 0xca01_f9dd;
+        const MIX_R: u32 = 0x4973_f715;
+        let entropy: Vec<u32> = if seed >> 32 == 0 {
+            vec![seed as u32]
+        } else {
+            vec![seed as u32, (seed >> 32) as u32]
+        };
+        let mut hash = INIT_A;
+        let mut hashmix = |v: u32| {
+            let mut v = v ^ hash;
+            hash = hash.wrapping_mul(MULT_A);
+            v = v.wrapping_mul(hash);
+            v ^ (v >> 16)
+        };
+        let mix = |x: u32, y: u32| {
+            let r = MIX_L.wrapping_mul(x).wrapping_sub(MIX_R.wrapping_mul(y));
+            r ^ (r >> 16)
+        };
+        let mut pool = [0u32; 4];
+        for (i, p) in pool.iter_mut().enumerate() {
+            *p = hashmix(entropy.get(i).copied().unwrap_or(0));
+        }
+        for src in 0..4 {
+            for dst in 0..4 {
+                if src != dst {
+                    let h = hashmix(pool[src]);
+                    pool[dst] = mix(pool[dst], h);
+                }
+            }
+        }
+        let mut hash = INIT_B;
+        let mut words = [0u64; 4];
+        for (i, w) in words.iter_mut().enumerate() {
+            let mut half = [0u32; 2];
+            for (k, h) in half.iter_mut().enumerate() {
+                let mut v = pool[(2 * i + k) % 4] ^ hash;
+                hash = hash.wrapping_mul(MULT_B);
+                v = v.wrapping_mul(hash);
+                *h = v ^ (v >> 16);
+            }
+            *w = half[0] as u64 | (half[1] as u64) << 32;
+        }
+        let init_state = (words[0] as u128) << 64 | words[1] as u128;
+        let init_seq = (words[2] as u128) << 64 | words[3] as u128;
+        let mut g = NumpyUniform { state: 0, inc: init_seq << 1 | 1 };
+        g.step();
+        g.state = g.state.wrapping_add(init_state);
+        g.step();
+        g
+    }
+
+    fn step(&mut self) {
+        self.state = self.state.wrapping_mul(Self::MULT).wrapping_add(self.inc);
+    }
+
+    /// `PCG64`'s next 64-bit output.
+    fn next_u64(&mut self) -> u64 {
+        self.step();
+        let s = self.state;
+        ((s >> 64) as u64 ^ s as u64).rotate_right((s >> 122) as u32)
+    }
+
+    /// The next `uniform(-1, 1)`.
+    pub(crate) fn next(&mut self) -> f64 {
+        -1.0 + 2.0 * ((self.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0))
     }
 }
 
@@ -618,10 +691,12 @@ pub fn build_lattice(
                 ));
             }
             let pad = l.fit.as_ref().map_or(0.05, |f| f.padding);
-            if !pad.is_finite() || pad < 0.0 {
+            if !pad.is_finite() || pad <= -0.5 {
                 return Err(err(
                     "fit.padding",
-                    format!("must be a finite non-negative number, got {pad}"),
+                    format!(
+                        "must be a finite number above -0.5 (the box is the bounds grown by padding × extent on every side), got {pad}"
+                    ),
                 ));
             }
             if positions.is_empty() {
@@ -700,7 +775,7 @@ pub fn build_lattice(
         if !rf.amplitude.is_finite() {
             return Err(err("random.amplitude", "is not finite".into()));
         }
-        let mut g = SplitMix(rf.seed);
+        let mut g = NumpyUniform::new(rf.seed);
         // numpy's (i, j, k, xyz) C order
         for i in 0..res[0] {
             for j in 0..res[1] {
@@ -1082,6 +1157,48 @@ mod tests {
             e(r#"{"stages":[{"type":"simple_deform","mode":"twist"}]}"#)
                 .starts_with("stages[0].angle")
         );
+    }
+
+    #[test]
+    fn random_field_draws_numpys_default_rng() {
+        // numpy 2.4: [repr(x) for x in np.random.default_rng(seed).uniform(-1, 1, 5)]
+        let cases: [(u64, [f64; 5]); 3] = [
+            (
+                0,
+                [
+                    0.2739233746429086,
+                    -0.4604265724722594,
+                    -0.9180529521276106,
+                    -0.9669447289429418,
+                    0.6265404784005448,
+                ],
+            ),
+            (
+                12345,
+                [
+                    -0.5453279550656607,
+                    -0.36648332058049427,
+                    0.5947309146654682,
+                    0.3525093415019491,
+                    -0.217780898796182,
+                ],
+            ),
+            (
+                (1 << 40) + 3,
+                [
+                    0.5473121701428489,
+                    0.9917147604025329,
+                    -0.05364217079214728,
+                    -0.8702986159656052,
+                    -0.6086962205421809,
+                ],
+            ),
+        ];
+        for (seed, want) in cases {
+            let mut g = NumpyUniform::new(seed);
+            let got: Vec<f64> = (0..5).map(|_| g.next()).collect();
+            assert_eq!(got, want, "seed {seed}");
+        }
     }
 
     #[test]

@@ -1,0 +1,86 @@
+#!/usr/bin/env python3
+"""Goldens for the failures found by tools/deform_sweep.py (needs /work/.venv-anchors):
+
+  /work/.venv-anchors/bin/python crates/deform/tests/data/gen_sweep_goldens.py
+
+  * pygem_face_points_rot: a rotated box with 120 points placed on its faces as numpy computes
+    them (origin + (q * size) @ R.T, one coordinate of q exactly 0 or 1) and every boundary control
+    point moved; ref_formulas.bernstein_ffd (PyGeM-exact) moves a face point only when its
+    to_local01 lands in the closed cube (half of them land a few ulp outside). Mesh faces_rot.obj
+    (points only, 17 digits).
+  * lat_random_numpy_rng: latspec's "random" field kept as is (numpy default_rng), Blender 4.2.
+  * lat_fit_negative_padding: "fit": {"padding": -0.2}, a box smaller than the mesh, Blender 4.2.
+"""
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import gen_goldens as gg  # noqa: E402
+from gen_goldens import ANCH, PY, mesh_path, ref_formulas, write  # noqa: E402
+from latspec import LatticeSpec  # noqa: E402
+from objio import read_obj  # noqa: E402
+
+
+def faces_rot():
+    spec = {"origin": [-0.7, 0.2, -0.4], "size": [1.3, 0.9, 1.7], "rotation_deg": [33.0, -71.0, 128.0],
+            "resolution": [3, 4, 3], "units": "normalized", "displacements": []}
+    rng = np.random.default_rng(7)
+    for i in range(3):
+        for j in range(4):
+            for k in range(3):
+                if i in (0, 2) or j in (0, 3) or k in (0, 2):
+                    spec["displacements"].append(
+                        {"index": [i, j, k], "delta": [float("%.4g" % x) for x in rng.uniform(-0.2, 0.2, 3)]})
+    ls = LatticeSpec(spec)
+    q = rng.random((120, 3))
+    q[np.arange(120), np.arange(120) % 3] = (np.arange(120) // 3) % 2
+    pts = ls.origin + (q * ls.size) @ ls.R.T
+    with open(mesh_path("faces_rot"), "w") as fh:
+        fh.write("# points on the faces of a rotated box (gen_sweep_goldens.py)\n")
+        for p in pts:
+            fh.write("v %s %s %s\n" % tuple(repr(float(x)) for x in p))
+    v = read_obj(mesh_path("faces_rot"))[0]
+    assert (v == pts).all()
+    loc = ls.to_local01(v)
+    outside = int((~np.all((loc >= 0) & (loc <= 1), axis=1)).sum())
+    print("face points a few ulp outside:", outside, "of", len(v))
+    out = ref_formulas.bernstein_ffd(v, ls)
+    write("pygem_face_points_rot", "pygem.ffd", "faces_rot", spec, out, digits=17)
+
+
+def blender_as_is(name, mesh, spec):
+    """blender_lattice.py on the spec as written (no expansion of "random")."""
+    with tempfile.TemporaryDirectory() as td:
+        sp, op = os.path.join(td, "s.json"), os.path.join(td, "o.obj")
+        with open(sp, "w") as fh:
+            json.dump(spec, fh)
+        subprocess.run([PY, os.path.join(ANCH, "blender_lattice.py"), "--mesh", mesh_path(mesh), "--spec", sp,
+                        "--out", op, "--repeat", "1"], check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+        out = read_obj(op)[0]
+    v = read_obj(mesh_path(mesh))[0]
+    err = float(np.abs(ref_formulas.blender_lattice(v, LatticeSpec(spec, v)) - out).max())
+    assert err < 1e-5, (name, err)
+    write(name, "blender.lattice", mesh, spec, out)
+
+
+def main():
+    gg.make_meshes()
+    faces_rot()
+    blender_as_is("lat_random_numpy_rng", "sphere_off",
+                  {"resolution": [4, 3, 5], "rotation_deg": [12.0, -40.0, 75.0], "interpolation": "catmull_rom",
+                   "random": {"seed": 4242, "amplitude": 0.15}})
+    blender_as_is("lat_fit_negative_padding", "cyl",
+                  {"resolution": [3, 3, 4], "fit": {"padding": -0.2}, "interpolation": ["bspline", "linear", "cardinal"],
+                   "units": "world", "displacements": [{"index": [-1, 1, 2], "delta": [0.2, -0.1, 0.3]},
+                                                       {"index": [0, 0, 0], "delta": [-0.15, 0.1, 0.0]}]})
+
+
+if __name__ == "__main__":
+    main()
