@@ -584,6 +584,7 @@ fn line_map(
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one call per scanline")]
 fn pass1_row_body(
+    kernels: Isa,
     ks: &[f64],
     kd: &[f64],
     basis: &Basis,
@@ -595,13 +596,15 @@ fn pass1_row_body(
     sc: &mut LineScratch,
 ) -> usize {
     let bad = line_map(ks, kd, out.len(), basis, spline, sc);
-    scan::resample_line(src, next, &sc.bounds, wmin, &mut sc.taps, out);
+    scan::resample_line(kernels, src, next, &sc.bounds, wmin, &mut sc.taps, out);
     bad
 }
 
 isa_dispatch! {
-    /// [`pass1_row_body`] compiled for `isa`.
+    /// [`pass1_row_body`] compiled for `isa` (`kernels` is `isa` again, for the hand-written
+    /// kernels).
     fn pass1_row(
+        kernels: Isa,
         ks: &[f64],
         kd: &[f64],
         basis: &Basis,
@@ -770,6 +773,7 @@ isa_dispatch! {
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one call per row")]
 fn pass2_row_body(
+    kernels: Isa,
     lo: &[f64],
     hi: &[f64],
     w: usize,
@@ -785,13 +789,15 @@ fn pass2_row_body(
     for (c, o) in out[..w].chunks_mut(PIECE).enumerate() {
         let (x0, len) = (c * PIECE, o.len());
         let (lo, hi) = (&lo[x0..x0 + len], &hi[x0..x0 + len]);
-        scan::resample_columns(ring, w, h, x0, mask, lo, hi, wmin, taps, o);
+        scan::resample_columns(kernels, ring, w, h, x0, mask, lo, hi, wmin, taps, o);
     }
 }
 
 isa_dispatch! {
-    /// [`pass2_row_body`] compiled for `isa`.
+    /// [`pass2_row_body`] compiled for `isa` (`kernels` is `isa` again, for the hand-written
+    /// kernels).
     fn pass2_row(
+        kernels: Isa,
         lo: &[f64],
         hi: &[f64],
         w: usize,
@@ -887,7 +893,7 @@ impl<'a> RowStream<'a> {
             let (src, next) = self.src[y * w..].split_at(w);
             let next = &next[..next.len().min(w)];
             let (basis, sc) = (&p.plan.basis_row, &mut self.sc);
-            let bad = pass1_row(isa, ks, kd, basis, p.spline, p.wmin, src, next, slot, sc);
+            let bad = pass1_row(isa, isa, ks, kd, basis, p.spline, p.wmin, src, next, slot, sc);
             if self.owned.contains(&y) {
                 self.bad += bad;
             }
@@ -895,7 +901,7 @@ impl<'a> RowStream<'a> {
         }
         let taps = &mut self.sc.taps;
         let (lo, hi) = (p.maps.row(k), p.maps.row(k + 1));
-        pass2_row(isa, lo, hi, w, p.h, &self.ring, self.mask, p.wmin, taps, out);
+        pass2_row(isa, isa, lo, hi, w, p.h, &self.ring, self.mask, p.wmin, taps, out);
     }
 
     /// The forced samples of the owned rows' scanline maps (those not produced here are
@@ -914,41 +920,79 @@ impl<'a> RowStream<'a> {
     }
 }
 
+/// The rows of an output image being written, by several threads (each its own rows).
+struct RowWriter {
+    ptr: *mut [f32; 4],
+    w: usize,
+    h: usize,
+}
+
+// SAFETY: the threads write disjoint rows (see `RowWriter::put`).
+unsafe impl Sync for RowWriter {}
+
+impl RowWriter {
+    /// Writes row `k` (`w` pixels), with non-temporal stores where aligned; the writer calls
+    /// [`scan::store_fence`] before its task ends.
+    ///
+    /// # Safety
+    /// No other thread writes row `k`.
+    #[inline(always)]
+    unsafe fn put(&self, k: usize, row: &[[f32; 4]]) {
+        assert!(k < self.h && row.len() == self.w, "row inside the image");
+        // SAFETY: the allocation holds w · h pixels (see `stream`) and the row is in bounds
+        // (asserted); exclusive by the caller's contract.
+        unsafe { scan::stream_store_px(self.ptr.add(k * self.w), row) };
+    }
+}
+
 /// Runs the prepared warps `parts` (one, or two blended by `blend`: the cross-dissolve at
-/// `t` with the second warp as B) into `out`, in bands of rows (one per thread, so that
-/// few intermediate rows are produced twice); every value is independent of the split.
-/// Returns every part's forced scanline samples.
+/// `t` with the second warp as B), in bands of rows (one per thread, so that few
+/// intermediate rows are produced twice); every value is independent of the split. Returns
+/// the `w × h` output and every part's forced scanline samples.
+///
+/// Each output row is made in a row buffer that stays in the cache and then written once
+/// into the output, which is neither zero-filled first nor read: the output is the only
+/// write of the frame that goes to memory, and it goes there once.
 fn stream(
     isa: Isa,
     parts: &[(&Prepared, &[[f32; 4]])],
     blend: Option<(&Dissolve, f64)>,
-    out: &mut [[f32; 4]],
-) -> Vec<usize> {
+) -> (Vec<[f32; 4]>, Vec<usize>) {
     let (w, h) = (parts[0].0.w, parts[0].0.h);
     let live = parts.iter().map(|p| p.0.maps.live).max().unwrap_or(1);
     let bands = rayon::current_num_threads().min(h / (4 * live).max(1)).max(1);
     let rows = h.div_ceil(bands);
-    let per_band: Vec<Vec<usize>> = out
-        .par_chunks_mut(rows * w)
-        .enumerate()
-        .map(|(c, band)| {
+    let mut out: Vec<[f32; 4]> = Vec::with_capacity(w * h);
+    let writer = RowWriter { ptr: out.as_mut_ptr(), w, h };
+    let per_band: Vec<Vec<usize>> = (0..h.div_ceil(rows))
+        .into_par_iter()
+        .map(|c| {
             let k0 = c * rows;
-            let k1 = k0 + band.len() / w;
+            let k1 = (k0 + rows).min(h);
             let mut st: Vec<RowStream<'_>> =
                 parts.iter().map(|&(p, src)| RowStream::new(p, src, k0..k1)).collect();
-            let (mut buf, mut alpha) = (vec![[0.0f32; 4]; w], vec![0.0f32; w]);
-            for (orow, k) in band.chunks_exact_mut(w).zip(k0..) {
-                st[0].row(isa, k, orow);
+            let (mut orow, mut buf) = (vec![[0.0f32; 4]; w], vec![[0.0f32; 4]; w]);
+            let mut alpha = vec![0.0f32; w];
+            for k in k0..k1 {
+                st[0].row(isa, k, &mut orow);
                 if let (Some(sb), Some((d, t))) = (st.get_mut(1), blend) {
                     sb.row(isa, k, &mut buf);
                     d.alpha_span(t, k, 0, w, &mut alpha);
-                    blend_row_isa(isa, orow, &buf, &alpha, d.space);
+                    blend_row_isa(isa, &mut orow, &buf, &alpha, d.space);
                 }
+                // SAFETY: the bands are disjoint, so row k is this task's alone.
+                unsafe { writer.put(k, &orow) };
             }
+            scan::store_fence();
             st.into_iter().map(RowStream::finish).collect()
         })
         .collect();
-    (0..parts.len()).map(|i| per_band.iter().map(|v| v[i]).sum()).collect()
+    // SAFETY: the capacity is w · h; the bands cover the rows 0..h and each wrote every
+    // pixel of its rows (and fenced its non-temporal stores before its task ended, which
+    // `collect` waited for): all w · h pixels are initialised ([f32; 4], nothing to drop).
+    unsafe { out.set_len(w * h) };
+    let bad = (0..parts.len()).map(|i| per_band.iter().map(|v| v[i]).sum()).collect();
+    (out, bad)
 }
 
 /// The curve intercepts of one warp on a `w × h` image.
@@ -1220,8 +1264,7 @@ impl GridWarp {
             return (img.clone(), Vec::new());
         }
         let p = self.prepare(w, h, isa);
-        let mut out_px = vec![[0.0f32; 4]; w * h];
-        let bad = stream(isa, &[(&p, img.pixels())], None, &mut out_px);
+        let (out_px, bad) = stream(isa, &[(&p, img.pixels())], None);
         let issues = p.issues(bad[0]);
         let out = Raster::from_pixels(w as u32, h as u32, out_px).expect("same size as the input");
         (out, issues)
@@ -1459,9 +1502,8 @@ impl GridMorph {
         // pixels as `blend_images(warp A, warp B)` without either warped image in memory.
         let isa = Isa::detect();
         let (pa, pb) = rayon::join(|| wa.prepare(w, h, isa), || wb.prepare(w, h, isa));
-        let mut out = vec![[0.0f32; 4]; w * h];
         let parts = [(&pa, a.pixels()), (&pb, b.pixels())];
-        let bad = stream(isa, &parts, Some((&self.dissolve, t)), &mut out);
+        let (out, bad) = stream(isa, &parts, Some((&self.dissolve, t)));
         let mut issues = pa.issues(bad[0]);
         issues.extend(pb.issues(bad[1]));
         let image = Raster::from_pixels(w as u32, h as u32, out).expect("same size as the input");
@@ -1725,6 +1767,7 @@ mod tests {
                 let mut out = [[0.0f32; 4]];
                 let t = &mut Taps::default();
                 scan::resample_columns(
+                    Isa::detect(),
                     &poisoned,
                     1,
                     n,

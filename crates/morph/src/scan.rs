@@ -126,7 +126,32 @@ pub(crate) unsafe fn stream_store(dst: *mut f64, v: &[f64]) {
     }
 }
 
-/// Orders the non-temporal stores of [`stream_store`] before everything after (a no-op
+/// Writes the pixels `v` at `dst` (`v.len()` writable pixels), with non-temporal stores when
+/// `dst` is 16-byte aligned (on x86-64): for an output image that is written once and not
+/// read back while it is made (this saves reading every line of it before writing it). The
+/// writer calls [`store_fence`] before another thread reads them.
+///
+/// # Safety
+/// `dst .. dst + v.len()` is writable and not otherwise referenced.
+#[inline(always)]
+pub(crate) unsafe fn stream_store_px(dst: *mut [f32; 4], v: &[[f32; 4]]) {
+    #[cfg(target_arch = "x86_64")]
+    if (dst as usize).is_multiple_of(16) {
+        use std::arch::x86_64::{_mm_loadu_ps, _mm_stream_ps};
+        for (i, p) in v.iter().enumerate() {
+            // SAFETY: dst + i is 16-byte aligned (a pixel is 16 bytes) and writable (caller),
+            // p is 4 readable f32; SSE is baseline on x86-64.
+            unsafe { _mm_stream_ps(dst.add(i).cast::<f32>(), _mm_loadu_ps(p.as_ptr())) };
+        }
+        return;
+    }
+    for (i, p) in v.iter().enumerate() {
+        // SAFETY: writable (caller).
+        unsafe { dst.add(i).write(*p) };
+    }
+}
+
+/// Orders the non-temporal stores of [`stream_store`] and [`stream_store_px`] before everything after (a no-op
 /// elsewhere than x86-64).
 #[inline(always)]
 pub(crate) fn store_fence() {
@@ -291,12 +316,97 @@ fn sum3(p0: &[f32; 4], p1: &[f32; 4], p2: &[f32; 4], w0: f32, w1: f32, w2: f32) 
     }
 }
 
+/// The three-tap sums of `out.len()` output pixels (taps `t₀, t₁, t₂` as element offsets into
+/// `px`, weights `w₀, w₁, w₂`), four pixels per AVX-512 register wherever each tap of four
+/// neighbouring output pixels is four neighbouring pixels of `px` (pass 1 at a scale near 1,
+/// pass 2 where four columns read the same rows); otherwise pixel by pixel with [`sum3`].
+/// Every lane does the operations of [`sum3`] in its order (`0 + p₀w₀`, then `+ p₁w₁`, then
+/// `+ p₂w₂`, no fused multiply-add), so the bits are those of [`sum3`]. `prefetch(i)` is
+/// called before each group of four pixels `i .. i + 4` (and before the rest).
+///
+/// # Safety
+/// The CPU has AVX-512 F/VL/DQ; `t₀, t₁, t₂, w₀, w₁, w₂` hold at least `out.len()` values and
+/// every offset `tₖ[i]`, `i < out.len()`, is below `px.len()`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2")]
+#[inline]
+unsafe fn sums_avx512(
+    px: &[[f32; 4]],
+    t: [&[i32]; 3],
+    w: [&[f32]; 3],
+    out: &mut [[f32; 4]],
+    mut prefetch: impl FnMut(usize),
+) {
+    use std::arch::x86_64::{
+        _mm_cmpeq_epi32_mask, _mm_loadu_ps, _mm_loadu_si128, _mm_set1_epi32, _mm_setr_epi32,
+        _mm_sub_epi32, _mm512_add_ps, _mm512_castps128_ps512, _mm512_loadu_ps, _mm512_mul_ps,
+        _mm512_permutexvar_ps, _mm512_setr_epi32, _mm512_setzero_ps, _mm512_storeu_ps,
+    };
+    let len = out.len();
+    let base = px.as_ptr().cast::<f32>();
+    let iota = _mm_setr_epi32(0, 1, 2, 3);
+    // Lane 4p + c of a register of four pixels takes the weight of pixel p.
+    let spread = _mm512_setr_epi32(0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3);
+    let groups = len / 4;
+    for g in 0..groups {
+        let i = 4 * g;
+        prefetch(i);
+        // SAFETY (all the reads of `t` and `w` in this block): i + 4 ≤ len, and the slices
+        // hold at least len values (caller).
+        let runs = |tk: &[i32]| unsafe {
+            let v = _mm_loadu_si128(tk.as_ptr().add(i).cast());
+            _mm_cmpeq_epi32_mask(_mm_sub_epi32(v, iota), _mm_set1_epi32(*tk.get_unchecked(i)))
+        };
+        if runs(t[0]) & runs(t[1]) & runs(t[2]) == 0xf {
+            let mut s = _mm512_setzero_ps();
+            for k in 0..3 {
+                // SAFETY: tₖ[i + l] = tₖ[i] + l for l < 4 (just checked), and each is below
+                // px.len() (caller): the 16 f32 from pixel tₖ[i] are readable. The weights as
+                // above.
+                let (p, wk) = unsafe {
+                    let tk = *t[k].get_unchecked(i) as usize;
+                    (_mm512_loadu_ps(base.add(4 * tk)), _mm_loadu_ps(w[k].as_ptr().add(i)))
+                };
+                let wk = _mm512_permutexvar_ps(spread, _mm512_castps128_ps512(wk));
+                s = _mm512_add_ps(s, _mm512_mul_ps(p, wk));
+            }
+            // SAFETY: i + 4 ≤ len: the four pixels (16 f32) of out from i are writable.
+            unsafe { _mm512_storeu_ps(out.as_mut_ptr().add(i).cast(), s) };
+        } else {
+            for l in i..i + 4 {
+                // SAFETY: l < len; the offsets are below px.len() (caller).
+                out[l] = unsafe { sum3_at(px, t, w, l) };
+            }
+        }
+    }
+    prefetch(4 * groups);
+    for l in 4 * groups..len {
+        // SAFETY: as above.
+        out[l] = unsafe { sum3_at(px, t, w, l) };
+    }
+}
+
+/// [`sum3`] of output pixel `l`.
+///
+/// # Safety
+/// `l` is below the lengths of `t` and `w`, and the offsets `tₖ[l]` below `px.len()`.
+#[inline(always)]
+unsafe fn sum3_at(px: &[[f32; 4]], t: [&[i32]; 3], w: [&[f32]; 3], l: usize) -> [f32; 4] {
+    // SAFETY: by the caller's contract.
+    unsafe {
+        let p = |k: usize| px.get_unchecked(*t[k].get_unchecked(l) as u32 as usize);
+        let wt = |k: usize| *w[k].get_unchecked(l);
+        sum3(p(0), p(1), p(2), wt(0), wt(1), wt(2))
+    }
+}
+
 /// Resamples one contiguous line `src` (`src.len() ≤ MAX_VECTOR_LINE`): output pixel `k`
 /// averages `src` over the mapped interval `[bounds[k], bounds[k + 1]]`. `next` (the line
 /// read after this one, or nothing) is fetched into the cache meanwhile: the hardware
 /// prefetchers stop at every page.
 #[inline(always)]
 pub(crate) fn resample_line(
+    isa: Isa,
     src: &[[f32; 4]],
     next: &[[f32; 4]],
     bounds: &[f64],
@@ -317,6 +427,19 @@ pub(crate) fn resample_line(
     let (j, w0, w1, w2) = (&t.j[..len], &t.w0[..len], &t.w1[..len], &t.w2[..len]);
     let (t0, t1, t2) = (&t.t0[..len], &t.t1[..len], &t.t2[..len]);
     if !special {
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Avx512 {
+            let prefetch = |i: usize| {
+                if let Some(px) = next.get(i) {
+                    prefetch_l2(px);
+                }
+            };
+            // SAFETY: `Isa::Avx512` only comes from `Isa::detect` and `Isa::available`, which
+            // checked the features; `taps` filled `len` values and clamped the taps to 0..n.
+            unsafe { sums_avx512(src, [t0, t1, t2], [w0, w1, w2], out, prefetch) };
+            return;
+        }
+        let _ = isa;
         // The usual case: no scalar call in the loop, so its pointers stay in registers.
         // In blocks of a cache line, each after asking for the same pixels of the next line
         // (spread out, as the cache's queue of misses is short).
@@ -358,6 +481,7 @@ pub(crate) fn resample_line(
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one kernel call per row and tile")]
 pub(crate) fn resample_columns(
+    isa: Isa,
     img: &[[f32; 4]],
     stride: usize,
     n: usize,
@@ -395,6 +519,21 @@ pub(crate) fn resample_columns(
         // next output row's taps are usually one row further down, in a row the cache may
         // have let go since pass 1 wrote it.
         let span = stride * stored;
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Avx512 {
+            let prefetch = |i: usize| {
+                if i < len {
+                    let below = t1[i] as u32 as usize + stride;
+                    prefetch_l2(&img[if below >= span { below - span } else { below }]);
+                }
+            };
+            // SAFETY: `Isa::Avx512` only comes from `Isa::detect` and `Isa::available`, which
+            // checked the features; every offset is below stride · stored ≤ img.len() (see
+            // below).
+            unsafe { sums_avx512(img, [t0, t1, t2], [w0, w1, w2], out, prefetch) };
+            return;
+        }
+        let _ = isa;
         for start in (0..len).step_by(4) {
             let end = (start + 4).min(len);
             for i in start..end {
@@ -471,17 +610,34 @@ mod tests {
         v
     }
 
+    /// Bounds of a gentle map: scales 0.9–1.1, so that most groups of four pixels read four
+    /// neighbouring source pixels and some do not (the vector and the per-pixel sums).
+    fn gentle(len: usize, seed: u64) -> Vec<f64> {
+        let mut r = rng(seed);
+        let mut x = 1.3;
+        (0..=len)
+            .map(|_| {
+                x += 0.9 + 0.2 * r();
+                x
+            })
+            .collect()
+    }
+
     #[test]
     fn kernel_matches_the_scalar_resampler() {
-        for &(n, len) in &[(1usize, 7usize), (2, 9), (37, 50), (200, 131)] {
-            let src = image(n, n as u64);
-            for wmin in [1.0, 0.0] {
-                let b = bounds(len, n, 3 + n as u64);
-                let mut out = vec![[0.0f32; 4]; len];
-                resample_line(&src, &[], &b, wmin, &mut Taps::default(), &mut out);
-                let line = Strided { px: &src, base: 0, stride: 1, n, mask: usize::MAX };
-                for k in 0..len {
-                    assert_eq!(out[k], resample_px(line, b[k], b[k + 1], wmin), "n {n} k {k}");
+        for isa in Isa::available() {
+            for &(n, len) in &[(1usize, 7usize), (2, 9), (37, 50), (200, 131), (300, 263)] {
+                let src = image(n, n as u64);
+                for wmin in [1.0, 0.0] {
+                    for b in [bounds(len, n, 3 + n as u64), gentle(len, n as u64)] {
+                        let mut out = vec![[0.0f32; 4]; len];
+                        resample_line(isa, &src, &[], &b, wmin, &mut Taps::default(), &mut out);
+                        let line = Strided { px: &src, base: 0, stride: 1, n, mask: usize::MAX };
+                        for k in 0..len {
+                            let want = resample_px(line, b[k], b[k + 1], wmin);
+                            assert_eq!(out[k], want, "{isa:?} n {n} k {k}");
+                        }
+                    }
                 }
             }
         }
@@ -493,24 +649,32 @@ mod tests {
         let img = image(w * h, 9);
         let lo = bounds(w, h, 5);
         let hi: Vec<f64> = lo.iter().enumerate().map(|(i, v)| v + 0.4 * (i % 7) as f64).collect();
-        for x0 in [0usize, 5] {
-            let len = w - x0;
-            let mut out = vec![[0.0f32; 4]; len];
-            resample_columns(
-                &img,
-                w,
-                h,
-                x0,
-                usize::MAX,
-                &lo,
-                &hi,
-                1.0,
-                &mut Taps::default(),
-                &mut out,
-            );
-            for i in 0..len {
-                let col = Strided { px: &img, base: x0 + i, stride: w, n: h, mask: usize::MAX };
-                assert_eq!(out[i], resample_px(col, lo[i], hi[i], 1.0), "x {}", x0 + i);
+        // Rows that stay the same over runs of columns (and change inside some groups of
+        // four), in a ring of 16 rows holding rows 24..40.
+        let (lo_g, hi_g): (Vec<f64>, Vec<f64>) =
+            (0..w).map(|i| (30.2 + 0.1 * i as f64, 31.0 + 0.1 * i as f64)).unzip();
+        let mut ring = vec![[f32::NAN; 4]; 16 * w];
+        for j in 24..h {
+            ring[(j & 15) * w..][..w].copy_from_slice(&img[j * w..][..w]);
+        }
+        for isa in Isa::available() {
+            for x0 in [0usize, 5] {
+                let len = w - x0;
+                for (px, mask, lo, hi, wmin) in [
+                    (&img, usize::MAX, &lo, &hi, 1.0),
+                    (&img, usize::MAX, &lo_g, &hi_g, 1.0),
+                    (&ring, 15, &lo_g, &hi_g, 0.0),
+                ] {
+                    let mut out = vec![[0.0f32; 4]; len];
+                    let t = &mut Taps::default();
+                    resample_columns(isa, px, w, h, x0, mask, lo, hi, wmin, t, &mut out);
+                    for i in 0..len {
+                        let col =
+                            Strided { px: &img, base: x0 + i, stride: w, n: h, mask: usize::MAX };
+                        let want = resample_px(col, lo[i], hi[i], wmin);
+                        assert_eq!(out[i], want, "{isa:?} x {} mask {mask}", x0 + i);
+                    }
+                }
             }
         }
     }
