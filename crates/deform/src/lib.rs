@@ -74,8 +74,8 @@ pub use lattice::{Lattice, LatticeError, Parallelepiped, rotation_xyz};
 pub use layered::{Integrator, KinematicLattice, LayeredError, SpringLattice};
 pub use polyline::{PolylineBinding, PolylineCoord, PolylineDeformError};
 pub use pull::{
-    Falloff, Metric, PullBinding, PullError, edge_hops, edge_path_distances, euclidean_distances,
-    geodesic_distances, nearest_vertex,
+    Falloff, Metric, PullBinding, PullError, connected_distances, edge_hops, edge_path_distances,
+    euclidean_distances, geodesic_distances, nearest_vertex,
 };
 pub use simple_deform::{
     Axis, SimpleDeform, SimpleDeformBinding, SimpleDeformError, SimpleDeformMode,

@@ -10,6 +10,9 @@
     (points only, 17 digits).
   * lat_random_numpy_rng: latspec's "random" field kept as is (numpy default_rng), Blender 4.2.
   * lat_fit_negative_padding: "fit": {"padding": -0.2}, a box smaller than the mesh, Blender 4.2.
+  * pull_*_connected_rand: Blender's connected proportional editing on a jittered, rotated mesh
+    from tools/deform_sweep.py's random_mesh (meshes rand_sphere.obj, rand_cyl.obj), where the
+    fast-marching distance we used before was 0.02-1.3 off.
 """
 import json
 import os
@@ -70,8 +73,33 @@ def blender_as_is(name, mesh, spec):
     write(name, "blender.lattice", mesh, spec, out)
 
 
+def connected_cases():
+    sys.path.insert(0, os.path.join(HERE, "..", "..", "tools"))
+    from deform_sweep import random_mesh
+    from objio import write_obj
+
+    for name, seed, lo, hi in (("rand_sphere", 11, 150, 400), ("rand_cyl", 3, 300, 600)):
+        rng = np.random.default_rng(seed)
+        while True:
+            kind, verts, fidx, foff = random_mesh(rng, lo, hi)
+            if kind == {"rand_sphere": "uvsphere", "rand_cyl": "cylinder"}[name]:
+                break
+        write_obj(mesh_path(name), verts, fidx, foff, header="gen_sweep_goldens.py random_mesh seed %d" % seed)
+    v = read_obj(mesh_path("rand_sphere"))[0]
+    ext = float((v.max(0) - v.min(0)).max())
+    gg.run_prop("pull_constant_connected_rand", "rand_sphere",
+                {"seeds": [5, 40], "move": [0.1 * ext, -0.2 * ext, 0.15 * ext], "radius": 0.6 * ext,
+                 "falloff": "constant", "metric": "geodesic"})
+    v = read_obj(mesh_path("rand_cyl"))[0]
+    ext = float((v.max(0) - v.min(0)).max())
+    gg.run_prop("pull_smooth_connected_rand", "rand_cyl",
+                {"seeds": [200], "move": [0.0, 0.3 * ext, -0.1 * ext], "radius": 0.45 * ext,
+                 "falloff": "smooth", "metric": "geodesic"})
+
+
 def main():
     gg.make_meshes()
+    connected_cases()
     faces_rot()
     blender_as_is("lat_random_numpy_rng", "sphere_off",
                   {"resolution": [4, 3, 5], "rotation_deg": [12.0, -40.0, 75.0], "interpolation": "catmull_rom",
