@@ -19,7 +19,9 @@
 //!      only if it cannot be placed;
 //!   3. a **piecewise-linear warp** through a landmark triangulation positive at both ends,
 //!      else the **flow** of a smooth field that moves each landmark along its great arc
-//!      (`place_landmarks`, `landmark_flow`);
+//!      (`warp_landmarks`, `landmark_flow`); with [`align_with_landmarks`], before the flow,
+//!      B's mesh may be cut into **landmark patches** along the arcs of such a triangulation,
+//!      each carried onto its target triangle (`subdivide.rs`), which cannot fold a face;
 //!   4. every B landmark copied bitwise onto its A point. The result passes the full
 //!      certificate of [`certify_embedding`] or an error is returned.
 //!
@@ -35,9 +37,11 @@ use std::fmt;
 
 use geom::{DMat2, DMat3, DQuat, DVec2, DVec3, Mesh};
 
+use crate::patches::{Embedded, Target, embed_patches};
 use crate::polar::polar_decomposition;
 use crate::sos::det3_sign;
 use crate::sphere::{SphereMap, SphereMapError, certify_embedding};
+use crate::subdivide::warp_subdivided;
 
 /// Most landmark pairs accepted.
 pub const MAX_LANDMARKS: usize = 32;
@@ -207,8 +211,9 @@ fn outer(x: DVec3, y: DVec3) -> DMat3 {
 }
 
 /// Rotates and warps `map_b` (of mesh B) towards `map_a` (of mesh `a`) as described in the
-/// module docs. `b_aligned` are B's positions after [`affine_alignment`] (used to pair B
-/// vertices with their nearest A vertices when there are no landmarks).
+/// module docs, keeping B's mesh. `b_aligned` are B's positions after [`affine_alignment`]
+/// (used to pair B vertices with their nearest A vertices when there are no landmarks).
+/// [`align_with_landmarks`] also cuts B's mesh into landmark patches when that is needed.
 pub fn align_sphere_map(
     map_a: &SphereMap,
     a: &Mesh,
@@ -216,6 +221,52 @@ pub fn align_sphere_map(
     b_aligned: &[DVec3],
     landmarks: &[(u32, u32)],
 ) -> Result<SphereMap, LandmarkError> {
+    align(map_a, a, None, map_b, b_aligned, landmarks).map(|(_, map)| map)
+}
+
+/// B prepared for the merge with A by [`align_with_landmarks`].
+#[derive(Clone, Debug)]
+pub struct AlignedB {
+    /// B's mesh, or B's mesh subdivided along the landmark arcs (the same surface: B's
+    /// vertices first, with their indices and positions bitwise, then vertices on B's edges
+    /// and inside B's faces).
+    pub mesh: Mesh,
+    /// Its certified sphere map, with every B landmark exactly at its A landmark's point.
+    pub map: SphereMap,
+    /// Whether `mesh` was subdivided.
+    pub subdivided: bool,
+}
+
+/// [`align_sphere_map`] for mesh `b` (in its own coordinates; `b_aligned` are its positions
+/// after [`affine_alignment`], of which `map_b` is the sphere map), which may also cut B's
+/// mesh into *landmark patches* when no warp of B's own map places the landmarks: B's mesh is
+/// subdivided along the arcs of a landmark triangulation valid at both ends and each patch is
+/// carried onto its target triangle (`subdivide.rs`). That placement cannot fold a face in
+/// exact arithmetic, so it succeeds on the Tutte maps of protruding shapes (dumbbells, hands),
+/// whose faces are too large or too thin for the warp and the flow. Merge A with the returned
+/// mesh and map.
+pub fn align_with_landmarks(
+    map_a: &SphereMap,
+    a: &Mesh,
+    b: &Mesh,
+    map_b: &SphereMap,
+    b_aligned: &[DVec3],
+    landmarks: &[(u32, u32)],
+) -> Result<AlignedB, LandmarkError> {
+    let (mesh, map) = align(map_a, a, Some(b), map_b, b_aligned, landmarks)?;
+    let subdivided = mesh.is_some();
+    Ok(AlignedB { mesh: mesh.unwrap_or_else(|| b.clone()), map, subdivided })
+}
+
+/// [`align_sphere_map`] and, with `b`, [`align_with_landmarks`] (the subdivided mesh, if any).
+fn align(
+    map_a: &SphereMap,
+    a: &Mesh,
+    b: Option<&Mesh>,
+    map_b: &SphereMap,
+    b_aligned: &[DVec3],
+    landmarks: &[(u32, u32)],
+) -> Result<(Option<Mesh>, SphereMap), LandmarkError> {
     check_landmarks(landmarks, map_a.points.len(), map_b.points.len())?;
     let unit = |p: DVec3| p.normalize_or_zero();
     // 1. Rotation (Kabsch).
@@ -251,53 +302,223 @@ pub fn align_sphere_map(
             points = rotated;
         }
     }
+    let mut mesh = None;
+    let mut triangles = map_b.triangles.clone();
     // 2. Landmarks carried onto A's by warps of the whole sphere (module docs).
     if !landmarks.is_empty() {
-        let dst: Vec<DVec3> =
-            landmarks.iter().map(|&(i, _)| unit(map_a.points[i as usize])).collect();
-        let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(points[j as usize])).collect();
         // Pre-alignments, in order: the fitted Möbius map, fractions of it (it bends great
         // arcs, which can flip the largest faces), none. Each certified one is tried until the
         // landmarks are placed; the first error is reported.
+        let dst: Vec<DVec3> =
+            landmarks.iter().map(|&(i, _)| unit(map_a.points[i as usize])).collect();
+        let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(points[j as usize])).collect();
         let mobius = Mobius::fit(&src, &dst);
-        let starts = [1.0, 0.5, 0.25]
+        let starts: Vec<Vec<DVec3>> = [1.0, 0.5, 0.25]
             .into_iter()
             .filter_map(|s| mobius.and_then(|m| m.power(s)))
             .map(|m| points.iter().map(|&p| m.apply(p)).collect::<Vec<DVec3>>())
             .filter(|moved| certify_embedding(moved, &map_b.triangles).is_ok())
-            .chain(std::iter::once(points.clone()));
-        let mut placed = None;
-        let mut first_error = None;
-        let mut budget = FLOW_BUDGET;
-        for start in starts {
-            let src: Vec<DVec3> = landmarks.iter().map(|&(_, j)| unit(start[j as usize])).collect();
-            match place_landmarks(&start, &map_b.triangles, &src, &dst, &mut budget) {
-                Ok(p) => {
-                    placed = Some(p);
-                    break;
-                }
-                Err(e) => {
-                    first_error.get_or_insert(e);
-                }
-            }
+            .chain(std::iter::once(points.clone()))
+            .collect();
+        if let Some(pair) = mirrored(a, b_aligned, &map_b.triangles, landmarks, &dst) {
+            return Err(LandmarkError::Inconsistent { pair });
         }
-        points = match (placed, first_error) {
-            (Some(p), _) => p,
-            (None, Some(e)) => return Err(e),
-            (None, None) => return Err(LandmarkError::Unreachable { pair: 0 }),
-        };
+        let exact_dst: Vec<DVec3> =
+            landmarks.iter().map(|&(i, _)| map_a.points[i as usize]).collect();
+        let patches = b.map(|b| Patches { b, landmarks, dst: &exact_dst });
+        let (m, p) = place_from_starts(&starts, &map_b.triangles, landmarks, &dst, patches)?;
+        points = p;
+        if let Some(m) = m {
+            triangles = m.triangles();
+            mesh = Some(m);
+        }
         // Exactly onto the A points (the merge then sees one coincident vertex each).
         for &(ia, jb) in landmarks {
             points[jb as usize] = map_a.points[ia as usize];
         }
-        if let Some(f) = first_flipped(&points, &map_b.triangles) {
-            let t = map_b.triangles[f];
+        if let Some(f) = first_flipped(&points, &triangles) {
+            let t = triangles[f];
             let pair = landmarks.iter().position(|l| t.contains(&l.1)).unwrap_or(0);
             return Err(LandmarkError::Unreachable { pair });
         }
     }
-    certify_embedding(&points, &map_b.triangles).map_err(LandmarkError::Certificate)?;
-    Ok(SphereMap { points, triangles: map_b.triangles.clone(), method: map_b.method })
+    certify_embedding(&points, &triangles).map_err(LandmarkError::Certificate)?;
+    Ok((mesh, SphereMap { points, triangles, method: map_b.method }))
+}
+
+/// The consistency check of [`align`]: the landmark pairs are *mirrored* when most triangles
+/// of A's landmark triangulation (at A's unit landmark points `dst`; those with three
+/// landmark corners) turn the other way on B's surface than on A's. A triangle's turn on a
+/// surface is the sign of `(p₁ − p₀) × (p₂ − p₀) · n`, `n` the sum of the surface's vertex
+/// normals at its corners (B at its aligned positions `b_pos`, faces `b_tris`). Sphere maps
+/// are not used: a Tutte map can turn a landmark triangle over while the correspondence is
+/// consistent, and any two sets of distinct points are related by an orientation-preserving
+/// homeomorphism of the sphere, so only the surfaces tell a mirror image. Returns a pair of
+/// the first flipped triangle.
+fn mirrored(
+    a: &Mesh,
+    b_pos: &[DVec3],
+    b_tris: &[[u32; 3]],
+    landmarks: &[(u32, u32)],
+    dst: &[DVec3],
+) -> Option<usize> {
+    let l = LandmarkTri::new(dst)?;
+    let b = Mesh::from_triangles(b_pos.to_vec(), b_tris).ok()?;
+    let (na, nb) = (a.vertex_normals(), b.vertex_normals());
+    let turn = |pos: &[DVec3], nor: &[DVec3], v: [usize; 3]| {
+        let [p, q, r] = v.map(|i| pos[i]);
+        let n = nor[v[0]] + nor[v[1]] + nor[v[2]];
+        (q - p).cross(r - p).normalize_or_zero().dot(n.normalize_or_zero())
+    };
+    let (mut flipped, mut kept, mut first) = (0usize, 0usize, None);
+    for f in l.faces.iter().filter(|f| f.iter().all(|&k| (k as usize) < landmarks.len())) {
+        let ka = f.map(|k| landmarks[k as usize].0 as usize);
+        let kb = f.map(|k| landmarks[k as usize].1 as usize);
+        let (sa, sb) = (turn(&a.positions, &na, ka), turn(b_pos, &nb, kb));
+        // Triangles standing on edge on either surface do not vote.
+        if sa.abs() < 0.1 || sb.abs() < 0.1 {
+            continue;
+        }
+        if (sa > 0.0) == (sb > 0.0) {
+            kept += 1;
+        } else {
+            flipped += 1;
+            first.get_or_insert(f[0] as usize);
+        }
+    }
+    (flipped > kept).then_some(first).flatten()
+}
+
+/// What [`place_from_starts`] needs to cut B into landmark patches: B's mesh, the landmark
+/// pairs and A's landmark points (bitwise).
+#[derive(Clone, Copy)]
+struct Patches<'a> {
+    b: &'a Mesh,
+    landmarks: &'a [(u32, u32)],
+    dst: &'a [DVec3],
+}
+
+/// Step 2 of [`align`]: the landmarks placed from the first start (B's sphere points after a
+/// pre-alignment) that allows it, by the first method that succeeds, in this order:
+///
+/// 1. the piecewise-linear warp of [`warp_landmarks`] from each start (B's mesh kept);
+/// 2. with `patches`, the constrained embedding of `patches.rs`: B cut along edge paths
+///    realising A's landmark triangulation, each patch Tutte-embedded onto its spherical
+///    triangle (a few edges of B split where paths need room);
+/// 3. with `patches`, from each start, the overlay of B's map with a landmark triangulation
+///    valid at both ends, each piece carried by one projective map (`subdivide.rs`);
+/// 4. the flow of [`landmark_flow`] from each start in turn (sharing [`FLOW_BUDGET`]).
+///
+/// Returns the subdivided mesh, if any, and the sphere points. When nothing works the error
+/// names the first pair whose neighbours come in another cyclic order on the two spheres
+/// ([`reordered`]) as inconsistent, else the pair where the flow got stuck.
+fn place_from_starts(
+    starts: &[Vec<DVec3>],
+    tris: &[[u32; 3]],
+    landmarks: &[(u32, u32)],
+    dst: &[DVec3],
+    patches: Option<Patches<'_>>,
+) -> Result<(Option<Mesh>, Vec<DVec3>), LandmarkError> {
+    let unit = |p: DVec3| p.normalize_or_zero();
+    let srcs: Vec<Vec<DVec3>> = starts
+        .iter()
+        .map(|start| landmarks.iter().map(|&(_, j)| unit(start[j as usize])).collect())
+        .collect();
+    for (start, src) in starts.iter().zip(&srcs) {
+        if let Some(p) = warp_landmarks(start, tris, src, dst) {
+            return Ok((None, p));
+        }
+    }
+    if let Some(pt) = patches {
+        let last = starts.len() - 1;
+        if let Some(r) = constrained_patches(&starts[last], &srcs[last], dst, pt) {
+            return Ok(r);
+        }
+        for (start, src) in starts.iter().zip(&srcs) {
+            if let Some((m, p)) = place_patches(start, tris, src, dst, pt) {
+                return Ok((Some(m), p));
+            }
+        }
+    }
+    let mut first_error = None;
+    let mut budget = FLOW_BUDGET;
+    for (start, src) in starts.iter().zip(&srcs) {
+        let (order, _) = reordered(src, dst);
+        match landmark_flow(start, tris, src, dst, &mut budget) {
+            Ok(p) => return Ok((None, p)),
+            Err(e) => {
+                let e = match (e, order) {
+                    (LandmarkError::Unreachable { .. }, Some(pair)) => {
+                        LandmarkError::Inconsistent { pair }
+                    }
+                    (e, _) => e,
+                };
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_error.unwrap_or(LandmarkError::Unreachable { pair: 0 }))
+}
+
+/// Step 2 of [`place_from_starts`]: A's landmark triangulation (at A's unit points `dst`)
+/// realised on B by the constrained embedding of `patches.rs`. Its auxiliary vertices are
+/// the B vertices nearest to the auxiliary points turned onto B's sphere points `points`
+/// (unit landmark points `src`). The mesh is `None` when no edge was split.
+fn constrained_patches(
+    points: &[DVec3],
+    src: &[DVec3],
+    dst: &[DVec3],
+    pt: Patches<'_>,
+) -> Option<(Option<Mesh>, Vec<DVec3>)> {
+    let l = LandmarkTri::new(dst)?;
+    let mut verts: Vec<u32> = pt.landmarks.iter().map(|&(_, j)| j).collect();
+    for q in rotated(fit_rotation(dst, src), &l.aux) {
+        let v = (0..points.len() as u32).filter(|v| !verts.contains(v)).max_by(|&x, &y| {
+            let (px, py) = (points[x as usize].normalize(), points[y as usize].normalize());
+            px.dot(q).total_cmp(&py.dot(q)).then(y.cmp(&x))
+        })?;
+        verts.push(v);
+    }
+    let corners = l.at(pt.dst, &l.aux);
+    let target = Target { faces: &l.faces, verts: &verts, points: &corners };
+    let r = embed_patches(&pt.b.positions, &pt.b.triangles(), &target);
+    let Embedded { pos, tris, points: sp } = r.ok()?;
+    if pos.len() == pt.b.vertex_count() {
+        return Some((None, sp));
+    }
+    let mesh = Mesh::from_triangles(pos, &tris).ok()?;
+    Some((Some(mesh), sp))
+}
+
+/// Step 3 of [`place_from_starts`]: the landmark patches of `subdivide.rs` from B's sphere
+/// points `points` (faces `tris`, unit landmark points `src`, A's unit landmark points
+/// `dst`): a landmark triangulation of either end that is also valid at the other, B cut
+/// along its arcs and each piece carried onto its target triangle. `None` if no
+/// triangulation fits both ends or the carried map is not certified.
+fn place_patches(
+    points: &[DVec3],
+    tris: &[[u32; 3]],
+    src: &[DVec3],
+    dst: &[DVec3],
+    pt: Patches<'_>,
+) -> Option<(Mesh, Vec<DVec3>)> {
+    // The landmark corners bitwise: B's points at B's end, A's points at A's end.
+    let exact_src: Vec<DVec3> = pt.landmarks.iter().map(|&(_, j)| points[j as usize]).collect();
+    for on_a in [true, false] {
+        let (base, other) = if on_a { (dst, src) } else { (src, dst) };
+        let Some(l) = LandmarkTri::new(base) else { continue };
+        let aux_other = rotated(fit_rotation(base, other), &l.aux);
+        let (aux_src, aux_dst) =
+            if on_a { (aux_other, l.aux.clone()) } else { (l.aux.clone(), aux_other) };
+        let (from, to) = (l.at(&exact_src, &aux_src), l.at(pt.dst, &aux_dst));
+        if !(l.fits(&from) && l.fits(&to)) {
+            continue;
+        }
+        if let Some(r) = warp_subdivided(pt.b, points, tris, &l.faces, &from, &to) {
+            return Some(r);
+        }
+    }
+    None
 }
 
 /// Most steps of [`landmark_flow`].
@@ -311,16 +532,12 @@ const FLOW_BUDGET: usize = 120;
 /// Halvings of a step of [`landmark_flow`] that would fold a face of B.
 const HALVINGS: usize = 16;
 
-/// Step 2 of [`align_sphere_map`]: B's sphere points `points` (faces `tris`) carried by a
-/// homeomorphism of the sphere that takes B's landmark points `src` onto A's `dst` (unit
-/// vectors, pair by pair, after the rotation and the Möbius fit), keeping every face of B
+/// Step 2 of [`align`] from one start: B's sphere points `points` (faces `tris`) carried by
+/// a homeomorphism of the sphere that takes B's landmark points `src` onto A's `dst` (unit
+/// vectors, pair by pair, after the rotation and a pre-alignment), keeping every face of B
 /// positively oriented (exact signs).
 ///
-/// 1. **Consistency** ([`reordered`]): a mirrored set is refused at once, naming a pair.
-///    A set whose landmarks come in another cyclic order around each other on B's sphere than
-///    on A's is still tried (a distorted Tutte map may reorder them locally); if it cannot be
-///    placed, the error names the first reordered pair as inconsistent.
-/// 2. **One piecewise-linear warp** on a *landmark triangulation* ([`LandmarkTri`]) of either
+/// **One piecewise-linear warp** on a *landmark triangulation* ([`LandmarkTri`]) of either
 ///    end, when it is also a valid embedding at the other end. On a triangle with corners `s`
 ///    and images `d` the map is `p ↦ [d][s]⁻¹ p`: it sends the corners to the images and
 ///    great arcs to great arcs, and with both triangles positive it keeps every orientation
@@ -328,22 +545,16 @@ const HALVINGS: usize = 16;
 ///    triangle stay positive; neighbouring pieces agree on their common arc, so the warp is a
 ///    homeomorphism. It moves whole regions at once (a map squeezed by 10⁻⁶ is unsqueezed in
 ///    one go); B's faces across a landmark arc are checked exactly.
-/// 3. Otherwise, or when the warp folds a face of B across an arc (its gradient jumps there),
-///    the smooth **flow** of [`landmark_flow`].
 ///
-/// Errors name a landmark pair: [`LandmarkError::Inconsistent`], or
-/// [`LandmarkError::Unreachable`] (the pair nearest to where the flow got stuck).
-fn place_landmarks(
+/// `None` when the warp does not apply or folds a face of B across an arc (its gradient
+/// jumps there); then [`place_from_starts`] cuts B into landmark patches or runs the smooth
+/// flow of [`landmark_flow`].
+fn warp_landmarks(
     points: &[DVec3],
     tris: &[[u32; 3]],
     src: &[DVec3],
     dst: &[DVec3],
-    budget: &mut usize,
-) -> Result<Vec<DVec3>, LandmarkError> {
-    let (order, mirrored) = reordered(src, dst);
-    if let (Some(pair), true) = (order, mirrored) {
-        return Err(LandmarkError::Inconsistent { pair });
-    }
+) -> Option<Vec<DVec3>> {
     // One warp when the triangulation of either end fits the other.
     for on_a in [true, false] {
         let (base, other) = if on_a { (dst, src) } else { (src, dst) };
@@ -357,16 +568,13 @@ fn place_landmarks(
         if let Some(w) = l.warp(points, &from, &to)
             && first_flipped(&w, tris).is_none()
         {
-            return Ok(w);
+            return Some(w);
         }
     }
-    landmark_flow(points, tris, src, dst, budget).map_err(|e| match (e, order) {
-        (LandmarkError::Unreachable { .. }, Some(pair)) => LandmarkError::Inconsistent { pair },
-        (e, _) => e,
-    })
+    None
 }
 
-/// Step 3 of [`place_landmarks`]: the flow of a smooth tangent field that moves every
+/// The last resort of [`place_from_starts`]: the flow of a smooth tangent field that moves every
 /// landmark along its great arc at constant speed, arriving at time 1.
 ///
 /// At a time with landmark points `x_k`, landmark `k` moves with the velocity `u_k` along its
@@ -560,7 +768,7 @@ fn outer2(x: DVec2, y: DVec2) -> DMat2 {
     DMat2::from_cols(x * y.x, x * y.y)
 }
 
-/// Step 1 of [`place_landmarks`]: the landmarks are *reordered* when neither the landmark
+/// Step 1 of [`warp_landmarks`]: the landmarks are *reordered* when neither the landmark
 /// triangulation of A's sphere nor that of B's has, at every landmark, its neighbours in the
 /// same cyclic order around it on the other sphere; the first such landmark of A's
 /// triangulation is returned. They are *mirrored* when moreover A's triangulation, drawn
@@ -776,7 +984,7 @@ fn across(faces: &[[u32; 3]]) -> Vec<[u32; 3]> {
 /// `orient3d` signs), when every point is a hull vertex and the hull contains the origin
 /// strictly (every face positive seen from it): then they project onto a triangulation of
 /// the sphere with `2n − 4` faces. `None` otherwise.
-fn hull_faces(d: &[DVec3]) -> Option<Vec<[u32; 3]>> {
+pub(crate) fn hull_faces(d: &[DVec3]) -> Option<Vec<[u32; 3]>> {
     use geom::predicates::orient3d;
     let n = d.len();
     if n < 4 {

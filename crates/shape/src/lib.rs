@@ -11,7 +11,7 @@
 //! | 4.4.3 | axial slices (Chen 1989), single or segmented axis | [`axial_sample`] |
 //! | 4.4.4 | map to sphere (certified) and merged topology (Kent et al. 1992) | [`SphereMap`], [`merge`] |
 //! | 4.4.5 | recursive subdivision (Parent 1992): split both objects along corresponding paths | [`recursive_subdivision`] |
-//! | 4.4.4 | correspondence control: affine alignment, rotated sphere maps, landmark pairs | [`affine_alignment`], [`align_sphere_map`] |
+//! | 4.4.4 | correspondence control: affine alignment, rotated sphere maps, landmark pairs | [`affine_alignment`], [`align_sphere_map`], [`align_with_landmarks`] |
 //! | — | compatible remeshing through the sphere maps (A's mesh carried onto B) | [`resample`] |
 //!
 //! Terms used throughout: the *kernel* of a polyhedron is the set of points from which the whole
@@ -31,15 +31,18 @@ mod input;
 mod kernel;
 mod matching;
 mod merge;
+mod patches;
 mod polar;
 mod recursive;
 mod sos;
 mod sparse;
 mod sphere;
 mod star;
+mod subdivide;
 
 pub use align::{
-    Affine, LandmarkError, MAX_LANDMARKS, affine_alignment, align_sphere_map, check_landmarks,
+    Affine, AlignedB, LandmarkError, MAX_LANDMARKS, affine_alignment, align_sphere_map,
+    align_with_landmarks, check_landmarks,
 };
 pub use arap::{ArapError, ArapInterpolator};
 pub use axial::{AxialError, Axis, axial_sample, axial_triangles};

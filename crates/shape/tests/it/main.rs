@@ -3,6 +3,7 @@
 //! `igl.decimate` to keep the repository small).
 
 mod data;
+mod landmarks;
 mod merging;
 mod methods;
 mod recursive;
