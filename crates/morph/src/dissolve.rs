@@ -117,14 +117,45 @@ impl Curve {
     }
 }
 
-/// The colour space in which the images are dissolved.
+/// The colour space in which the images are dissolved, and how alpha enters.
+///
+/// The straight spaces lerp every channel, alpha included, on its own: what the references
+/// (`beier_neely_ref.py`, `mesh_warp_ref.py`) do to the colour of an image with alpha, so a
+/// morph's RGB is theirs whatever the alpha. The premultiplied ones weight each colour by its
+/// alpha, so that transparent pixels do not bleed their colour into the mix.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum BlendSpace {
-    /// Blend the sRGB-encoded values (what most tools do, and the references).
+    /// Blend the sRGB-encoded values (what most tools do, and the references); straight alpha.
     #[default]
     Srgb,
-    /// Decode to linear light, blend, encode again (physically a mix of light).
+    /// Decode to linear light, blend, encode again (physically a mix of light); straight alpha.
     Linear,
+    /// [`Srgb`](BlendSpace::Srgb) with alpha-premultiplied colour.
+    SrgbPremultiplied,
+    /// [`Linear`](BlendSpace::Linear) with alpha-premultiplied colour.
+    LinearPremultiplied,
+}
+
+impl BlendSpace {
+    /// Blends in linear light.
+    pub fn is_linear(self) -> bool {
+        matches!(self, BlendSpace::Linear | BlendSpace::LinearPremultiplied)
+    }
+
+    /// Weights colour by alpha.
+    pub fn is_premultiplied(self) -> bool {
+        matches!(self, BlendSpace::SrgbPremultiplied | BlendSpace::LinearPremultiplied)
+    }
+
+    /// The same space with premultiplied (`true`) or straight alpha.
+    pub fn with_premultiplied(self, premultiplied: bool) -> BlendSpace {
+        match (self.is_linear(), premultiplied) {
+            (false, false) => BlendSpace::Srgb,
+            (true, false) => BlendSpace::Linear,
+            (false, true) => BlendSpace::SrgbPremultiplied,
+            (true, true) => BlendSpace::LinearPremultiplied,
+        }
+    }
 }
 
 /// A per-pixel dissolve delay (the "car front turns into a tiger head first" effect): a pixel
@@ -321,8 +352,9 @@ impl Dissolve {
     }
 }
 
-/// Blends one pixel: `(1 − α) a + α b`, alpha-premultiplied so that transparent pixels do
-/// not bleed their colour; `α = 0` returns `a` and `α = 1` returns `b` bit for bit.
+/// Blends one pixel: `(1 − α) a + α b` per channel (straight alpha, as the references), or
+/// with alpha-premultiplied colour (see [`BlendSpace`]); `α = 0` returns `a` and `α = 1`
+/// returns `b` bit for bit.
 #[inline]
 pub(crate) fn blend_px(a: [f32; 4], b: [f32; 4], alpha: f32, space: BlendSpace) -> [f32; 4] {
     if alpha <= 0.0 {
@@ -331,13 +363,10 @@ pub(crate) fn blend_px(a: [f32; 4], b: [f32; 4], alpha: f32, space: BlendSpace) 
     if alpha >= 1.0 {
         return b;
     }
-    let (a, b) = match space {
-        BlendSpace::Srgb => (a, b),
-        BlendSpace::Linear => (decode(a), decode(b)),
-    };
+    let (a, b) = if space.is_linear() { (decode(a), decode(b)) } else { (a, b) };
     let oa = (1.0 - alpha) * a[3] + alpha * b[3];
     let mut out = [0.0f32; 4];
-    if a[3] == 1.0 && b[3] == 1.0 {
+    if !space.is_premultiplied() || (a[3] == 1.0 && b[3] == 1.0) {
         for k in 0..3 {
             out[k] = (1.0 - alpha) * a[k] + alpha * b[k];
         }
@@ -347,17 +376,34 @@ pub(crate) fn blend_px(a: [f32; 4], b: [f32; 4], alpha: f32, space: BlendSpace) 
         }
     }
     out[3] = oa;
-    match space {
-        BlendSpace::Srgb => out,
-        BlendSpace::Linear => encode(out),
-    }
+    if space.is_linear() { encode(out) } else { out }
 }
 
 /// [`blend_px`] over a row, `o[i] ← blend_px(o[i], b[i], alpha[i], space)`, the same values;
 /// sRGB blending branch-free so that it vectorises.
 #[inline(always)]
 pub(crate) fn blend_row_body(o: &mut [[f32; 4]], b: &[[f32; 4]], alpha: &[f32], space: BlendSpace) {
-    if space != BlendSpace::Srgb {
+    if space == BlendSpace::Srgb {
+        // Straight alpha: every channel is the lerp.
+        let len = o.len();
+        let (b, alpha) = (&b[..len], &alpha[..len]);
+        for i in 0..len {
+            let (pa, pb, al) = (o[i], b[i], alpha[i]);
+            let mut r = [0.0f32; 4];
+            for k in 0..4 {
+                r[k] = (1.0 - al) * pa[k] + al * pb[k];
+            }
+            o[i] = if al <= 0.0 {
+                pa
+            } else if al >= 1.0 {
+                pb
+            } else {
+                r
+            };
+        }
+        return;
+    }
+    if space != BlendSpace::SrgbPremultiplied {
         for ((oa, &pb), &x) in o.iter_mut().zip(b).zip(alpha) {
             *oa = blend_px(*oa, pb, x, space);
         }
@@ -493,14 +539,26 @@ mod tests {
     fn blend_is_exact_at_ends_and_premultiplied() {
         let a = [0.3, 0.6, 0.9, 0.7];
         let b = [0.1, 0.2, 0.3, 0.0];
-        for s in [BlendSpace::Srgb, BlendSpace::Linear] {
+        for s in [
+            BlendSpace::Srgb,
+            BlendSpace::Linear,
+            BlendSpace::SrgbPremultiplied,
+            BlendSpace::LinearPremultiplied,
+        ] {
             assert_eq!(blend_px(a, b, 0.0, s), a);
             assert_eq!(blend_px(a, b, 1.0, s), b);
+            // the row form gives the same values
+            let mut row = [a, a, a];
+            blend_row_body(&mut row, &[b, b, b], &[0.0, 0.25, 1.0], s);
+            assert_eq!(row, [a, blend_px(a, b, 0.25, s), b], "{s:?}");
         }
-        // A fully transparent B contributes no colour.
-        let m = blend_px(a, b, 0.5, BlendSpace::Srgb);
+        // Premultiplied: a fully transparent B contributes no colour.
+        let m = blend_px(a, b, 0.5, BlendSpace::SrgbPremultiplied);
         assert_close!(&m[..3], &a[..3], 1e-6);
         assert_close!(m[3], 0.35, 1e-7);
+        // Straight (the references' RGB, which ignore alpha): every channel is the lerp.
+        let m = blend_px(a, b, 0.5, BlendSpace::Srgb);
+        assert_close!(m, [0.2, 0.4, 0.6, 0.35], 1e-7);
         // Linear light: mid-grey of black and white is brighter than 0.5 in sRGB.
         let w = [1.0, 1.0, 1.0, 1.0];
         let k = [0.0, 0.0, 0.0, 1.0];

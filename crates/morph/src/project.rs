@@ -21,7 +21,8 @@
 //!   extensions: "warp_curve", "cutoff", "sampling": "bilinear" | "bicubic",
 //!   "antialias": "none" | "supersample" | "footprint", "supersample": S,
 //!   "border": "clamp" | "constant", "bg": [r, g, b] (0–255), "perp_scale": bool,
-//!   "dissolve_map": "map.png", "max_delay": 0.5, "blend": "srgb" | "linear",
+//!   "dissolve_map": "map.png", "max_delay": 0.5,
+//!   "blend": "srgb" | "linear" | "srgb-premultiplied" | "linear-premultiplied",
 //!   "fit": "error" | "stretch" | "crop" | "letterbox", "spline": "catmull-rom" | "monotone"
 //! }
 //! ```
@@ -321,7 +322,16 @@ impl Project {
         let blend = match js.blend.as_deref() {
             None | Some("srgb") => BlendSpace::Srgb,
             Some("linear") => BlendSpace::Linear,
-            Some(o) => return Err(bad("blend", format!("{o:?} is not \"srgb\" or \"linear\""))),
+            Some("srgb-premultiplied") => BlendSpace::SrgbPremultiplied,
+            Some("linear-premultiplied") => BlendSpace::LinearPremultiplied,
+            Some(o) => {
+                return Err(bad(
+                    "blend",
+                    format!(
+                        "{o:?} is not \"srgb\", \"linear\", \"srgb-premultiplied\" or \"linear-premultiplied\""
+                    ),
+                ));
+            }
         };
         let box_filter = match js.filter.as_deref() {
             None | Some("linear") => false,

@@ -92,6 +92,10 @@ pub(crate) struct MorphArgs {
     /// Blend in linear light instead of sRGB.
     #[arg(long)]
     linear_light: bool,
+    /// Dissolve alpha-premultiplied colour (transparent pixels do not bleed their colour)
+    /// instead of lerping every channel on its own as the references do.
+    #[arg(long)]
+    premultiplied: bool,
     /// What to do when B's size differs from A's.
     #[arg(long, value_enum, default_value = "error")]
     fit: FitArg,
@@ -215,7 +219,10 @@ pub(crate) fn run(args: MorphArgs, ctx: &Ctx) -> Result<(), Failure> {
         project.field.cutoff = args.cutoff;
     }
     if args.linear_light {
-        project.blend = BlendSpace::Linear;
+        project.blend = BlendSpace::Linear.with_premultiplied(project.blend.is_premultiplied());
+    }
+    if args.premultiplied {
+        project.blend = project.blend.with_premultiplied(true);
     }
     project.field.validate().map_err(|e| Failure::input(format!("warp options: {e}")))?;
     let max_delay = args.max_delay.unwrap_or(project.max_delay);

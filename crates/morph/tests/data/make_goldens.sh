@@ -20,6 +20,8 @@ bn grid100 "$HERE/A_128x96.png" "$HERE/B_128x96.png" "$HERE/lines_grid100_128x96
 bn custom "$HERE/C_96x96.png" "$HERE/D_96x96.png" "$HERE/lines_custom_96x96.json" --t 0.6 --supersample 2 --border constant --bg 30,60,90 --dissolve sigmoid:6
 bn perp "$HERE/A_96x96.png" "$HERE/B_96x96.png" "$HERE/lines_face20_96x96.json" --t 0.7 --perp-scale --dissolve power:2
 bn dmap "$HERE/A_96x96.png" "$HERE/B_96x96.png" "$HERE/lines_face20_96x96.json" --t 0.5 --dissolve-map "$HERE/delay_96x96.png" --max-delay 0.5
+# RGBA inputs (an alpha ramp; from benches/peers/morph_sweep.py): the reference reads RGB only
+bn alpha "$HERE/alpha_A_28x163.png" "$HERE/alpha_B_28x163.png" "$HERE/lines_alpha_28x163.json"
 bn keys "$HERE/C_96x96.png" "$HERE/D_96x96.png" "$HERE/lines_keys_96x96.json" --frames 4
 mw mgrid8 "$HERE/A_96x96.png" "$HERE/B_96x96.png" "$HERE/mesh_grid8_96x96.json"
 mw mface "$HERE/A_128x96.png" "$HERE/B_128x96.png" "$HERE/mesh_face_128x96.json" --filter box --t 0.4

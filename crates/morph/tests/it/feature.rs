@@ -33,6 +33,16 @@ fn face20_matches_reference() {
 }
 
 #[test]
+fn rgba_inputs_match_the_references_rgb() {
+    // An alpha ramp across both images: the reference reads RGB only, so the dissolve lerps
+    // colour on its own (premultiplying was 25 dB off here).
+    let p = Project::from_json(&read("lines_alpha_28x163.json")).unwrap();
+    let (a, b) = (load("alpha_A_28x163.png"), load("alpha_B_28x163.png"));
+    assert!(a.pixels().iter().any(|px| px[3] < 0.5));
+    check_frame(&morph_of(&p), &a, &b, p.t, "ref_alpha");
+}
+
+#[test]
 fn face20_map_matches_reference_map() {
     let p = Project::from_json(&read("lines_face20_96x96.json")).unwrap();
     let m = morph_of(&p);
