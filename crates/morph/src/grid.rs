@@ -548,20 +548,29 @@ impl CurveFamily {
 /// Scratch buffers of one line map and its resampling.
 #[derive(Default)]
 struct LineScratch {
-    xs: Vec<f64>,
     xd: Vec<f64>,
-    ms: Vec<f64>,
     md: Vec<f64>,
-    bounds: Vec<f64>,
-    slopes: Vec<f64>,
     qs: Vec<u32>,
-    cols: Vec<f64>,
     taps: Taps,
+    /// What is a warp's own when the maps of two warps with the same destination are made
+    /// at once (one warp uses the first).
+    warp: [WarpScratch; 2],
+}
+
+/// The part of [`LineScratch`] that is one warp's own: its source samples and tangents, the
+/// slopes, the edges, and a tile of column maps.
+#[derive(Default)]
+struct WarpScratch {
+    xs: Vec<f64>,
+    ms: Vec<f64>,
+    slopes: Vec<f64>,
+    bounds: Vec<f64>,
+    cols: Vec<f64>,
 }
 
 /// One output line's map: the source positions of its pixel edges `k − ½`, `k = 0..=npix`
-/// (centre coordinates) into `sc.bounds`, from knots `ks → kd` (a cubic in the curve index).
-/// Returns how many samples of the destination curve had to be forced monotone.
+/// (centre coordinates) into `sc.warp[0].bounds`, from knots `ks → kd` (a cubic in the curve
+/// index). Returns how many samples of the destination curve had to be forced monotone.
 #[inline(always)]
 fn line_map(
     ks: &[f64],
@@ -571,12 +580,40 @@ fn line_map(
     spline: GridSpline,
     sc: &mut LineScratch,
 ) -> usize {
-    tangents_into(ks, spline, &mut sc.ms);
+    line_maps([ks], kd, npix, basis, spline, sc)
+}
+
+/// [`line_map`] of `N ≤ 2` warps onto the same destination knots `kd` (into
+/// `sc.warp[i].bounds`): the destination curve, its repair and the segment of every edge are
+/// found once; each value is the one of [`line_map`] of its warp alone.
+#[inline(always)]
+fn line_maps<const N: usize>(
+    ks: [&[f64]; N],
+    kd: &[f64],
+    npix: usize,
+    basis: &Basis,
+    spline: GridSpline,
+    sc: &mut LineScratch,
+) -> usize {
     tangents_into(kd, spline, &mut sc.md);
-    basis.eval(ks, &sc.ms, &mut sc.xs);
     basis.eval(kd, &sc.md, &mut sc.xd);
     let bad = force_monotone(&mut sc.xd);
-    interp_edges(npix, &sc.xd, &sc.xs, &mut sc.slopes, &mut sc.qs, &mut sc.bounds);
+    let mut it = sc.warp.iter_mut();
+    let ws: [&mut WarpScratch; N] = std::array::from_fn(|_| it.next().expect("N ≤ 2 warps"));
+    let parts = ws.map(|w| {
+        let WarpScratch { xs, ms, slopes, bounds, .. } = w;
+        (xs, ms, slopes, bounds)
+    });
+    let parts = {
+        let mut i = 0;
+        parts.map(|(xs, ms, slopes, bounds)| {
+            tangents_into(ks[i], spline, ms);
+            basis.eval(ks[i], ms, xs);
+            i += 1;
+            (&xs[..], slopes, bounds)
+        })
+    };
+    interp_edges_n(npix, &sc.xd, parts, &mut sc.qs);
     bad
 }
 
@@ -596,7 +633,7 @@ fn pass1_row_body(
     sc: &mut LineScratch,
 ) -> usize {
     let bad = line_map(ks, kd, out.len(), basis, spline, sc);
-    scan::resample_line(kernels, src, next, &sc.bounds, wmin, &mut sc.taps, out);
+    scan::resample_line(kernels, src, next, &sc.warp[0].bounds, wmin, &mut sc.taps, out);
     bad
 }
 
@@ -692,80 +729,96 @@ fn rows_read(lo: f64, hi: f64, n: usize) -> [u32; 2] {
     [first as u32, last as u32]
 }
 
-/// Pass 2's maps of the columns `x0 .. x0 + tw` (`tw ≤ TILE`) of a `w × h` image, into
-/// `out`. Returns the forced samples and the rows each output row of these columns reads.
+/// Pass 2's maps of the columns `x0 .. x0 + tw` (`tw ≤ TILE`) of a `w × h` image, of `N ≤ 2`
+/// warps onto the same destination (knots `ya[i]` → `yd`), into `out[i]`. Returns, per warp,
+/// the forced samples and the rows each output row of these columns reads.
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one call per tile")]
-fn column_tile_body(
-    ya: &[Vec<f64>],
+fn column_tile_body<const N: usize>(
+    ya: [&[Vec<f64>]; N],
     yd: &[Vec<f64>],
     x0: usize,
     w: usize,
     basis: &Basis,
     h: usize,
     spline: GridSpline,
-    out: &EdgeWriter,
+    out: [&EdgeWriter; N],
     sc: &mut LineScratch,
-) -> (usize, Vec<[u32; 2]>) {
+) -> [(usize, Vec<[u32; 2]>); N] {
     let tw = TILE.min(w - x0);
     let mut bad = 0;
     let hp = h + 1;
-    // Per edge: the smallest and largest value over the columns, and a sum of `v · 0` that
-    // is NaN if some value is not finite (element-wise over the edges, so that it vectorises; an output
-    // row's range is `rows_read` of its two edges' extremes, as `rows_read` is monotone).
-    let (mut mn, mut mx) = (vec![f64::INFINITY; hp], vec![f64::NEG_INFINITY; hp]);
-    let mut fin = vec![0.0f64; hp];
+    // Per warp and edge: the smallest and largest value over the columns, and a sum of
+    // `v · 0` that is NaN if some value is not finite (element-wise over the edges, so that it
+    // vectorises; an output row's range is `rows_read` of its two edges' extremes, as
+    // `rows_read` is monotone).
+    let mut mn = [(); N].map(|_| vec![f64::INFINITY; hp]);
+    let mut mx = [(); N].map(|_| vec![f64::NEG_INFINITY; hp]);
+    let mut fin = [(); N].map(|_| vec![0.0f64; hp]);
     // The columns' maps one after the other, then transposed into the tile (a scatter of
     // every value to its row costs far more).
-    let mut cols = std::mem::take(&mut sc.cols);
-    cols.resize(tw * hp, 0.0);
-    for (dx, col) in cols.chunks_exact_mut(hp).enumerate() {
-        bad += line_map(&ya[x0 + dx], &yd[x0 + dx], h, basis, spline, sc);
-        col.copy_from_slice(&sc.bounds[..hp]);
-        let (mn, mx, fin) = (&mut mn[..hp], &mut mx[..hp], &mut fin[..hp]);
-        for k in 0..hp {
-            let v = col[k];
-            // A NaN leaves the extremes as they are and makes `fin` NaN.
-            mn[k] = if v < mn[k] { v } else { mn[k] };
-            mx[k] = if v > mx[k] { v } else { mx[k] };
-            fin[k] += v * 0.0;
+    let mut cols: [Vec<f64>; N] = std::array::from_fn(|i| std::mem::take(&mut sc.warp[i].cols));
+    for c in &mut cols {
+        c.resize(tw * hp, 0.0);
+    }
+    for dx in 0..tw {
+        let ks: [&[f64]; N] = std::array::from_fn(|i| &ya[i][x0 + dx][..]);
+        bad += line_maps(ks, &yd[x0 + dx], h, basis, spline, sc);
+        for i in 0..N {
+            let col = &mut cols[i][dx * hp..][..hp];
+            col.copy_from_slice(&sc.warp[i].bounds[..hp]);
+            let (mn, mx, fin) = (&mut mn[i][..hp], &mut mx[i][..hp], &mut fin[i][..hp]);
+            for k in 0..hp {
+                let v = col[k];
+                // A NaN leaves the extremes as they are and makes `fin` NaN.
+                mn[k] = if v < mn[k] { v } else { mn[k] };
+                mx[k] = if v > mx[k] { v } else { mx[k] };
+                fin[k] += v * 0.0;
+            }
         }
     }
     let mut row = [0.0f64; TILE];
-    for k in 0..hp {
-        for (dx, v) in row[..tw].iter_mut().enumerate() {
-            *v = cols[dx * hp + k];
+    for i in 0..N {
+        for k in 0..hp {
+            for (dx, v) in row[..tw].iter_mut().enumerate() {
+                *v = cols[i][dx * hp + k];
+            }
+            // SAFETY: this tile is the only one with the columns x0 .. x0 + tw.
+            unsafe { out[i].put(k, x0, &row[..tw]) };
         }
-        // SAFETY: this tile is the only one with the columns x0 .. x0 + tw.
-        unsafe { out.put(k, x0, &row[..tw]) };
     }
     scan::store_fence();
-    sc.cols = cols;
-    let need = (0..h)
-        .map(|k| {
-            if (fin[k] + fin[k + 1]).is_nan() {
-                rows_read(f64::NAN, 0.0, h)
-            } else {
-                rows_read(mn[k].min(mn[k + 1]), mx[k].max(mx[k + 1]), h)
-            }
-        })
-        .collect();
-    (bad, need)
+    for (i, c) in cols.into_iter().enumerate() {
+        sc.warp[i].cols = c;
+    }
+    std::array::from_fn(|i| {
+        let (mn, mx, fin) = (&mn[i], &mx[i], &fin[i]);
+        let need = (0..h)
+            .map(|k| {
+                if (fin[k] + fin[k + 1]).is_nan() {
+                    rows_read(f64::NAN, 0.0, h)
+                } else {
+                    rows_read(mn[k].min(mn[k + 1]), mx[k].max(mx[k + 1]), h)
+                }
+            })
+            .collect();
+        (bad, need)
+    })
 }
 
 isa_dispatch! {
     /// [`column_tile_body`] compiled for `isa`.
-    fn column_tile(
-        ya: &[Vec<f64>],
+    fn column_tile<const N: usize>(
+        ya: [&[Vec<f64>]; N],
         yd: &[Vec<f64>],
         x0: usize,
         w: usize,
         basis: &Basis,
         h: usize,
         spline: GridSpline,
-        out: &EdgeWriter,
+        out: [&EdgeWriter; N],
         sc: &mut LineScratch
-    ) -> (usize, Vec<[u32; 2]>) = column_tile_body
+    ) -> [(usize, Vec<[u32; 2]>); N] = column_tile_body
 }
 
 /// Pass 2 for output row `k` of a `w × h` image: every pixel averages its column of the
@@ -1015,18 +1068,8 @@ const EDGE_PAD: usize = EDGE_CHUNK;
 const EDGE_CHUNK: usize = 4;
 
 /// [`interp_sorted`] at the pixel edges `k − ½`, `k = 0..=npix`, into `out[..=npix]` (`out` is
-/// scratch of `npix + 1 + EDGE_PAD` values), with the slope of every segment computed once
-/// (the same quotient, so the same values): `xp` is non-decreasing (forced monotone), the
-/// queries increase.
-///
-/// Without a search: sample `j` belongs to the first edge at or after it, `K_j` (computed in a
-/// vector loop), so the edges `K_j ≤ k < K_{j+1}` are those whose largest sample `xp[j] ≤ x` is
-/// `j` (the segment the search of `interp_sorted` finds); edges before `K₀` and from
-/// `K_{n−1}` on are the clamped ends. Each segment writes its edges [`EDGE_CHUNK`] at a time
-/// (a vector store), from `K_j` on; the next segment overwrites what lies past `K_{j+1}`, so
-/// the segments are written in order. A `K` that is not monotone (a NaN sample) or a line
-/// longer than 2³⁰ px takes [`interp_sorted`] itself.
-#[inline(always)]
+/// scratch of `npix + 1 + EDGE_PAD` values): [`interp_edges_n`] of one line.
+#[cfg(test)]
 fn interp_edges(
     npix: usize,
     xp: &[f64],
@@ -1035,27 +1078,58 @@ fn interp_edges(
     qs: &mut Vec<u32>,
     out: &mut Vec<f64>,
 ) {
+    interp_edges_n(npix, xp, [(fp, slopes, out)], qs);
+}
+
+/// [`interp_sorted`] at the pixel edges `k − ½`, `k = 0..=npix`, of `N` lines with the same
+/// `xp` (non-decreasing: forced monotone) and values `fp`: for each line `(fp, slopes, out)`,
+/// into `out[..=npix]` (`out` is scratch of `npix + 1 + EDGE_PAD` values), with the slope of
+/// every segment computed once (the same quotient, so the same values).
+///
+/// Without a search: sample `j` belongs to the first edge at or after it, `K_j` (computed in a
+/// vector loop), so the edges `K_j ≤ k < K_{j+1}` are those whose largest sample `xp[j] ≤ x` is
+/// `j` (the segment the search of `interp_sorted` finds); edges before `K₀` and from
+/// `K_{n−1}` on are the clamped ends. Each segment writes its edges [`EDGE_CHUNK`] at a time
+/// (a vector store), from `K_j` on; the next segment overwrites what lies past `K_{j+1}`, so
+/// the segments are written in order. The segments depend on `xp` alone: they are found once
+/// for all the lines. A `K` that is not monotone (a NaN sample) or a line longer than 2³⁰ px
+/// takes [`interp_sorted`] itself.
+#[inline(always)]
+fn interp_edges_n<const N: usize>(
+    npix: usize,
+    xp: &[f64],
+    lines: [(&[f64], &mut Vec<f64>, &mut Vec<f64>); N],
+    qs: &mut Vec<u32>,
+) {
     let n = xp.len();
     let len = npix + 1;
-    // A buffer of the right length (the previous line's) is overwritten, not filled first.
-    if out.len() != len + EDGE_PAD {
-        out.clear();
-        out.resize(len + EDGE_PAD, 0.0);
+    let mut lines = lines;
+    for (fp, slopes, out) in &mut lines {
+        // A buffer of the right length (the previous line's) is overwritten, not filled first.
+        if out.len() != len + EDGE_PAD {
+            out.clear();
+            out.resize(len + EDGE_PAD, 0.0);
+        }
+        // Flat segments (0/0) are never used: a segment j is used only when
+        // xp[j] ≤ x < xp[j+1].
+        if slopes.len() != n - 1 {
+            slopes.clear();
+            slopes.resize(n - 1, 0.0);
+        }
+        let (x0, x1, f0, f1) = (&xp[..n - 1], &xp[1..], &fp[..n - 1], &fp[1..n]);
+        for (j, sj) in slopes.iter_mut().enumerate() {
+            *sj = (f1[j] - f0[j]) / (x1[j] - x0[j]);
+        }
     }
-    // Flat segments (0/0) are never used: a segment j is used only when xp[j] ≤ x < xp[j+1].
-    if slopes.len() != n - 1 {
-        slopes.clear();
-        slopes.resize(n - 1, 0.0);
-    }
-    let (x0, x1, f0, f1) = (&xp[..n - 1], &xp[1..], &fp[..n - 1], &fp[1..n]);
-    for (j, sj) in slopes.iter_mut().enumerate() {
-        *sj = (f1[j] - f0[j]) / (x1[j] - x0[j]);
-    }
-    let slopes = &slopes[..n - 1];
+    let by_search = |lines: &mut [(&[f64], &mut Vec<f64>, &mut Vec<f64>); N]| {
+        for (fp, _, out) in lines {
+            out.clear();
+            interp_sorted((0..len).map(|k| k as f64 - 0.5), xp, fp, out);
+            out.resize(len + EDGE_PAD, 0.0);
+        }
+    };
     if npix > 1 << 30 {
-        out.clear();
-        interp_sorted((0..len).map(|k| k as f64 - 0.5), xp, fp, out);
-        out.resize(len + EDGE_PAD, 0.0);
+        by_search(&mut lines);
         return;
     }
     // K = the smallest integer k with k − ½ ≥ x. With x clamped to [−1, npix + 1] (a NaN to
@@ -1076,29 +1150,34 @@ fn interp_edges(
     }
     let qs = &qs[..n];
     if qs.windows(2).fold(false, |any, q| any | (q[1] < q[0])) {
-        out.clear();
-        interp_sorted((0..len).map(|k| k as f64 - 0.5), xp, fp, out);
-        out.resize(len + EDGE_PAD, 0.0);
+        by_search(&mut lines);
         return;
     }
     let k_first = (qs[0] as usize).min(len);
-    out[..k_first].fill(fp[0]);
+    let k_last = (qs[n - 1] as usize).min(len);
+    for (fp, _, out) in &mut lines {
+        out[..k_first].fill(fp[0]);
+    }
+    let x0 = &xp[..n - 1];
     for j in 0..n - 1 {
         let start = qs[j] as usize;
         if start >= len {
             break;
         }
         let end = (qs[j + 1] as usize).min(len);
-        let (xj, fj, sj) = (x0[j], f0[j], slopes[j]);
+        let xj = x0[j];
         let mut k = start;
         loop {
-            // k < len: inside the padded buffer.
-            let o: &mut [f64; EDGE_CHUNK] =
-                (&mut out[k..k + EDGE_CHUNK]).try_into().expect("chunk of EDGE_CHUNK");
             let base = k as f64 - 0.5;
-            for (l, ol) in o.iter_mut().enumerate() {
-                let x = base + l as f64;
-                *ol = if xj == x { fj } else { sj * (x - xj) + fj };
+            for (fp, slopes, out) in &mut lines {
+                let (fj, sj) = (fp[j], slopes[j]);
+                // k < len: inside the padded buffer.
+                let o: &mut [f64; EDGE_CHUNK] =
+                    (&mut out[k..k + EDGE_CHUNK]).try_into().expect("chunk of EDGE_CHUNK");
+                for (l, ol) in o.iter_mut().enumerate() {
+                    let x = base + l as f64;
+                    *ol = if xj == x { fj } else { sj * (x - xj) + fj };
+                }
             }
             k += EDGE_CHUNK;
             if k >= end {
@@ -1106,8 +1185,9 @@ fn interp_edges(
             }
         }
     }
-    let k_last = (qs[n - 1] as usize).min(len);
-    out[k_last..len].fill(fp[n - 1]);
+    for (fp, _, out) in &mut lines {
+        out[k_last..len].fill(fp[n - 1]);
+    }
 }
 
 /// Pixel `j` (of `n`) of a line stored with a stride, at `px[base + (j & mask) · stride]`
@@ -1338,44 +1418,80 @@ impl GridWarp {
     /// The intercepts and pass 2's maps of this warp on a `w × h` image (rows first, the
     /// grids differ).
     fn prepare(&self, w: usize, h: usize, isa: Isa) -> Prepared {
-        let plan = self.plan(w, h);
-        let o = &self.options;
+        let [p] = GridWarp::prepare_all([self], w, h, isa);
+        p
+    }
+
+    /// [`GridWarp::prepare`] of `N` (1 or 2) warps with the same destination grid and options
+    /// (a morph's two warps onto the in-between grid): the destination curves of pass 2's
+    /// maps are sampled once for both. Every value is the one of each warp prepared alone.
+    fn prepare_all<const N: usize>(
+        warps: [&GridWarp; N],
+        w: usize,
+        h: usize,
+        isa: Isa,
+    ) -> [Prepared; N] {
+        assert!(
+            (1..=2).contains(&N)
+                && warps.iter().all(|g| g.dst == warps[0].dst && g.options == warps[0].options),
+            "one or two warps onto the same grid"
+        );
+        let plans = warps.map(|g| g.plan(w, h));
+        let o = &warps[0].options;
         let wmin = if o.filter == CoverageFilter::Linear { 1.0 } else { 0.0 };
         let hp = h + 1;
         let lens: Vec<usize> =
             (0..hp.div_ceil(EDGE_ROWS)).map(|g| EDGE_ROWS.min(hp - g * EDGE_ROWS) * w).collect();
-        let mut groups: Vec<Vec<f64>> = lens.iter().map(|&n| Vec::with_capacity(n)).collect();
-        let writer =
-            EdgeWriter { ptrs: groups.iter_mut().map(|g| g.as_mut_ptr()).collect(), w, rows: hp };
-        let tiles: Vec<(usize, Vec<[u32; 2]>)> = (0..w.div_ceil(TILE))
-            .into_par_iter()
-            .map_init(LineScratch::default, |sc, t| {
-                let (ya, yd, basis) = (&plan.ya, &plan.yd, &plan.basis_col);
-                column_tile(isa, ya, yd, t * TILE, w, basis, h, o.spline, &writer, sc)
+        let mut groups: [Vec<Vec<f64>>; N] =
+            [(); N].map(|_| lens.iter().map(|&n| Vec::with_capacity(n)).collect());
+        let writers: Vec<EdgeWriter> = groups
+            .iter_mut()
+            .map(|gs| EdgeWriter {
+                ptrs: gs.iter_mut().map(|g| g.as_mut_ptr()).collect(),
+                w,
+                rows: hp,
             })
             .collect();
-        drop(writer);
-        for (g, &n) in groups.iter_mut().zip(&lens) {
-            // SAFETY: the capacity is at least n; the tiles cover the columns 0..w, and each
-            // wrote every edge row of its columns: the first n values of every group are
-            // initialised (f64, nothing to drop).
-            unsafe { g.set_len(n) };
-        }
-        let mut need = vec![[u32::MAX, 0]; h];
-        let mut bad = 0;
-        for (b, rows) in tiles {
-            bad += b;
-            for (n, r) in need.iter_mut().zip(&rows) {
-                *n = [n[0].min(r[0]), n[1].max(r[1])];
+        let tiles: Vec<[(usize, Vec<[u32; 2]>); N]> = (0..w.div_ceil(TILE))
+            .into_par_iter()
+            .map_init(LineScratch::default, |sc, t| {
+                let (yd, basis) = (&plans[0].yd, &plans[0].basis_col);
+                let ya: [&[Vec<f64>]; N] = std::array::from_fn(|i| &plans[i].ya[..]);
+                let out: [&EdgeWriter; N] = std::array::from_fn(|i| &writers[i]);
+                column_tile(isa, ya, yd, t * TILE, w, basis, h, o.spline, out, sc)
+            })
+            .collect();
+        drop(writers);
+        for gs in &mut groups {
+            for (g, &n) in gs.iter_mut().zip(&lens) {
+                // SAFETY: the capacity is at least n; the tiles cover the columns 0..w, and
+                // each wrote every edge row of its columns: the first n values of every group
+                // are initialised (f64, nothing to drop).
+                unsafe { g.set_len(n) };
             }
         }
-        let (mut top, mut live) = (0usize, 1usize);
-        for r in &need {
-            top = top.max(r[1] as usize);
-            live = live.max(top + 1 - r[0] as usize);
-        }
-        let maps = ColumnMaps { groups, w, need, live, bad };
-        Prepared { plan, maps, w, h, wmin, spline: o.spline }
+        let mut groups = groups.into_iter();
+        let mut plans = plans.into_iter();
+        std::array::from_fn(|i| {
+            let mut need = vec![[u32::MAX, 0]; h];
+            let mut bad = 0;
+            for tile in &tiles {
+                let (b, rows) = &tile[i];
+                bad += b;
+                for (n, r) in need.iter_mut().zip(rows) {
+                    *n = [n[0].min(r[0]), n[1].max(r[1])];
+                }
+            }
+            let (mut top, mut live) = (0usize, 1usize);
+            for r in &need {
+                top = top.max(r[1] as usize);
+                live = live.max(top + 1 - r[0] as usize);
+            }
+            let groups = groups.next().expect("N groups");
+            let maps = ColumnMaps { groups, w, need, live, bad };
+            let plan = plans.next().expect("N plans");
+            Prepared { plan, maps, w, h, wmin, spline: o.spline }
+        })
     }
 }
 
@@ -1501,7 +1617,7 @@ impl GridMorph {
         // Both warps row by row, each output row of B blended straight into A's: the same
         // pixels as `blend_images(warp A, warp B)` without either warped image in memory.
         let isa = Isa::detect();
-        let (pa, pb) = rayon::join(|| wa.prepare(w, h, isa), || wb.prepare(w, h, isa));
+        let [pa, pb] = GridWarp::prepare_all([&wa, &wb], w, h, isa);
         let parts = [(&pa, a.pixels()), (&pb, b.pixels())];
         let (out, bad) = stream(isa, &parts, Some((&self.dissolve, t)));
         let mut issues = pa.issues(bad[0]);
@@ -1594,6 +1710,14 @@ mod tests {
             interp_edges(npix, &xp, &fp, &mut slopes, &mut qs, &mut got);
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&got[..=npix]), bits(&want), "npix {npix} start {start}");
+            // Two lines on the same samples at once (the maps of a morph's two warps).
+            let fp2: Vec<f64> = fp.iter().map(|v| 2.5 - 1.3 * v + r()).collect();
+            let mut want2 = Vec::new();
+            interp_sorted((0..=npix).map(|k| k as f64 - 0.5), &xp, &fp2, &mut want2);
+            let (mut s1, mut s2, mut g1, mut g2) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            interp_edges_n(npix, &xp, [(&fp, &mut s1, &mut g1), (&fp2, &mut s2, &mut g2)], &mut qs);
+            assert_eq!(bits(&g1[..=npix]), bits(&want), "pair, npix {npix} start {start}");
+            assert_eq!(bits(&g2[..=npix]), bits(&want2), "pair, npix {npix} start {start}");
         }
     }
 
@@ -1639,18 +1763,20 @@ mod tests {
         let mut mid = vec![[0.0f32; 4]; w * h];
         for y in 0..h {
             line_map(&plan.xs_src[y], &plan.xs_aux[y], w, &plan.basis_row, o.spline, &mut sc);
+            let b = &sc.warp[0].bounds;
             let px = &img.pixels()[y * w..(y + 1) * w];
             let line = Strided { px, base: 0, stride: 1, n: w, mask: usize::MAX };
             for k in 0..w {
-                mid[y * w + k] = resample_px(line, sc.bounds[k], sc.bounds[k + 1], wmin);
+                mid[y * w + k] = resample_px(line, b[k], b[k + 1], wmin);
             }
         }
         let mut out = vec![[0.0f32; 4]; w * h];
         for x in 0..w {
             line_map(&plan.ya[x], &plan.yd[x], h, &plan.basis_col, o.spline, &mut sc);
+            let b = &sc.warp[0].bounds;
             let col = Strided { px: &mid, base: x, stride: w, n: h, mask: usize::MAX };
             for k in 0..h {
-                out[k * w + x] = resample_px(col, sc.bounds[k], sc.bounds[k + 1], wmin);
+                out[k * w + x] = resample_px(col, b[k], b[k + 1], wmin);
             }
         }
         out

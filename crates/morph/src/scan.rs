@@ -94,6 +94,36 @@ macro_rules! isa_dispatch {
             }
         }
     };
+    // The same, generic over one constant.
+    ($(#[$m:meta])* fn $name:ident<const $n:ident: usize>($($a:ident: $t:ty),* $(,)?) -> $r:ty
+        = $body:ident) => {
+        $(#[$m])*
+        #[allow(clippy::too_many_arguments, reason = "the arguments of the kernel")]
+        fn $name<const $n: usize>(isa: Isa, $($a: $t),*) -> $r {
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            #[allow(clippy::too_many_arguments, reason = "the arguments of the kernel")]
+            fn avx2<const $n: usize>($($a: $t),*) -> $r {
+                $body::<$n>($($a),*)
+            }
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2")]
+            #[allow(clippy::too_many_arguments, reason = "the arguments of the kernel")]
+            fn avx512<const $n: usize>($($a: $t),*) -> $r {
+                $body::<$n>($($a),*)
+            }
+            match isa {
+                Isa::Portable => $body::<$n>($($a),*),
+                // SAFETY: `Isa::Avx2` and `Isa::Avx512` only come from `Isa::detect` and
+                // `Isa::available`, which checked that the CPU has the features.
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx2 => unsafe { avx2::<$n>($($a),*) },
+                // SAFETY: as above.
+                #[cfg(target_arch = "x86_64")]
+                Isa::Avx512 => unsafe { avx512::<$n>($($a),*) },
+            }
+        }
+    };
 }
 pub(crate) use isa_dispatch;
 
@@ -322,7 +352,10 @@ fn sum3(p0: &[f32; 4], p1: &[f32; 4], p2: &[f32; 4], w0: f32, w1: f32, w2: f32) 
 /// pass 2 where four columns read the same rows); otherwise pixel by pixel with [`sum3`].
 /// Every lane does the operations of [`sum3`] in its order (`0 + p₀w₀`, then `+ p₁w₁`, then
 /// `+ p₂w₂`, no fused multiply-add), so the bits are those of [`sum3`]. `prefetch(i)` is
-/// called before each group of four pixels `i .. i + 4` (and before the rest).
+/// Before each group of four pixels, the cache is asked for what the next call will read:
+/// the same pixels of `next` (pass 1: the next source line), or, when `below` is
+/// `Some((stride, span))` (pass 2 in a ring of `span` elements), the pixel one row below
+/// `t₁[i]`.
 ///
 /// # Safety
 /// The CPU has AVX-512 F/VL/DQ; `t₀, t₁, t₂, w₀, w₁, w₂` hold at least `out.len()` values and
@@ -335,7 +368,8 @@ unsafe fn sums_avx512(
     t: [&[i32]; 3],
     w: [&[f32]; 3],
     out: &mut [[f32; 4]],
-    mut prefetch: impl FnMut(usize),
+    next: &[[f32; 4]],
+    below: Option<(usize, usize)>,
 ) {
     use std::arch::x86_64::{
         _mm_cmpeq_epi32_mask, _mm_loadu_ps, _mm_loadu_si128, _mm_set1_epi32, _mm_setr_epi32,
@@ -350,14 +384,29 @@ unsafe fn sums_avx512(
     let groups = len / 4;
     for g in 0..groups {
         let i = 4 * g;
-        prefetch(i);
-        // SAFETY (all the reads of `t` and `w` in this block): i + 4 ≤ len, and the slices
-        // hold at least len values (caller).
-        let runs = |tk: &[i32]| unsafe {
-            let v = _mm_loadu_si128(tk.as_ptr().add(i).cast());
-            _mm_cmpeq_epi32_mask(_mm_sub_epi32(v, iota), _mm_set1_epi32(*tk.get_unchecked(i)))
-        };
-        if runs(t[0]) & runs(t[1]) & runs(t[2]) == 0xf {
+        match below {
+            None => {
+                if let Some(p) = next.get(i) {
+                    prefetch_l2(p);
+                }
+            }
+            Some((stride, span)) => {
+                // SAFETY: i < len.
+                let b = unsafe { *t[1].get_unchecked(i) } as u32 as usize + stride;
+                if let Some(p) = px.get(if b >= span { b - span } else { b }) {
+                    prefetch_l2(p);
+                }
+            }
+        }
+        // Whether tₖ[i + l] = tₖ[i] + l for l < 4, for each k.
+        let mut runs = 0xffu8;
+        for tk in t {
+            // SAFETY: i + 4 ≤ len, and the slices hold at least len values (caller).
+            let (v, first) =
+                unsafe { (_mm_loadu_si128(tk.as_ptr().add(i).cast()), *tk.get_unchecked(i)) };
+            runs &= _mm_cmpeq_epi32_mask(_mm_sub_epi32(v, iota), _mm_set1_epi32(first));
+        }
+        if runs == 0xf {
             let mut s = _mm512_setzero_ps();
             for k in 0..3 {
                 // SAFETY: tₖ[i + l] = tₖ[i] + l for l < 4 (just checked), and each is below
@@ -379,7 +428,6 @@ unsafe fn sums_avx512(
             }
         }
     }
-    prefetch(4 * groups);
     for l in 4 * groups..len {
         // SAFETY: as above.
         out[l] = unsafe { sum3_at(px, t, w, l) };
@@ -394,9 +442,15 @@ unsafe fn sums_avx512(
 unsafe fn sum3_at(px: &[[f32; 4]], t: [&[i32]; 3], w: [&[f32]; 3], l: usize) -> [f32; 4] {
     // SAFETY: by the caller's contract.
     unsafe {
-        let p = |k: usize| px.get_unchecked(*t[k].get_unchecked(l) as u32 as usize);
-        let wt = |k: usize| *w[k].get_unchecked(l);
-        sum3(p(0), p(1), p(2), wt(0), wt(1), wt(2))
+        let (i0, i1, i2) = (*t[0].get_unchecked(l), *t[1].get_unchecked(l), *t[2].get_unchecked(l));
+        sum3(
+            px.get_unchecked(i0 as u32 as usize),
+            px.get_unchecked(i1 as u32 as usize),
+            px.get_unchecked(i2 as u32 as usize),
+            *w[0].get_unchecked(l),
+            *w[1].get_unchecked(l),
+            *w[2].get_unchecked(l),
+        )
     }
 }
 
@@ -429,14 +483,9 @@ pub(crate) fn resample_line(
     if !special {
         #[cfg(target_arch = "x86_64")]
         if isa == Isa::Avx512 {
-            let prefetch = |i: usize| {
-                if let Some(px) = next.get(i) {
-                    prefetch_l2(px);
-                }
-            };
             // SAFETY: `Isa::Avx512` only comes from `Isa::detect` and `Isa::available`, which
             // checked the features; `taps` filled `len` values and clamped the taps to 0..n.
-            unsafe { sums_avx512(src, [t0, t1, t2], [w0, w1, w2], out, prefetch) };
+            unsafe { sums_avx512(src, [t0, t1, t2], [w0, w1, w2], out, next, None) };
             return;
         }
         let _ = isa;
@@ -521,16 +570,11 @@ pub(crate) fn resample_columns(
         let span = stride * stored;
         #[cfg(target_arch = "x86_64")]
         if isa == Isa::Avx512 {
-            let prefetch = |i: usize| {
-                if i < len {
-                    let below = t1[i] as u32 as usize + stride;
-                    prefetch_l2(&img[if below >= span { below - span } else { below }]);
-                }
-            };
+            let below = Some((stride, span));
             // SAFETY: `Isa::Avx512` only comes from `Isa::detect` and `Isa::available`, which
             // checked the features; every offset is below stride · stored ≤ img.len() (see
             // below).
-            unsafe { sums_avx512(img, [t0, t1, t2], [w0, w1, w2], out, prefetch) };
+            unsafe { sums_avx512(img, [t0, t1, t2], [w0, w1, w2], out, &[], below) };
             return;
         }
         let _ = isa;
