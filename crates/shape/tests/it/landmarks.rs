@@ -230,3 +230,46 @@ fn survey_consistent_landmark_sets() {
         }
     }
 }
+
+/// Consistent random sets on Tutte-mapped meshes (the decimated dumbbell and hand, each
+/// against itself re-triangulated, renumbered and deformed): B's map squeezes the bulbs and
+/// fingers so much that no warp of it places the landmarks (the warp and the flow alone
+/// placed none of these five sets); cut into landmark patches, every set is placed, the merge
+/// is exact and every pair is one shared vertex.
+#[test]
+fn consistent_sets_on_tutte_maps_are_placed() {
+    for (name, k, seed) in [
+        ("dumbbell_small", 12, 2),
+        ("dumbbell_small", 32, 1),
+        ("hand_small", 6, 0),
+        ("hand_small", 12, 3),
+        ("hand_small", 32, 1),
+    ] {
+        let a = load(name);
+        let mut rng = Rng::new(1000 * k as u64 + seed);
+        let (b, to_b) = remeshed(&a, &mut rng, a.face_count() / 4);
+        let pairs = consistent_pairs(&to_b, &mut rng, k);
+        place_and_merge(&a, &b, &pairs, true)
+            .unwrap_or_else(|e| panic!("{name}, {k} pairs, seed {seed}: {e}"));
+    }
+}
+
+/// A mirror image is refused even where both sphere maps are Tutte maps: B is the decimated
+/// dumbbell reflected in the plane z = 0 (faces reversed to stay outward) and renumbered, each
+/// landmark a vertex with its own reflection. The landmark triangles turn the other way on
+/// B's surface, so the pairs are refused as inconsistent, naming a pair.
+#[test]
+fn mirrored_sets_on_tutte_maps_are_refused() {
+    let a = load("dumbbell_small");
+    let mut rng = Rng::new(7);
+    let (b0, to_b) = remeshed(&a, &mut rng, 0);
+    let flip = |p: &DVec3| DVec3::new(p.x, p.y, -p.z);
+    let tris: Vec<[u32; 3]> = b0.triangles().iter().map(|t| [t[0], t[2], t[1]]).collect();
+    let b = Mesh::from_triangles(b0.positions.iter().map(flip).collect(), &tris).unwrap();
+    for k in [6, 12] {
+        let pairs = consistent_pairs(&to_b, &mut rng, k);
+        let e = place_and_merge(&a, &b, &pairs, true).unwrap_err();
+        assert!(matches!(e, LandmarkError::Inconsistent { .. }), "{k}: {e}");
+        assert!(e.to_string().starts_with("landmark pair "), "{e}");
+    }
+}
