@@ -492,6 +492,16 @@ impl Spec {
         let mut pos = mesh.positions.clone();
         for (i, st) in self.stages.iter().enumerate() {
             apply_stage(i, st, mesh, &mut pos)?;
+            if let Some(v) = pos.iter().position(|p| !p.is_finite()) {
+                return Err(SpecError::new(
+                    Some(i),
+                    "",
+                    format!(
+                        "moves vertex {v} to a non-finite position {}: a displacement, angle or factor is too large",
+                        pos[v]
+                    ),
+                ));
+            }
         }
         Ok(pos)
     }
@@ -551,7 +561,24 @@ fn parse_stage(i: usize, v: &Value) -> Result<Stage, SpecError> {
         o.remove("animate");
     }
     fn de<T: serde::de::DeserializeOwned>(i: usize, ty: &str, body: Value) -> Result<T, SpecError> {
-        serde_json::from_value(body).map_err(|e| SpecError::new(Some(i), "", format!("{ty}: {e}")))
+        serde_json::from_value::<T>(body.clone()).map_err(|e| {
+            let e = e.to_string();
+            // serde names unknown and missing fields but not a field of the wrong type or value:
+            // the field is the one whose removal changes the error.
+            let field = body
+                .as_object()
+                .and_then(|o| {
+                    o.keys().find(|k| {
+                        let mut less = o.clone();
+                        less.remove(*k);
+                        serde_json::from_value::<T>(Value::Object(less))
+                            .map_or_else(|e2| e2.to_string() != e, |_| true)
+                    })
+                })
+                .cloned()
+                .unwrap_or_default();
+            SpecError::new(Some(i), field, format!("{ty}: {e}"))
+        })
     }
     Ok(match ty.as_str() {
         "lattice" => Stage::Lattice(Box::new(de(i, &ty, body)?)),
@@ -1149,6 +1176,22 @@ mod tests {
             "stages[0].displacements[0].index[2]: 5 is out of range for 2 control points"
         );
         assert!(e(r#"{"stages":[{"type":"warp"}]}"#).contains("unknown stage type"));
+        // A value of the wrong type is named by its field.
+        assert!(
+            e(r#"{"stages":[{"type":"lattice","resolution":[2,2,2],"random":{"seed":-1}}]}"#)
+                .starts_with("stages[0].random: lattice: invalid value: integer `-1`")
+        );
+        assert!(
+            e(r#"{"stages":[{"type":"pull","seeds":[0],"move":[0,"up",0],"radius":1}]}"#)
+                .starts_with("stages[0].move: pull:")
+        );
+        // Overflowing displacements are reported, not written.
+        assert!(
+            e(
+                r#"{"stages":[{"type":"lattice","resolution":[2,2,2],"strength":1e300,"units":"normalized","displacements":[{"index":[1,1,1],"delta":[0,0,1e10]}]}]}"#
+            )
+            .contains("to a non-finite position")
+        );
         assert!(
             e(r#"{"stages":[{"type":"lattice","resolution":[2,2,2],"basis":"cubic"}]}"#)
                 .starts_with("stages[0].basis")
