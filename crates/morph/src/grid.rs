@@ -660,9 +660,12 @@ const TILE: usize = 32;
 /// Pass 2's column maps of one warp on a `w × h` image: edge `k − ½` (`k = 0..=h`) of every
 /// column, row by row (`w` values per row, in groups of [`EDGE_ROWS`] rows: allocations small
 /// enough to be reused from one frame to the next instead of fresh pages). Output row `k`
-/// reads at most the intermediate rows `need[k][0] ..= need[k][1]`.
+/// reads at most the intermediate rows `need[k][0] ..= need[k][1]`. The rows of group `g`
+/// start at `offs[g]`, on a cache line, so that the tiles' non-temporal stores write whole
+/// lines.
 struct ColumnMaps {
     groups: Vec<Vec<f64>>,
+    offs: Vec<usize>,
     w: usize,
     need: Vec<[u32; 2]>,
     /// The most intermediate rows alive at once when they are produced in order for output
@@ -679,7 +682,8 @@ impl ColumnMaps {
     /// The edges `k − ½` of every column.
     #[inline(always)]
     fn row(&self, k: usize) -> &[f64] {
-        &self.groups[k / EDGE_ROWS][(k % EDGE_ROWS) * self.w..][..self.w]
+        let g = k / EDGE_ROWS;
+        &self.groups[g][self.offs[g] + (k % EDGE_ROWS) * self.w..][..self.w]
     }
 }
 
@@ -1442,12 +1446,24 @@ impl GridWarp {
         let hp = h + 1;
         let lens: Vec<usize> =
             (0..hp.div_ceil(EDGE_ROWS)).map(|g| EDGE_ROWS.min(hp - g * EDGE_ROWS) * w).collect();
-        let mut groups: [Vec<Vec<f64>>; N] =
-            [(); N].map(|_| lens.iter().map(|&n| Vec::with_capacity(n)).collect());
+        // Each group starts its rows on a cache line (a few values of padding first).
+        let mut groups: [Vec<Vec<f64>>; N] = [(); N].map(|_| {
+            lens.iter()
+                .map(|&n| {
+                    let mut g: Vec<f64> = Vec::with_capacity(n + 8);
+                    let off = g.as_ptr().align_offset(64);
+                    g.resize(if off < 8 { off } else { 0 }, 0.0);
+                    g
+                })
+                .collect()
+        });
+        let offs: [Vec<usize>; N] =
+            std::array::from_fn(|i| groups[i].iter().map(Vec::len).collect());
         let writers: Vec<EdgeWriter> = groups
             .iter_mut()
             .map(|gs| EdgeWriter {
-                ptrs: gs.iter_mut().map(|g| g.as_mut_ptr()).collect(),
+                // SAFETY: the padding (≤ 7 values) is inside the allocation of n + 8 values.
+                ptrs: gs.iter_mut().map(|g| unsafe { g.as_mut_ptr().add(g.len()) }).collect(),
                 w,
                 rows: hp,
             })
@@ -1464,13 +1480,15 @@ impl GridWarp {
         drop(writers);
         for gs in &mut groups {
             for (g, &n) in gs.iter_mut().zip(&lens) {
-                // SAFETY: the capacity is at least n; the tiles cover the columns 0..w, and
-                // each wrote every edge row of its columns: the first n values of every group
-                // are initialised (f64, nothing to drop).
-                unsafe { g.set_len(n) };
+                // SAFETY: the capacity is at least off + n (off ≤ 7 the padding, initialised);
+                // the tiles cover the columns 0..w, and each wrote every edge row of its
+                // columns: the n values after the padding are initialised (f64, nothing to
+                // drop).
+                unsafe { g.set_len(g.len() + n) };
             }
         }
         let mut groups = groups.into_iter();
+        let mut offs = offs.into_iter();
         let mut plans = plans.into_iter();
         std::array::from_fn(|i| {
             let mut need = vec![[u32::MAX, 0]; h];
@@ -1488,7 +1506,8 @@ impl GridWarp {
                 live = live.max(top + 1 - r[0] as usize);
             }
             let groups = groups.next().expect("N groups");
-            let maps = ColumnMaps { groups, w, need, live, bad };
+            let offs = offs.next().expect("N offsets");
+            let maps = ColumnMaps { groups, offs, w, need, live, bad };
             let plan = plans.next().expect("N plans");
             Prepared { plan, maps, w, h, wmin, spline: o.spline }
         })
