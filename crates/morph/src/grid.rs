@@ -714,6 +714,86 @@ impl EdgeWriter {
         // SAFETY: as above.
         unsafe { scan::stream_store(dst, v) };
     }
+
+    /// Writes the tile of the `tw = TILE` columns `x0 ..` whose edge `k` of column `dx` is
+    /// `cols[dx · hp + k]`, for the edges `0 .. 8 · ⌊hp / 8⌋`: blocks of 8 columns × 8 edges
+    /// transposed in registers, each row piece of 8 values one store (non-temporal where it
+    /// starts a cache line). Returns the first edge not written.
+    ///
+    /// # Safety
+    /// The CPU has AVX-512 F; no other thread writes these columns.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2")]
+    unsafe fn put_tile_avx512(&self, cols: &[f64], hp: usize, x0: usize) -> usize {
+        use std::arch::x86_64::{
+            __m512d, _mm512_loadu_pd, _mm512_permutex2var_pd, _mm512_setr_epi64, _mm512_storeu_pd,
+            _mm512_stream_pd, _mm512_unpackhi_pd, _mm512_unpacklo_pd,
+        };
+        assert!(cols.len() >= TILE * hp && x0 + TILE <= self.w, "a whole tile");
+        let blocks = hp / 8;
+        let (lo2, hi2) = (
+            _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13),
+            _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15),
+        );
+        let (lo4, hi4) = (
+            _mm512_setr_epi64(0, 1, 2, 3, 8, 9, 10, 11),
+            _mm512_setr_epi64(4, 5, 6, 7, 12, 13, 14, 15),
+        );
+        for b in 0..blocks {
+            for dx0 in (0..TILE).step_by(8) {
+                // v[c] = edges 8b .. 8b + 8 of column dx0 + c.
+                let v: [__m512d; 8] = std::array::from_fn(|c| {
+                    let piece = &cols[(dx0 + c) * hp + 8 * b..][..8];
+                    // SAFETY: 8 readable f64.
+                    unsafe { _mm512_loadu_pd(piece.as_ptr()) }
+                });
+                let t: [__m512d; 8] = std::array::from_fn(|i| {
+                    let (a, c) = (v[2 * (i / 2)], v[2 * (i / 2) + 1]);
+                    if i % 2 == 0 { _mm512_unpacklo_pd(a, c) } else { _mm512_unpackhi_pd(a, c) }
+                });
+                // t[2p] = (v[2p][e], v[2p+1][e]) for even e, t[2p+1] for odd e.
+                let q = |a: __m512d, c: __m512d, idx| _mm512_permutex2var_pd(a, idx, c);
+                let s = [
+                    q(t[0], t[2], lo2), // edges 0, 4 of columns 0..4
+                    q(t[0], t[2], hi2), // 2, 6
+                    q(t[1], t[3], lo2), // 1, 5
+                    q(t[1], t[3], hi2), // 3, 7
+                    q(t[4], t[6], lo2), // the same of columns 4..8
+                    q(t[4], t[6], hi2),
+                    q(t[5], t[7], lo2),
+                    q(t[5], t[7], hi2),
+                ];
+                let r = [
+                    q(s[0], s[4], lo4), // edge 0 of the 8 columns
+                    q(s[2], s[6], lo4), // 1
+                    q(s[1], s[5], lo4), // 2
+                    q(s[3], s[7], lo4), // 3
+                    q(s[0], s[4], hi4), // 4
+                    q(s[2], s[6], hi4), // 5
+                    q(s[1], s[5], hi4), // 6
+                    q(s[3], s[7], hi4), // 7
+                ];
+                for (e, row) in r.into_iter().enumerate() {
+                    let k = 8 * b + e;
+                    assert!(k < self.rows, "edge inside the maps");
+                    // SAFETY: group k / EDGE_ROWS has capacity for its rows of w values, and
+                    // x0 + dx0 + 8 ≤ x0 + TILE ≤ w (asserted); exclusive by the caller's
+                    // contract.
+                    let dst = unsafe {
+                        self.ptrs[k / EDGE_ROWS].add((k % EDGE_ROWS) * self.w + x0 + dx0)
+                    };
+                    if (dst as usize).is_multiple_of(64) {
+                        // SAFETY: as above; 64-byte aligned.
+                        unsafe { _mm512_stream_pd(dst, row) };
+                    } else {
+                        // SAFETY: as above.
+                        unsafe { _mm512_storeu_pd(dst, row) };
+                    }
+                }
+            }
+        }
+        8 * blocks
+    }
 }
 
 /// A superset of the rows that output pixel `[lo, hi]` of a column of `n` rows reads, both in
@@ -739,6 +819,7 @@ fn rows_read(lo: f64, hi: f64, n: usize) -> [u32; 2] {
 #[inline(always)]
 #[allow(clippy::too_many_arguments, reason = "one call per tile")]
 fn column_tile_body<const N: usize>(
+    kernels: Isa,
     ya: [&[Vec<f64>]; N],
     yd: &[Vec<f64>],
     x0: usize,
@@ -783,7 +864,15 @@ fn column_tile_body<const N: usize>(
     }
     let mut row = [0.0f64; TILE];
     for i in 0..N {
-        for k in 0..hp {
+        let mut first = 0;
+        #[cfg(target_arch = "x86_64")]
+        if kernels == Isa::Avx512 && tw == TILE {
+            // SAFETY: `Isa::Avx512` only comes from `Isa::detect` and `Isa::available`, which
+            // checked the features; this tile is the only one with these columns.
+            first = unsafe { out[i].put_tile_avx512(&cols[i], hp, x0) };
+        }
+        let _ = kernels;
+        for k in first..hp {
             for (dx, v) in row[..tw].iter_mut().enumerate() {
                 *v = cols[i][dx * hp + k];
             }
@@ -811,8 +900,10 @@ fn column_tile_body<const N: usize>(
 }
 
 isa_dispatch! {
-    /// [`column_tile_body`] compiled for `isa`.
+    /// [`column_tile_body`] compiled for `isa` (`kernels` is `isa` again, for the
+    /// hand-written kernels).
     fn column_tile<const N: usize>(
+        kernels: Isa,
         ya: [&[Vec<f64>]; N],
         yd: &[Vec<f64>],
         x0: usize,
@@ -1474,7 +1565,7 @@ impl GridWarp {
                 let (yd, basis) = (&plans[0].yd, &plans[0].basis_col);
                 let ya: [&[Vec<f64>]; N] = std::array::from_fn(|i| &plans[i].ya[..]);
                 let out: [&EdgeWriter; N] = std::array::from_fn(|i| &writers[i]);
-                column_tile(isa, ya, yd, t * TILE, w, basis, h, o.spline, out, sc)
+                column_tile(isa, isa, ya, yd, t * TILE, w, basis, h, o.spline, out, sc)
             })
             .collect();
         drop(writers);
