@@ -564,20 +564,32 @@ fn parse_stage(i: usize, v: &Value) -> Result<Stage, SpecError> {
         serde_json::from_value::<T>(body.clone()).map_err(|e| {
             let e = e.to_string();
             // serde names unknown and missing fields but not a field of the wrong type or value:
-            // the field is the one whose removal changes the error.
-            let field = body
-                .as_object()
-                .and_then(|o| {
-                    o.keys().find(|k| {
-                        let mut less = o.clone();
-                        less.remove(*k);
-                        serde_json::from_value::<T>(Value::Object(less))
-                            .map_or_else(|e2| e2.to_string() != e, |_| true)
-                    })
-                })
-                .cloned()
-                .unwrap_or_default();
-            SpecError::new(Some(i), field, format!("{ty}: {e}"))
+            // the field is the one whose removal changes the error (descending into objects).
+            let mut path: Vec<String> = Vec::new();
+            loop {
+                let mut at = &body;
+                for k in &path {
+                    at = &at[k.as_str()];
+                }
+                let Some(obj) = at.as_object() else { break };
+                let culprit = obj.keys().find(|k| {
+                    let mut less = body.clone();
+                    let mut node = &mut less;
+                    for p in &path {
+                        node = &mut node[p.as_str()];
+                    }
+                    if let Some(o) = node.as_object_mut() {
+                        o.remove(*k);
+                    }
+                    serde_json::from_value::<T>(less)
+                        .map_or_else(|e2| e2.to_string() != e, |_| true)
+                });
+                match culprit {
+                    Some(k) => path.push(k.clone()),
+                    None => break,
+                }
+            }
+            SpecError::new(Some(i), path.join("."), format!("{ty}: {e}"))
         })
     }
     Ok(match ty.as_str() {
@@ -1179,7 +1191,7 @@ mod tests {
         // A value of the wrong type is named by its field.
         assert!(
             e(r#"{"stages":[{"type":"lattice","resolution":[2,2,2],"random":{"seed":-1}}]}"#)
-                .starts_with("stages[0].random: lattice: invalid value: integer `-1`")
+                .starts_with("stages[0].random.seed: lattice: invalid value: integer `-1`")
         );
         assert!(
             e(r#"{"stages":[{"type":"pull","seeds":[0],"move":[0,"up",0],"radius":1}]}"#)

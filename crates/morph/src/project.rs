@@ -37,7 +37,7 @@ use geom::Raster;
 
 use crate::dissolve::{BlendSpace, Curve, CurveError, Dissolve};
 use crate::field::{Antialias, FieldOptions};
-use crate::grid::{CoverageFilter, Grid, GridKeys, GridMorph, GridOptions, GridSpline};
+use crate::grid::{CoverageFilter, Grid, GridError, GridKeys, GridMorph, GridOptions, GridSpline};
 use crate::line::{FeatureLine, LineInterpolation, LinePair, LineWeights};
 use crate::morph::{FeatureMorph, MorphError};
 use crate::sample::{Border, Sampling};
@@ -430,9 +430,16 @@ impl Project {
             },
             ..GridOptions::DEFAULT
         };
+        let (a, b) = (a.map_err(MorphError::Grid)?, b.map_err(MorphError::Grid)?);
+        if (a.nx(), a.ny()) != (b.nx(), b.ny()) {
+            return Err(MorphError::Grid(GridError::ShapeMismatch {
+                a: (a.nx(), a.ny()),
+                b: (b.nx(), b.ny()),
+            }));
+        }
         Ok(GridMorph {
-            a: a.map_err(MorphError::Grid)?,
-            b: b.map_err(MorphError::Grid)?,
+            a,
+            b,
             options,
             warp_curve: self.warp_curve.clone(),
             dissolve: Dissolve { curve: self.dissolve.clone(), map: None, space: self.blend },
@@ -481,5 +488,16 @@ mod tests {
         assert!(matches!(e, ProjectError::Json(_)));
         let e = Project::from_json(r#"{"pairs": [], "dissolve": "wobble"}"#).unwrap_err();
         assert!(e.to_string().contains("wobble"), "{e}");
+    }
+
+    #[test]
+    fn grid_morph_refuses_grids_of_different_shapes() {
+        let p = Project::from_json(
+            r#"{"src_mesh": [[[0,0],[9,0]],[[0,9],[9,9]]],
+                "dst_mesh": [[[0,0],[4,0],[9,0]],[[0,9],[4,9],[9,9]]]}"#,
+        )
+        .unwrap();
+        let Err(e) = p.grid_morph(0.0) else { panic!("shapes differ") };
+        assert_eq!(e.to_string(), "grids differ in shape: 2×2 vs 3×2");
     }
 }

@@ -224,7 +224,18 @@ pub(crate) fn run(args: MorphArgs, ctx: &Ctx) -> Result<(), Failure> {
     if args.premultiplied {
         project.blend = project.blend.with_premultiplied(true);
     }
-    project.field.validate().map_err(|e| Failure::input(format!("warp options: {e}")))?;
+    project.field.validate().map_err(|e| {
+        Failure::input(format!(
+            "warp options (--supersample, --cutoff, or {}): {e}",
+            spec_path.display()
+        ))
+    })?;
+    if is_mesh {
+        // A malformed grid is reported before anything is written.
+        project
+            .grid_morph(0.0)
+            .map_err(|e| Failure::input(format!("{}: {e}", spec_path.display())))?;
+    }
     let max_delay = args.max_delay.unwrap_or(project.max_delay);
     let fit = match args.fit {
         FitArg::Error => Fit::Error,
@@ -331,7 +342,9 @@ pub(crate) fn run(args: MorphArgs, ctx: &Ctx) -> Result<(), Failure> {
                 }
                 let image = if let Some(mut m) = project.feature_morph(frame as f64) {
                     m.dissolve.map = delay_map.clone();
-                    let f = m.frame(a, b, t).map_err(|e| Failure::input(e.to_string()))?;
+                    let f = m
+                        .frame(a, b, t)
+                        .map_err(|e| Failure::input(format!("{}: {e}", spec_path.display())))?;
                     if !warned {
                         for issue in &f.issues {
                             ctx.info(format!("warning: {issue}"));
@@ -341,7 +354,7 @@ pub(crate) fn run(args: MorphArgs, ctx: &Ctx) -> Result<(), Failure> {
                 } else {
                     let mut m = project
                         .grid_morph(frame as f64)
-                        .map_err(|e| Failure::input(e.to_string()))?;
+                        .map_err(|e| Failure::input(format!("{}: {e}", spec_path.display())))?;
                     m.dissolve.map = delay_map.clone();
                     if !warned {
                         for (name, g) in [("A", &m.a), ("B", &m.b)] {
@@ -355,7 +368,9 @@ pub(crate) fn run(args: MorphArgs, ctx: &Ctx) -> Result<(), Failure> {
                             }
                         }
                     }
-                    let f = m.frame(a, b, t).map_err(|e| Failure::input(e.to_string()))?;
+                    let f = m
+                        .frame(a, b, t)
+                        .map_err(|e| Failure::input(format!("{}: {e}", spec_path.display())))?;
                     if !warned {
                         for issue in &f.issues {
                             ctx.info(format!("warning: {issue}"));
