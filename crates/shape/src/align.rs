@@ -14,20 +14,22 @@
 //!      the uneven scale of Tutte maps, which squeeze a protrusion (a dumbbell's bulb with its
 //!      landmarks) into a tiny region of the sphere. Steps 2–3 start from it, else from half
 //!      or a quarter of it (its powers), else from no Möbius map at all;
-//!   2. a consistency check: a mirrored set is refused, naming a landmark pair; a set whose
-//!      landmarks come in another cyclic order around each other on the two spheres is refused
-//!      only if it cannot be placed;
+//!   2. a consistency check on the *surfaces* (`mirrored`): a mirrored set (most landmark
+//!      triangles turn the other way on B than on A) is refused, naming a landmark pair; a set
+//!      whose landmarks come in another cyclic order around each other on the two spheres is
+//!      refused only if it cannot be placed;
 //!   3. a **piecewise-linear warp** through a landmark triangulation positive at both ends,
 //!      else the **flow** of a smooth field that moves each landmark along its great arc
 //!      (`warp_landmarks`, `landmark_flow`); with [`align_with_landmarks`], before the flow,
-//!      B's mesh may be cut into **landmark patches** along the arcs of such a triangulation,
-//!      each carried onto its target triangle (`subdivide.rs`), which cannot fold a face;
+//!      a **constrained embedding** of B: its mesh cut into landmark patches along edge paths
+//!      that realise A's landmark triangulation, each patch Tutte-embedded onto its spherical
+//!      triangle (`patches.rs`), which does not depend on B's own map at all;
 //!   4. every B landmark copied bitwise onto its A point. The result passes the full
 //!      certificate of [`certify_embedding`] or an error is returned.
 //!
 //! Research note shape.md §4.7.5 proposed the Möbius map for 3 landmarks with re-certification
 //! and constraints in an optimisation for more; here the Möbius map only pre-aligns, and the
-//! warp or the flow places all of them (up to [`MAX_LANDMARKS`]).
+//! warp, the constrained embedding or the flow places all of them (up to [`MAX_LANDMARKS`]).
 //!
 //! With coincident landmark points the merge resolves the coincidence by symbolic perturbation
 //! and then joins the landmark's A vertex and B vertex into one vertex that keeps both original
@@ -41,7 +43,6 @@ use crate::patches::{Embedded, Target, embed_patches};
 use crate::polar::polar_decomposition;
 use crate::sos::det3_sign;
 use crate::sphere::{SphereMap, SphereMapError, certify_embedding};
-use crate::subdivide::warp_subdivided;
 
 /// Most landmark pairs accepted.
 pub const MAX_LANDMARKS: usize = 32;
@@ -227,9 +228,9 @@ pub fn align_sphere_map(
 /// B prepared for the merge with A by [`align_with_landmarks`].
 #[derive(Clone, Debug)]
 pub struct AlignedB {
-    /// B's mesh, or B's mesh subdivided along the landmark arcs (the same surface: B's
-    /// vertices first, with their indices and positions bitwise, then vertices on B's edges
-    /// and inside B's faces).
+    /// B's mesh, or B's mesh with some edges split at their midpoints to make room for the
+    /// landmark paths (the same surface: B's vertices first, with their indices and positions
+    /// bitwise, then the midpoints).
     pub mesh: Mesh,
     /// Its certified sphere map, with every B landmark exactly at its A landmark's point.
     pub map: SphereMap,
@@ -238,13 +239,13 @@ pub struct AlignedB {
 }
 
 /// [`align_sphere_map`] for mesh `b` (in its own coordinates; `b_aligned` are its positions
-/// after [`affine_alignment`], of which `map_b` is the sphere map), which may also cut B's
-/// mesh into *landmark patches* when no warp of B's own map places the landmarks: B's mesh is
-/// subdivided along the arcs of a landmark triangulation valid at both ends and each patch is
-/// carried onto its target triangle (`subdivide.rs`). That placement cannot fold a face in
-/// exact arithmetic, so it succeeds on the Tutte maps of protruding shapes (dumbbells, hands),
-/// whose faces are too large or too thin for the warp and the flow. Merge A with the returned
-/// mesh and map.
+/// after [`affine_alignment`], of which `map_b` is the sphere map), which, when no warp of
+/// B's own map places the landmarks, builds a *constrained embedding* of B instead: B's mesh
+/// cut into landmark patches along edge paths that realise A's landmark triangulation, each
+/// patch Tutte-embedded onto its spherical triangle (`patches.rs`; a few edges may be split
+/// at their midpoints to make room for the paths). It does not depend on B's own map, so it
+/// succeeds on the Tutte maps of protruding shapes (dumbbells, hands), whose faces are too
+/// large or too thin for the warp and the flow. Merge A with the returned mesh and map.
 pub fn align_with_landmarks(
     map_a: &SphereMap,
     a: &Mesh,
@@ -405,9 +406,7 @@ struct Patches<'a> {
 /// 2. with `patches`, the constrained embedding of `patches.rs`: B cut along edge paths
 ///    realising A's landmark triangulation, each patch Tutte-embedded onto its spherical
 ///    triangle (a few edges of B split where paths need room);
-/// 3. with `patches`, from each start, the overlay of B's map with a landmark triangulation
-///    valid at both ends, each piece carried by one projective map (`subdivide.rs`);
-/// 4. the flow of [`landmark_flow`] from each start in turn (sharing [`FLOW_BUDGET`]).
+/// 3. the flow of [`landmark_flow`] from each start in turn (sharing [`FLOW_BUDGET`]).
 ///
 /// Returns the subdivided mesh, if any, and the sphere points. When nothing works the error
 /// names the first pair whose neighbours come in another cyclic order on the two spheres
@@ -433,11 +432,6 @@ fn place_from_starts(
         let last = starts.len() - 1;
         if let Some(r) = constrained_patches(&starts[last], &srcs[last], dst, pt) {
             return Ok(r);
-        }
-        for (start, src) in starts.iter().zip(&srcs) {
-            if let Some((m, p)) = place_patches(start, tris, src, dst, pt) {
-                return Ok((Some(m), p));
-            }
         }
     }
     let mut first_error = None;
@@ -488,37 +482,6 @@ fn constrained_patches(
     }
     let mesh = Mesh::from_triangles(pos, &tris).ok()?;
     Some((Some(mesh), sp))
-}
-
-/// Step 3 of [`place_from_starts`]: the landmark patches of `subdivide.rs` from B's sphere
-/// points `points` (faces `tris`, unit landmark points `src`, A's unit landmark points
-/// `dst`): a landmark triangulation of either end that is also valid at the other, B cut
-/// along its arcs and each piece carried onto its target triangle. `None` if no
-/// triangulation fits both ends or the carried map is not certified.
-fn place_patches(
-    points: &[DVec3],
-    tris: &[[u32; 3]],
-    src: &[DVec3],
-    dst: &[DVec3],
-    pt: Patches<'_>,
-) -> Option<(Mesh, Vec<DVec3>)> {
-    // The landmark corners bitwise: B's points at B's end, A's points at A's end.
-    let exact_src: Vec<DVec3> = pt.landmarks.iter().map(|&(_, j)| points[j as usize]).collect();
-    for on_a in [true, false] {
-        let (base, other) = if on_a { (dst, src) } else { (src, dst) };
-        let Some(l) = LandmarkTri::new(base) else { continue };
-        let aux_other = rotated(fit_rotation(base, other), &l.aux);
-        let (aux_src, aux_dst) =
-            if on_a { (aux_other, l.aux.clone()) } else { (l.aux.clone(), aux_other) };
-        let (from, to) = (l.at(&exact_src, &aux_src), l.at(pt.dst, &aux_dst));
-        if !(l.fits(&from) && l.fits(&to)) {
-            continue;
-        }
-        if let Some(r) = warp_subdivided(pt.b, points, tris, &l.faces, &from, &to) {
-            return Some(r);
-        }
-    }
-    None
 }
 
 /// Most steps of [`landmark_flow`].

@@ -38,7 +38,6 @@ mod sos;
 mod sparse;
 mod sphere;
 mod star;
-mod subdivide;
 
 pub use align::{
     Affine, AlignedB, LandmarkError, MAX_LANDMARKS, affine_alignment, align_sphere_map,

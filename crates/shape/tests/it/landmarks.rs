@@ -273,3 +273,79 @@ fn mirrored_sets_on_tutte_maps_are_refused() {
         assert!(e.to_string().starts_with("landmark pair "), "{e}");
     }
 }
+
+/// Writes inputs for the end-to-end check of the CLI: for each mesh `NAME` of `DUMP_MESHES`
+/// (comma-separated, from `SHAPE_MESHES`) and each `k` of 6, 12, 32, B = NAME re-triangulated,
+/// renumbered and deformed (`NAME_k_b.obj`) and `k` consistent pairs (`NAME_k.json`, the
+/// `--landmarks` format `[[a, b], ...]`) in `DUMP_DIR`. Run with
+/// `DUMP_MESHES=hand,dumbbell DUMP_DIR=/tmp/lm cargo test --release -p inbetween-shape --test it -- --ignored dump`.
+#[test]
+#[ignore = "writes files for the CLI check"]
+fn dump_consistent_inputs() {
+    let dir = std::env::var("SHAPE_MESHES").unwrap_or("/tmp/shape-meshes/full".into());
+    let out = std::env::var("DUMP_DIR").unwrap_or("/tmp/landmark-inputs".into());
+    std::fs::create_dir_all(&out).unwrap();
+    let names = std::env::var("DUMP_MESHES").unwrap_or("dumbbell,hand".into());
+    for name in names.split(',').filter(|n| !n.is_empty()) {
+        let m =
+            inbetween_io::read_mesh(std::path::Path::new(&format!("{dir}/{name}.obj"))).unwrap();
+        let a = Mesh::from_triangles(m.positions.clone(), &m.triangles()).unwrap();
+        for k in [6, 12, 32] {
+            let mut rng = Rng::new(1000 * k as u64);
+            let (b, to_b) = remeshed(&a, &mut rng, a.face_count() / 4);
+            let pairs = consistent_pairs(&to_b, &mut rng, k);
+            inbetween_io::obj::write(std::path::Path::new(&format!("{out}/{name}_{k}_b.obj")), &b)
+                .unwrap();
+            let json: Vec<String> = pairs.iter().map(|(i, j)| format!("[{i}, {j}]")).collect();
+            std::fs::write(format!("{out}/{name}_{k}.json"), format!("[{}]\n", json.join(", ")))
+                .unwrap();
+        }
+    }
+}
+
+/// Times the landmark placement of `TIME_A`, `TIME_B` (OBJ files) with the pairs of
+/// `TIME_PAIRS` (the `--landmarks` JSON), in release:
+/// `cargo test --release -p inbetween-shape --test it -- --ignored --nocapture time_placement`.
+#[test]
+#[ignore = "a timing probe for given files"]
+fn time_placement() {
+    let read = |v: &str| {
+        let p = std::env::var(v).unwrap();
+        let m = inbetween_io::read_mesh(std::path::Path::new(&p)).unwrap();
+        Mesh::from_triangles(m.positions.clone(), &m.triangles()).unwrap()
+    };
+    let (a, b) = (read("TIME_A"), read("TIME_B"));
+    let text = std::fs::read_to_string(std::env::var("TIME_PAIRS").unwrap()).unwrap();
+    let pairs: Vec<(u32, u32)> = text
+        .trim()
+        .trim_start_matches("[[")
+        .trim_end_matches("]]")
+        .split("],")
+        .map(|p| {
+            let v: Vec<u32> = p
+                .trim()
+                .trim_start_matches('[')
+                .split(',')
+                .map(|x| x.trim().parse().unwrap())
+                .collect();
+            (v[0], v[1])
+        })
+        .collect();
+    let t = std::time::Instant::now();
+    let b_aligned = affine_alignment(&a, &b, &pairs).mesh(&b);
+    let sa = SphereMap::new(&a, SphereMapOptions::DEFAULT).unwrap();
+    let sb = SphereMap::new(&b_aligned, SphereMapOptions::DEFAULT).unwrap();
+    let maps = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let warp = align_sphere_map(&sa, &a, &sb, &b_aligned.positions, &pairs);
+    let warp_time = t.elapsed().as_secs_f64();
+    let t = std::time::Instant::now();
+    let r = align_with_landmarks(&sa, &a, &b, &sb, &b_aligned.positions, &pairs).unwrap();
+    println!(
+        "maps {maps:.2} s; warp/flow only: {} in {warp_time:.2} s; with patches: {:.2} s, {} vertices ({} added)",
+        if warp.is_ok() { "placed" } else { "failed" },
+        t.elapsed().as_secs_f64(),
+        r.mesh.vertex_count(),
+        r.mesh.vertex_count() - b.vertex_count()
+    );
+}
