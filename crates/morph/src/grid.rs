@@ -1085,11 +1085,21 @@ impl RowWriter {
     /// # Safety
     /// No other thread writes row `k`.
     #[inline(always)]
-    unsafe fn put(&self, k: usize, row: &[[f32; 4]]) {
+    unsafe fn put(&self, isa: Isa, k: usize, row: &[[f32; 4]]) {
         assert!(k < self.h && row.len() == self.w, "row inside the image");
         // SAFETY: the allocation holds w · h pixels (see `stream`) and the row is in bounds
         // (asserted); exclusive by the caller's contract.
-        unsafe { scan::stream_store_px(self.ptr.add(k * self.w), row) };
+        let dst = unsafe { self.ptr.add(k * self.w) };
+        #[cfg(target_arch = "x86_64")]
+        if isa == Isa::Avx512 {
+            // SAFETY: as above; `Isa::Avx512` only comes from `Isa::detect` and
+            // `Isa::available`, which checked the features.
+            unsafe { scan::stream_store_px_avx512(dst, row) };
+            return;
+        }
+        let _ = isa;
+        // SAFETY: as above.
+        unsafe { scan::stream_store_px(dst, row) };
     }
 }
 
@@ -1129,7 +1139,7 @@ fn stream(
                     blend_row_isa(isa, &mut orow, &buf, &alpha, d.space);
                 }
                 // SAFETY: the bands are disjoint, so row k is this task's alone.
-                unsafe { writer.put(k, &orow) };
+                unsafe { writer.put(isa, k, &orow) };
             }
             scan::store_fence();
             st.into_iter().map(RowStream::finish).collect()

@@ -181,6 +181,36 @@ pub(crate) unsafe fn stream_store_px(dst: *mut [f32; 4], v: &[[f32; 4]]) {
     }
 }
 
+/// [`stream_store_px`] with 64-byte non-temporal stores (four pixels each) from the first
+/// cache line of `dst` on, 16-byte ones before and after.
+///
+/// # Safety
+/// The CPU has AVX-512 F; `dst .. dst + v.len()` is writable and not otherwise referenced.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2")]
+pub(crate) unsafe fn stream_store_px_avx512(dst: *mut [f32; 4], v: &[[f32; 4]]) {
+    use std::arch::x86_64::{_mm512_loadu_ps, _mm512_stream_ps};
+    if !(dst as usize).is_multiple_of(16) {
+        // SAFETY: the caller's contract.
+        unsafe { stream_store_px(dst, v) };
+        return;
+    }
+    // Pixels before the first cache line.
+    let head = ((64 - (dst as usize) % 64) % 64 / 16).min(v.len());
+    let body = (v.len() - head) / 4 * 4;
+    // SAFETY: the first `head` pixels, as the caller's contract.
+    unsafe { stream_store_px(dst, &v[..head]) };
+    for i in (head..head + body).step_by(4) {
+        // SAFETY: dst + i is 64-byte aligned, and the 4 pixels from it are writable (i + 4 ≤
+        // v.len(); caller); v[i .. i + 4] is 16 readable f32.
+        unsafe {
+            _mm512_stream_ps(dst.add(i).cast::<f32>(), _mm512_loadu_ps(v[i..].as_ptr().cast()))
+        };
+    }
+    // SAFETY: the rest, as the caller's contract.
+    unsafe { stream_store_px(dst.add(head + body), &v[head + body..]) };
+}
+
 /// Orders the non-temporal stores of [`stream_store`] and [`stream_store_px`] before everything after (a no-op
 /// elsewhere than x86-64).
 #[inline(always)]
