@@ -45,6 +45,22 @@ fn main() {
         }
         return;
     }
+    if args.first().map(String::as_str) == Some("dumbbell") {
+        // `dumbbell OUT LEVEL PINCH`: the pinched, stretched icosphere of the recursive tests.
+        let level: u32 = args[2].parse().unwrap();
+        let pinch: f64 = args[3].parse().unwrap();
+        let s = Mesh::icosphere(1.0, level);
+        let p: Vec<DVec3> = s
+            .positions
+            .iter()
+            .map(|p| {
+                let r = 1.0 - pinch * (-(p.y / 0.35).powi(2)).exp();
+                DVec3::new(p.x * r, 2.0 * p.y, p.z * r)
+            })
+            .collect();
+        write_obj(&args[1], &p, &s.triangles());
+        return;
+    }
     if args.first().map(String::as_str) == Some("recursive") {
         let (a, b) = (read_obj(&args[1]), read_obj(&args[2]));
         let t = Instant::now();

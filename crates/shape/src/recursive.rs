@@ -2563,6 +2563,39 @@ mod tests {
         assert!((area_b - 7.0 * det).abs() < 1e-12, "{area_b}");
     }
 
+    /// A made path across a flat strip of triangles, tilted out of the coordinate planes: its
+    /// crossings lie where the straight segment between its ends meets each edge (the 2D
+    /// line intersection, closed form), so the pieces it bounds stay convex; midpoints (the
+    /// old placement) bend it at every edge.
+    #[test]
+    fn made_paths_cross_a_flat_region_on_one_straight_line() {
+        // Bottom b_k = (2k, 0), top t_k = (2k + 1, 1), k = 0..4; vertices b_k = k, t_k = 4 + k.
+        let flat: Vec<DVec2> = (0..4)
+            .map(|k| DVec2::new(2.0 * k as f64, 0.0))
+            .chain((0..4).map(|k| DVec2::new(2.0 * k as f64 + 1.0, 1.0)))
+            .collect();
+        let rot = geom::DQuat::from_axis_angle(DVec3::new(0.3, -0.5, 0.8).normalize(), 0.7);
+        let lift = |p: DVec2| rot * DVec3::new(p.x, p.y, 0.0) + DVec3::new(0.4, -2.0, 1.5);
+        let mut tris = Vec::new();
+        for k in 0..3u32 {
+            tris.push([k, k + 1, 4 + k]);
+            tris.push([4 + k, k + 1, 5 + k]);
+        }
+        let mesh = Mesh::from_triangles(flat.iter().map(|&p| lift(p)).collect(), &tris).unwrap();
+        let w = Work::new(&mesh);
+        // From b_0 to t_3: the line y = x / 7 crosses these edges, in order.
+        let crossed = [(1, 4), (1, 5), (2, 5), (2, 6), (3, 6)];
+        let got = straight_crossings(&w, 0, 7, &crossed);
+        let (u, v) = (flat[0], flat[7]);
+        for (&(a, b), at) in crossed.iter().zip(&got) {
+            let (p, q) = (flat[a as usize], flat[b as usize]);
+            let s = (v - u).perp_dot(u - p) / (v - u).perp_dot(q - p);
+            assert!(s > 0.0 && s < 1.0, "edge ({a}, {b}): {s}");
+            let want = lift(p.lerp(q, s));
+            assert!(at.distance(want) < 1e-12, "edge ({a}, {b}): {at} vs {want}");
+        }
+    }
+
     /// A sliver triangle 1e-8 across, far (0.45) from the origin of its plane coordinates, as
     /// the pieces cut from a large flat face are, with points on two sides at known
     /// fractions: the chord from the point at `s` on corner 0 → 1 to the point at `t` on
