@@ -58,6 +58,33 @@ impl Falloff {
         })
     }
 
+    /// Blender 4.2's proportional-editing factor for a vertex at distance `dist` from the
+    /// selection, in its `f32` arithmetic: `y = (radius − dist) / radius` (clamped at 0), then
+    /// the falloff of `y` (0 beyond the radius; at the radius itself `y = 0`). Near the radius
+    /// `√y` (root, sphere) turns `f32` round-off of the distance into factor changes of 1e-4,
+    /// so matching the anchor to 1e-6 needs its arithmetic; elsewhere this agrees with
+    /// [`weight`](Falloff::weight) to about 1e-7. [`Falloff::Power`] has no Blender
+    /// counterpart and uses [`weight`](Falloff::weight).
+    pub fn blender_factor(self, dist: f32, radius: f32) -> f64 {
+        if let Falloff::Power { .. } = self {
+            return self.weight(dist as f64 / radius as f64);
+        }
+        if dist > radius || dist.is_nan() {
+            return 0.0;
+        }
+        let y = ((radius - dist) / radius).max(0.0);
+        let f = match self {
+            Falloff::Smooth => 3.0 * y * y - 2.0 * y * y * y,
+            Falloff::Sphere => (2.0 * y - y * y).sqrt(),
+            Falloff::Root => y.sqrt(),
+            Falloff::InverseSquare => y * (2.0 - y),
+            Falloff::Sharp => y * y,
+            Falloff::Linear => y,
+            Falloff::Constant | Falloff::Power { .. } => 1.0,
+        };
+        f as f64
+    }
+
     /// `S(x)` for `x = d / radius ≥ 0`.
     #[inline]
     pub fn weight(self, x: f64) -> f64 {
@@ -194,7 +221,14 @@ impl PullBinding {
         check_seeds(seeds, n)?;
         check_range(range)?;
         let dist = match metric {
-            Metric::Euclidean => euclidean_distances(&mesh.positions, seeds),
+            Metric::Euclidean => {
+                // Blender's distance and factor, in its f32 arithmetic (see
+                // `Falloff::blender_factor`).
+                let r = range as f32;
+                let d = euclidean_distances_f32(&mesh.positions, seeds);
+                let weights = d.par_iter().map(|&d| falloff.blender_factor(d, r)).collect();
+                return Ok(PullBinding { weights });
+            }
             Metric::EdgeHops => {
                 let adj = mesh.vertex_adjacency();
                 return PullBinding::from_adjacency(n, &adj, seeds, range, falloff);
@@ -202,7 +236,12 @@ impl PullBinding {
             Metric::EdgePath => {
                 edge_path_distances(&mesh.positions, &mesh.vertex_adjacency(), seeds, range)
             }
-            Metric::Geodesic => connected_distances(mesh, seeds),
+            Metric::Geodesic => {
+                let r = range as f32;
+                let d = connected_distances(mesh, seeds);
+                let weights = d.par_iter().map(|&d| falloff.blender_factor(d as f32, r)).collect();
+                return Ok(PullBinding { weights });
+            }
         };
         Ok(PullBinding::from_distances(&dist, range, falloff))
     }
@@ -284,6 +323,29 @@ pub fn euclidean_distances(positions: &[DVec3], seeds: &[usize]) -> Vec<f64> {
     positions
         .par_iter()
         .map(|p| s.iter().map(|q| q.distance_squared(*p)).fold(f64::INFINITY, f64::min).sqrt())
+        .collect()
+}
+
+/// Blender's proportional-editing distance to the nearest seed, in `f32` as Blender computes
+/// it from its `f32` coordinates: `√(|s − p|²)` of the first seed whose squared distance is
+/// below the square of the best so far.
+pub fn euclidean_distances_f32(positions: &[DVec3], seeds: &[usize]) -> Vec<f32> {
+    let f = |p: DVec3| [p.x as f32, p.y as f32, p.z as f32];
+    let s: Vec<[f32; 3]> = seeds.iter().map(|&i| f(positions[i])).collect();
+    positions
+        .par_iter()
+        .map(|&p| {
+            let p = f(p);
+            let mut best: Option<f32> = None;
+            for q in &s {
+                let v = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+                let d2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                if best.is_none_or(|b| d2 < b * b) {
+                    best = Some(d2.sqrt());
+                }
+            }
+            best.unwrap_or(f32::INFINITY)
+        })
         .collect()
 }
 

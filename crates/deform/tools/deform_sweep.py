@@ -82,6 +82,8 @@ def random_lattice_spec(rng, verts, bernstein=False):
         # an explicit box: around, inside or partly off the mesh
         c = (lo + hi) / 2 + rng.uniform(-0.6, 0.6, 3) * ext
         size = ext.max() * rng.uniform(0.3, 1.6, 3)
+        if rng.random() < 0.1:
+            size[int(rng.integers(0, 3))] *= -1  # a mirrored box (latspec and Blender take it)
         d["origin"] = (c - size / 2).tolist()
         d["size"] = size.tolist()
     if rng.random() < 0.6:
@@ -200,8 +202,9 @@ def case_lattice(rng, blender):
     ls = LatticeSpec(spec, verts)
     expected = blender.lattice(verts, fidx, foff, ls)
     stage = dict(spec, type="lattice")
-    tol = 1e-5 * float(np.max(ls.size))
-    return kind, verts, fidx, foff, {"stages": [stage]}, expected, tol, ls.describe()
+    tol = 1e-5 * float(np.max(np.abs(ls.size)))
+    ref = ref_formulas.blender_lattice(verts, ls)
+    return kind, verts, fidx, foff, {"stages": [stage]}, expected, tol, dict(ls.describe(), _ref=ref)
 
 
 def case_pygem(rng, blender):
@@ -246,7 +249,16 @@ def case_simple(rng, blender):
     expected = blender.simple(verts, fidx, foff, p)
     stage = dict(p, type="simple_deform")
     tol = 1e-5 * float((verts.max(0) - verts.min(0)).max())
-    return kind, verts, fidx, foff, {"stages": [stage]}, expected, tol, p
+    # ref_formulas' float64 SimpleDeform: tells f32 noise of Blender from our errors
+    org = None
+    if "origin" in p:
+        org = np.eye(4)
+        org[:3, :3] = ref_formulas.euler_xyz(p["origin"]["rotation_deg"])
+        org[:3, 3] = p["origin"]["location"]
+    amt = math.radians(p["angle"]) if mode in ("twist", "bend") else p["factor"]
+    ref = ref_formulas.simpledeform(verts, mode, amt, "XYZ".index(p["axis"]), p["limits"],
+                                    ["XYZ".index(c) for c in p["lock"]], org)
+    return kind, verts, fidx, foff, {"stages": [stage]}, expected, tol, dict(p, _ref=ref)
 
 
 def case_pull(rng, blender):
@@ -266,7 +278,16 @@ def case_pull(rng, blender):
         seeds = sorted({int(x) for x in rng.integers(0, len(verts), int(rng.integers(1, 4)))})
         stage["seeds"] = seeds
     expected = blender.pull(verts, fidx, foff, seeds, move, radius, falloff, connected)
-    return kind, verts, fidx, foff, {"stages": [stage]}, expected, 1e-6, stage
+    desc = dict(stage)
+    if not connected:
+        # the documented falloff in float64 (blender_proportional.py's formulas)
+        d = np.min(np.linalg.norm(verts[:, None, :] - verts[seeds][None, :, :], axis=2), axis=1)
+        y = np.clip(1 - d / radius, 0, 1)
+        w = {"SMOOTH": 3 * y * y - 2 * y ** 3, "SPHERE": np.sqrt(2 * y - y * y), "ROOT": np.sqrt(y),
+             "INVERSE_SQUARE": y * (2 - y), "SHARP": y * y, "LINEAR": y, "CONSTANT": np.ones_like(y)}[falloff]
+        w = np.where(d < radius, w, 0.0)
+        desc["_ref"] = verts + w[:, None] * np.asarray(move)
+    return kind, verts, fidx, foff, {"stages": [stage]}, expected, 1e-6, desc
 
 
 KINDS = {"lattice": case_lattice, "simple": case_simple, "pygem": case_pygem, "pull": case_pull}
@@ -285,6 +306,7 @@ def main():
     kinds = a.kinds.split(",")
     blender = Blender() if any(k in ("lattice", "simple", "pull") for k in kinds) else None
     summary = {}
+    f32_limited = {}
     failed = 0
     for kind in kinds:
         rng = np.random.default_rng([a.seed, list(KINDS).index(kind)])
@@ -310,6 +332,16 @@ def main():
                 e, msg = float(np.abs(got - expected).max()), ""
             ratio = e / tol
             ok = ratio <= 1.0
+            note = ""
+            ref = desc.pop("_ref", None) if isinstance(desc, dict) else None
+            if ref is not None and got is not None:
+                ref_ratio = float(np.abs(ref - expected).max()) / tol
+                ours_ref = float(np.abs(got - ref).max()) / tol
+                note = "ref_formulas(f64)-anchor %.3g, ours-ref_formulas %.3g" % (ref_ratio, ours_ref)
+                if not ok and ours_ref <= 1e-3 and ref_ratio > 1.0:
+                    note += " [anchor f32 limit: the f64 formula misses it as much]"
+                    f32_limited[kind] = f32_limited.get(kind, 0) + 1
+                msg = msg or note
             if ratio > worst[0]:
                 worst = (ratio, n)
             if not ok:
@@ -325,7 +357,7 @@ def main():
                 print("%-8s %4d %-8s n=%5d err/tol %.3g %s %s" % (
                     kind, n, mk, len(verts), ratio, "ok" if ok else "FAIL", msg[:200]), flush=True)
         summary[kind] = {"cases": a.cases, "failures": nfail, "worst_err_over_tol": worst[0],
-                         "worst_case": worst[1]}
+                         "worst_case": worst[1], "failures_at_the_anchors_f32_limit": f32_limited.get(kind, 0)}
         failed += nfail
     print(json.dumps(summary, indent=1))
     sys.exit(1 if failed else 0)

@@ -13,6 +13,9 @@
   * pull_*_connected_rand: Blender's connected proportional editing on a jittered, rotated mesh
     from tools/deform_sweep.py's random_mesh (meshes rand_sphere.obj, rand_cyl.obj), where the
     fast-marching distance we used before was 0.02-1.3 off.
+  * pull_root_edge_rand: a root falloff on a jittered grid (meshes/rand_grid.obj, a case of
+    tools/deform_sweep.py --seed 7, copied), where vertices just inside the radius amplify the
+    f32 round-off of Blender's distance: float64 factors were 1.3e-6 off, f32 ones are not.
 """
 import json
 import os
@@ -97,8 +100,15 @@ def connected_cases():
                  "falloff": "smooth", "metric": "geodesic"})
 
 
+def root_edge_case():
+    gg.run_prop("pull_root_edge_rand", "rand_grid",
+                {"seeds": [84, 110, 190], "move": [0.017274312048869, 1.221640688518767, 2.0883541906240364],
+                 "radius": 1.1865490669492809, "falloff": "root", "metric": "euclidean"})
+
+
 def main():
     gg.make_meshes()
+    root_edge_case()
     connected_cases()
     faces_rot()
     blender_as_is("lat_random_numpy_rng", "sphere_off",
