@@ -75,7 +75,7 @@ pub use layered::{Integrator, KinematicLattice, LayeredError, SpringLattice};
 pub use polyline::{PolylineBinding, PolylineCoord, PolylineDeformError};
 pub use pull::{
     Falloff, Metric, PullBinding, PullError, connected_distances, edge_hops, edge_path_distances,
-    euclidean_distances, geodesic_distances, nearest_vertex,
+    euclidean_distances, euclidean_distances_f32, geodesic_distances, nearest_vertex,
 };
 pub use simple_deform::{
     Axis, SimpleDeform, SimpleDeformBinding, SimpleDeformError, SimpleDeformMode,
