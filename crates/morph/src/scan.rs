@@ -379,7 +379,10 @@ fn sum3(p0: &[f32; 4], p1: &[f32; 4], p2: &[f32; 4], w0: f32, w1: f32, w2: f32) 
 /// The three-tap sums of `out.len()` output pixels (taps `t₀, t₁, t₂` as element offsets into
 /// `px`, weights `w₀, w₁, w₂`), four pixels per AVX-512 register wherever each tap of four
 /// neighbouring output pixels is four neighbouring pixels of `px` (pass 1 at a scale near 1,
-/// pass 2 where four columns read the same rows); otherwise pixel by pixel with [`sum3`].
+/// pass 2 where four columns read the same rows) or, with two masked loads, pixels of two such
+/// runs (`tₖ[i + l]` is `tₖ[i] + l` or `tₖ[i + 3] − 3 + l` for each lane `l`: pass 1 at other
+/// scales, pass 2 where the rows change inside the group); otherwise pixel by pixel with
+/// [`sum3`].
 /// Every lane does the operations of [`sum3`] in its order (`0 + p₀w₀`, then `+ p₁w₁`, then
 /// `+ p₂w₂`, no fused multiply-add), so the bits are those of [`sum3`]. `prefetch(i)` is
 /// Before each group of four pixels, the cache is asked for what the next call will read:
@@ -403,8 +406,9 @@ unsafe fn sums_avx512(
 ) {
     use std::arch::x86_64::{
         _mm_cmpeq_epi32_mask, _mm_loadu_ps, _mm_loadu_si128, _mm_set1_epi32, _mm_setr_epi32,
-        _mm_sub_epi32, _mm512_add_ps, _mm512_castps128_ps512, _mm512_loadu_ps, _mm512_mul_ps,
-        _mm512_permutexvar_ps, _mm512_setr_epi32, _mm512_setzero_ps, _mm512_storeu_ps,
+        _mm_sub_epi32, _mm512_add_ps, _mm512_castps128_ps512, _mm512_loadu_ps,
+        _mm512_mask_loadu_ps, _mm512_maskz_loadu_ps, _mm512_mul_ps, _mm512_permutexvar_ps,
+        _mm512_setr_epi32, _mm512_setzero_ps, _mm512_storeu_ps,
     };
     let len = out.len();
     let base = px.as_ptr().cast::<f32>();
@@ -428,14 +432,21 @@ unsafe fn sums_avx512(
                 }
             }
         }
-        // Whether tₖ[i + l] = tₖ[i] + l for l < 4, for each k.
-        let mut runs = 0xffu8;
-        for tk in t {
+        // For each k, the lanes l < 4 with tₖ[i + l] = tₖ[i] + l (run A) and those with
+        // tₖ[i + l] = tₖ[i + 3] − 3 + l (run B).
+        let (mut run_a, mut run_b) = ([0u8; 3], [0u8; 3]);
+        for k in 0..3 {
             // SAFETY: i + 4 ≤ len, and the slices hold at least len values (caller).
-            let (v, first) =
-                unsafe { (_mm_loadu_si128(tk.as_ptr().add(i).cast()), *tk.get_unchecked(i)) };
-            runs &= _mm_cmpeq_epi32_mask(_mm_sub_epi32(v, iota), _mm_set1_epi32(first));
+            let (v, first, last) = unsafe {
+                let tk = t[k].as_ptr().add(i);
+                (_mm_loadu_si128(tk.cast()), *tk, *tk.add(3))
+            };
+            let d = _mm_sub_epi32(v, iota);
+            run_a[k] = _mm_cmpeq_epi32_mask(d, _mm_set1_epi32(first));
+            run_b[k] = _mm_cmpeq_epi32_mask(d, _mm_set1_epi32(last.wrapping_sub(3)));
         }
+        let runs = run_a[0] & run_a[1] & run_a[2];
+        let two_runs = (run_a[0] | run_b[0]) & (run_a[1] | run_b[1]) & (run_a[2] | run_b[2]);
         if runs == 0xf {
             let mut s = _mm512_setzero_ps();
             for k in 0..3 {
@@ -451,6 +462,30 @@ unsafe fn sums_avx512(
             }
             // SAFETY: i + 4 ≤ len: the four pixels (16 f32) of out from i are writable.
             unsafe { _mm512_storeu_ps(out.as_mut_ptr().add(i).cast(), s) };
+        } else if two_runs == 0xf {
+            // Each tap's four pixels come from two runs (a scale away from 1 in pass 1, a row
+            // change inside the group in pass 2): two masked loads per tap, the lanes of run A
+            // from pixel tₖ[i], the others from pixel tₖ[i + 3] − 3. A masked-out lane reads
+            // nothing (and cannot fault), so only pixels the group uses are read.
+            let mut s = _mm512_setzero_ps();
+            for k in 0..3 {
+                let lanes_a = LANES[run_a[k] as usize];
+                // SAFETY: lane l of run A reads pixel tₖ[i] + l = tₖ[i + l], lane l of run B
+                // pixel tₖ[i + 3] − 3 + l = tₖ[i + l]: below px.len() (caller). Every lane is
+                // in run A or B (just checked); the pointers are only formed with wrapping
+                // arithmetic and read through the lanes of their mask. The weights as above.
+                let (p, wk) = unsafe {
+                    let (a, b) = (*t[k].get_unchecked(i), *t[k].get_unchecked(i + 3));
+                    let pa = base.wrapping_add(4 * (a as u32 as usize));
+                    let pb = base.wrapping_add(4 * (b as u32 as usize)).wrapping_sub(12);
+                    let p = _mm512_maskz_loadu_ps(lanes_a, pa);
+                    (_mm512_mask_loadu_ps(p, !lanes_a, pb), _mm_loadu_ps(w[k].as_ptr().add(i)))
+                };
+                let wk = _mm512_permutexvar_ps(spread, _mm512_castps128_ps512(wk));
+                s = _mm512_add_ps(s, _mm512_mul_ps(p, wk));
+            }
+            // SAFETY: as above.
+            unsafe { _mm512_storeu_ps(out.as_mut_ptr().add(i).cast(), s) };
         } else {
             for l in i..i + 4 {
                 // SAFETY: l < len; the offsets are below px.len() (caller).
@@ -463,6 +498,24 @@ unsafe fn sums_avx512(
         out[l] = unsafe { sum3_at(px, t, w, l) };
     }
 }
+
+/// The 16-lane mask of f32 lanes `4p .. 4p + 4` for each pixel `p` of a 4-bit mask.
+#[cfg(target_arch = "x86_64")]
+const LANES: [u16; 16] = {
+    let mut m = [0u16; 16];
+    let mut b = 0;
+    while b < 16 {
+        let mut p = 0;
+        while p < 4 {
+            if b >> p & 1 == 1 {
+                m[b] |= 0xf << (4 * p);
+            }
+            p += 1;
+        }
+        b += 1;
+    }
+    m
+};
 
 /// [`sum3`] of output pixel `l`.
 ///
@@ -715,6 +768,91 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Scales away from 1 (magnification 0.7–0.8 and minification 1.2–1.4), where most groups
+    /// of four output pixels read each tap from two runs of neighbouring source pixels.
+    #[test]
+    fn kernel_matches_the_scalar_resampler_away_from_scale_one() {
+        for isa in Isa::available() {
+            for (n, len, s0, ds) in [(97usize, 120usize, 0.7, 0.1), (300, 230, 1.2, 0.2)] {
+                let src = image(n, 11 + n as u64);
+                let mut r = rng(n as u64);
+                let mut x = -0.4;
+                let b: Vec<f64> = (0..=len)
+                    .map(|_| {
+                        x += s0 + ds * r();
+                        x
+                    })
+                    .collect();
+                for wmin in [1.0, 0.0] {
+                    let mut out = vec![[0.0f32; 4]; len];
+                    resample_line(isa, &src, &[], &b, wmin, &mut Taps::default(), &mut out);
+                    let line = Strided { px: &src, base: 0, stride: 1, n, mask: usize::MAX };
+                    for k in 0..len {
+                        let want = resample_px(line, b[k], b[k + 1], wmin);
+                        assert_eq!(out[k], want, "{isa:?} n {n} k {k} wmin {wmin}");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The AVX-512 sums on taps made to be two runs per group (every split of the lanes, runs
+    /// at both ends of the pixels), one run, and neither, against [`sum3`] pixel by pixel.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_sums_of_two_runs_match_the_per_pixel_sums() {
+        if Isa::detect() != Isa::Avx512 {
+            return;
+        }
+        let n = 40usize;
+        let px = image(n, 21);
+        let mut r = rng(5);
+        let mut pick = |m: usize| ((r() * m as f64) as usize).min(m - 1);
+        let (mut t, mut w) = ([vec![], vec![], vec![]], [vec![], vec![], vec![]]);
+        let groups = 600;
+        for g in 0..groups {
+            for k in 0..3 {
+                let group: [usize; 4] = loop {
+                    let (a, b, split) = (pick(n), pick(n), pick(16));
+                    // One tap of a group unrelated to runs (the others two runs).
+                    let free = g % 5 == 1 && k == g / 5 % 3;
+                    let lane = |l: usize| match g % 5 {
+                        // One run.
+                        0 => Some(a.min(n - 4) + l),
+                        _ if free => Some(pick_free(a, b, l, n)),
+                        // Lane 0 from run A, lane 3 from run B, lanes 1 and 2 from either.
+                        _ if l == 0 => Some(a),
+                        _ if l == 3 => Some(b),
+                        _ if split >> l & 1 == 1 => (a + l < n).then_some(a + l),
+                        _ => (b + l).checked_sub(3),
+                    };
+                    if let [Some(l0), Some(l1), Some(l2), Some(l3)] = [0, 1, 2, 3].map(lane) {
+                        break [l0, l1, l2, l3];
+                    }
+                };
+                t[k].extend(group.map(|v| v as i32));
+                w[k].extend((0..4).map(|l| 0.2 + 0.1 * (l + k) as f32 + 0.01 * g as f32));
+            }
+        }
+        // Not a multiple of four: a tail of per-pixel sums.
+        let len = 4 * groups - 3;
+        let mut out = vec![[0.0f32; 4]; len];
+        let (tk, wk) = ([&t[0][..], &t[1], &t[2]], [&w[0][..], &w[1], &w[2]]);
+        // SAFETY: the CPU has AVX-512 (checked); the offsets are below n = px.len().
+        unsafe { sums_avx512(&px, tk, wk, &mut out, &[], None) };
+        for l in 0..len {
+            // SAFETY: as above.
+            let want = unsafe { sum3_at(&px, tk, wk, l) };
+            assert_eq!(out[l], want, "pixel {l} taps {:?}", tk.map(|t| t[l]));
+        }
+    }
+
+    /// A tap for lane `l` unrelated to runs.
+    #[cfg(target_arch = "x86_64")]
+    fn pick_free(a: usize, b: usize, l: usize, n: usize) -> usize {
+        (a * 7 + b * 3 + l * 11) % n
     }
 
     #[test]
