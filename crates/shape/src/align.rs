@@ -347,9 +347,10 @@ fn align(
     Ok((mesh, SphereMap { points, triangles, method: map_b.method }))
 }
 
-/// The consistency check of [`align`]: the landmark pairs are *mirrored* when most triangles
-/// of A's landmark triangulation (at A's unit landmark points `dst`; those with three
-/// landmark corners) turn the other way on B's surface than on A's. A triangle's turn on a
+/// The consistency check of [`align`]: the landmark pairs are *mirrored* when at least two
+/// and more than two thirds of the voting triangles of A's landmark triangulation (at A's
+/// unit landmark points `dst`; those with three landmark corners) turn the other way on B's
+/// surface than on A's. A triangle's turn on a
 /// surface is the sign of `(p₁ − p₀) × (p₂ − p₀) · n`, `n` the sum of the surface's vertex
 /// normals at its corners (B at its aligned positions `b_pos`, faces `b_tris`). Sphere maps
 /// are not used: a Tutte map can turn a landmark triangle over while the correspondence is
@@ -387,7 +388,7 @@ fn mirrored(
             first.get_or_insert(f[0] as usize);
         }
     }
-    (flipped > kept).then_some(first).flatten()
+    (flipped >= 2 && flipped > 2 * kept).then_some(first).flatten()
 }
 
 /// What [`place_from_starts`] needs to cut B into landmark patches: B's mesh, the landmark

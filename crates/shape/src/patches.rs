@@ -44,6 +44,10 @@ use crate::sphere::certify_embedding;
 /// Rounds of edge splits tried for one path before it is given up.
 const MAX_REFINEMENTS: usize = 40;
 
+/// Rounds of edge splits over all paths (each costs a pass over the mesh), so that a set that
+/// cannot be placed fails in bounded time.
+const REFINEMENT_BUDGET: usize = 400;
+
 /// A triangle mesh whose edges can be split.
 struct Work {
     pos: Vec<DVec3>,
@@ -250,11 +254,20 @@ pub(crate) fn embed_patches(
     let mut on_path = vec![u32::MAX; pos.len()];
     let mut step: HashMap<(u32, u32), u32> = HashMap::new();
     let mut path_edges: HashSet<(u32, u32)> = HashSet::new();
+    let mut budget = REFINEMENT_BUDGET;
+    let mut rings = w.rings();
     for &e in &order {
         let [u, v] = edges[e];
         let mut found = None;
-        for _ in 0..=MAX_REFINEMENTS {
-            let (off, ring) = w.rings();
+        for round in 0..=MAX_REFINEMENTS {
+            if round > 0 {
+                if budget == 0 {
+                    break;
+                }
+                budget -= 1;
+                rings = w.rings();
+            }
+            let (off, ring) = (&rings.0, &rings.1);
             tv.resize(w.pos.len(), u32::MAX);
             on_path.resize(w.pos.len(), u32::MAX);
             let sector = |a: u32, b: u32| -> Vec<u32> {
