@@ -295,7 +295,7 @@ pub(crate) fn embed_patches(
             let (ub, vb) = (t.verts[u as usize], t.verts[v as usize]);
             let free = |x: u32| tv[x as usize] == u32::MAX && on_path[x as usize] == u32::MAX;
             let ends = Ends { ub, vb, su: &su, sv: &sv };
-            found = shortest_path(&w.pos, &off, &ring, &ends, free);
+            found = shortest_path(&w.pos, off, ring, &ends, free);
             if found.is_some() {
                 break;
             }
