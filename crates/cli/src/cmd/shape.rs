@@ -157,22 +157,32 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
         }
     };
     let landmark_name = cmd.landmarks.as_ref().map_or_else(|| name(&cmd.b), |p| name(p));
-    // Sphere maps of A and of B (aligned and rotated towards A's when asked).
-    let maps = || -> Result<(SphereMap, SphereMap), Failure> {
+    // Sphere maps of A and of B (aligned and rotated towards A's when asked). With landmarks,
+    // B's mesh may come back subdivided along the landmark paths (the same surface, B's
+    // vertices first); the merge then uses that mesh.
+    let maps = || -> Result<(SphereMap, Mesh, SphereMap), Failure> {
         let map = |m: &Mesh, p: &Path| {
             SphereMap::new(m, SphereMapOptions::DEFAULT)
                 .map_err(|e| Failure::input(format!("{}: {e}", name(p))))
         };
         let sa = map(&a, &cmd.a)?;
         if !cmd.align && landmarks.is_empty() {
-            return Ok((sa, map(&b, &cmd.b)?));
+            return Ok((sa, b.clone(), map(&b, &cmd.b)?));
         }
         let fit = shape::affine_alignment(&a, &b, &landmarks);
         let b_aligned = fit.mesh(&b);
         let sb = map(&b_aligned, &cmd.b)?;
-        let sb = shape::align_sphere_map(&sa, &a, &sb, &b_aligned.positions, &landmarks)
-            .map_err(|e| Failure::input(format!("{landmark_name}: {e}")))?;
-        Ok((sa, sb))
+        let placed =
+            shape::align_with_landmarks(&sa, &a, &b, &sb, &b_aligned.positions, &landmarks)
+                .map_err(|e| Failure::input(format!("{landmark_name}: {e}")))?;
+        if placed.subdivided {
+            ctx.info(format!(
+                "landmarks: B cut into landmark patches ({} vertices, {} added on its edges)",
+                placed.mesh.vertex_count(),
+                placed.mesh.vertex_count() - b.vertex_count()
+            ));
+        }
+        Ok((sa, placed.mesh, placed.map))
     };
     let (triangles, pa, pb): (Vec<[u32; 3]>, Vec<DVec3>, Vec<DVec3>) = match cmd.method {
         Method::Matching => {
@@ -235,12 +245,12 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
             (m.triangles, m.positions_a, m.positions_b)
         }
         Method::Remesh => {
-            let (sa, sb) = maps()?;
+            let (sa, b, sb) = maps()?;
             let pb = resample(&a, &sa, &b, &sb).map_err(|e| Failure::internal(e.to_string()))?;
             (a.triangles(), a.positions.clone(), pb)
         }
         Method::Sphere => {
-            let (sa, sb) = maps()?;
+            let (sa, b, sb) = maps()?;
             ctx.debug(format!(
                 "sphere maps certified ({:?}, {:?}) after {:.2} s",
                 sa.method,
