@@ -38,7 +38,6 @@ use std::collections::{BinaryHeap, HashMap, HashSet};
 
 use geom::DVec3;
 
-use crate::sparse::SymCsr;
 use crate::sphere::certify_embedding;
 
 /// Rounds of edge splits tried for one path before it is given up.
@@ -514,47 +513,10 @@ fn shortest_path(
     Some(p)
 }
 
-/// Every vertex not `fixed` becomes the average of its neighbours (conjugate gradients, then
-/// Gauss–Seidel sweeps, as for the pole Tutte map of `sphere.rs`).
+/// Every vertex not `fixed` becomes the average of its neighbours
+/// ([`tutte_average`](crate::sparse::tutte_average), as for the pole Tutte map of `sphere.rs`).
 fn tutte(sp: &mut [DVec3], fixed: &[bool], off: &[usize], ring: &[u32]) {
-    let n = sp.len();
-    let mut idx = vec![u32::MAX; n];
-    let mut free = Vec::new();
-    for v in 0..n {
-        if !fixed[v] {
-            idx[v] = free.len() as u32;
-            free.push(v);
-        }
-    }
-    if free.is_empty() {
-        return;
-    }
-    let mut trip = Vec::new();
-    let mut b = vec![DVec3::ZERO; free.len()];
-    for (i, &v) in free.iter().enumerate() {
-        let nb = &ring[off[v]..off[v + 1]];
-        trip.push((i as u32, i as u32, nb.len() as f64));
-        for &x in nb {
-            if fixed[x as usize] {
-                b[i] += sp[x as usize];
-            } else {
-                trip.push((i as u32, idx[x as usize], -1.0));
-            }
-        }
-    }
-    let a = SymCsr::from_triplets(free.len(), trip);
-    let mut x = vec![DVec3::ZERO; free.len()];
-    a.solve_cg(&b, &mut x, 1e-16, 40 * free.len() + 1000);
-    for (i, &v) in free.iter().enumerate() {
-        sp[v] = x[i];
-    }
-    for _ in 0..20 {
-        for &v in &free {
-            let nb = &ring[off[v]..off[v + 1]];
-            let s = nb.iter().fold(DVec3::ZERO, |s, &x| s + sp[x as usize]);
-            sp[v] = s / nb.len() as f64;
-        }
-    }
+    crate::sparse::tutte_average(sp, fixed, |v| &ring[off[v]..off[v + 1]]);
 }
 
 #[cfg(test)]

@@ -3,6 +3,54 @@
 
 use geom::DVec3;
 
+/// Tutte's barycentric map: every vertex not `fixed` becomes the average of its neighbours
+/// (`neighbors(v)`), solved by conjugate gradients and polished by 20 Gauss–Seidel sweeps of
+/// exact averages in a fixed order (deterministic). `pos` holds the fixed positions on entry.
+pub(crate) fn tutte_average<'a>(
+    pos: &mut [DVec3],
+    fixed: &[bool],
+    neighbors: impl Fn(usize) -> &'a [u32],
+) {
+    let n = pos.len();
+    let mut idx = vec![u32::MAX; n];
+    let mut free = Vec::new();
+    for v in 0..n {
+        if !fixed[v] {
+            idx[v] = free.len() as u32;
+            free.push(v);
+        }
+    }
+    if free.is_empty() {
+        return;
+    }
+    let mut trip = Vec::new();
+    let mut b = vec![DVec3::ZERO; free.len()];
+    for (i, &v) in free.iter().enumerate() {
+        let nb = neighbors(v);
+        trip.push((i as u32, i as u32, nb.len() as f64));
+        for &w in nb {
+            if fixed[w as usize] {
+                b[i] += pos[w as usize];
+            } else {
+                trip.push((i as u32, idx[w as usize], -1.0));
+            }
+        }
+    }
+    let a = SymCsr::from_triplets(free.len(), trip);
+    let mut x = vec![DVec3::ZERO; free.len()];
+    a.solve_cg(&b, &mut x, 1e-16, 40 * free.len() + 1000);
+    for (i, &v) in free.iter().enumerate() {
+        pos[v] = x[i];
+    }
+    for _ in 0..20 {
+        for &v in &free {
+            let nb = neighbors(v);
+            let s = nb.iter().fold(DVec3::ZERO, |s, &w| s + pos[w as usize]);
+            pos[v] = s / nb.len() as f64;
+        }
+    }
+}
+
 /// Symmetric positive (semi-)definite matrix in CSR form, full storage.
 #[derive(Clone, Debug)]
 pub(crate) struct SymCsr {

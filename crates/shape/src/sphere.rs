@@ -44,7 +44,6 @@ use geom::{DVec3, Mesh};
 use crate::input::{InputError, check_closed_genus0};
 use crate::kernel::kernel_point;
 use crate::sos::det3_sign;
-use crate::sparse::SymCsr;
 
 /// Why no certified sphere map was produced, or why a certificate failed.
 #[derive(Clone, Debug, PartialEq)]
@@ -349,44 +348,7 @@ fn tutte_with_pole(
         pos[r as usize] = DVec3::new(th.cos(), th.sin(), 0.0);
         fixed[r as usize] = true;
     }
-    // Unknowns: all non-fixed vertices.
-    let mut idx = vec![u32::MAX; n];
-    let mut free = Vec::new();
-    for v in 0..n {
-        if !fixed[v] {
-            idx[v] = free.len() as u32;
-            free.push(v);
-        }
-    }
-    if !free.is_empty() {
-        let mut trip = Vec::new();
-        let mut b = vec![DVec3::ZERO; free.len()];
-        for (i, &v) in free.iter().enumerate() {
-            let nb = adj.neighbors(v);
-            trip.push((i as u32, i as u32, nb.len() as f64));
-            for &w in nb {
-                if fixed[w as usize] {
-                    b[i] += pos[w as usize];
-                } else {
-                    trip.push((i as u32, idx[w as usize], -1.0));
-                }
-            }
-        }
-        let a = SymCsr::from_triplets(free.len(), trip);
-        let mut x = vec![DVec3::ZERO; free.len()];
-        a.solve_cg(&b, &mut x, 1e-16, 40 * free.len() + 1000);
-        for (i, &v) in free.iter().enumerate() {
-            pos[v] = x[i];
-        }
-        // Gauss–Seidel polish: exact averages, in a fixed order.
-        for _ in 0..20 {
-            for &v in &free {
-                let nb = adj.neighbors(v);
-                let s = nb.iter().fold(DVec3::ZERO, |s, &w| s + pos[w as usize]);
-                pos[v] = s / nb.len() as f64;
-            }
-        }
-    }
+    crate::sparse::tutte_average(&mut pos, &fixed, |v| adj.neighbors(v));
     pos
 }
 
