@@ -770,14 +770,7 @@ mod tests {
         assert!(max_g < 0.02 * 20.0 * 0.05, "plane error {max_g}");
         let m = Mesh::icosphere(1.0, 4);
         let g = connected_distances(&m, &[0]);
-        let s = m.positions[0];
-        let mut worst: f64 = 0.0;
-        for (i, p) in m.positions.iter().enumerate() {
-            let exact = s.angle_between(*p);
-            if exact < 2.5 {
-                worst = worst.max((g[i] - exact).abs() / exact.max(1e-9));
-            }
-        }
+        let worst = worst_great_circle_error(&m, &g, 0);
         assert!(worst < 0.03, "relative error {worst}");
         // Seeds are 0, their edge neighbours are at the edge length.
         let adj = m.vertex_adjacency();
@@ -791,6 +784,13 @@ mod tests {
         let m = Mesh::icosphere(1.0, 4);
         let seed = 0;
         let g = geodesic_distances(&m, &[seed], 10.0);
+        let worst = worst_great_circle_error(&m, &g, seed);
+        assert!(worst < 0.02, "relative geodesic error {worst}");
+    }
+
+    /// The largest relative error of the distances `g` from `seed` on a unit sphere against
+    /// the great-circle distance, over the vertices within 2.5 rad.
+    fn worst_great_circle_error(m: &Mesh, g: &[f64], seed: usize) -> f64 {
         let s = m.positions[seed];
         let mut worst: f64 = 0.0;
         for (i, p) in m.positions.iter().enumerate() {
@@ -799,7 +799,7 @@ mod tests {
                 worst = worst.max((g[i] - exact).abs() / exact.max(1e-9));
             }
         }
-        assert!(worst < 0.02, "relative geodesic error {worst}");
+        worst
     }
 
     #[test]
