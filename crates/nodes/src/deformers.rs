@@ -813,7 +813,9 @@ mod tests {
             let d = (*p - mesh.positions[top]).length();
             let x = d / 0.8;
             let w = if x >= 1.0 { 0.0 } else { 3.0 * (1.0 - x).powi(2) - 2.0 * (1.0 - x).powi(3) };
-            assert_close!((*q - (*p + mv * w)).length(), 0.0, 1e-15);
+            // The falloff factor is computed in Blender's f32 arithmetic (deform::Falloff), so
+            // it is within a few f32 ulp of the f64 formula here.
+            assert_close!((*q - (*p + mv * w)).length(), 0.0, 1e-7 * mv.length());
             if i == top {
                 assert_eq!(*q, *p + mv);
             }
