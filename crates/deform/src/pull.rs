@@ -59,8 +59,9 @@ impl Falloff {
     }
 
     /// Blender 4.2's proportional-editing factor for a vertex at distance `dist` from the
-    /// selection, in its `f32` arithmetic: `y = (radius − dist) / radius` (clamped at 0), then
-    /// the falloff of `y` (0 beyond the radius; at the radius itself `y = 0`). Near the radius
+    /// selection: `y = (radius − dist) / radius` (clamped at 0) in its `f32` arithmetic, then
+    /// the falloff curve of `y` (0 beyond the radius; at the radius itself `y = 0`), evaluated
+    /// in `f64` (within an `f32` ulp of Blender's `f32` evaluation). Near the radius
     /// `√y` (root, sphere) turns `f32` round-off of the distance into factor changes of 1e-4,
     /// so matching the anchor to 1e-6 needs its arithmetic; elsewhere this agrees with
     /// [`weight`](Falloff::weight) to about 1e-7. [`Falloff::Power`] has no Blender
@@ -73,16 +74,7 @@ impl Falloff {
             return 0.0;
         }
         let y = ((radius - dist) / radius).max(0.0);
-        let f = match self {
-            Falloff::Smooth => 3.0 * y * y - 2.0 * y * y * y,
-            Falloff::Sphere => (2.0 * y - y * y).sqrt(),
-            Falloff::Root => y.sqrt(),
-            Falloff::InverseSquare => y * (2.0 - y),
-            Falloff::Sharp => y * y,
-            Falloff::Linear => y,
-            Falloff::Constant | Falloff::Power { .. } => 1.0,
-        };
-        f as f64
+        self.profile(y as f64)
     }
 
     /// `S(x)` for `x = d / radius ≥ 0`.
@@ -94,20 +86,23 @@ impl Falloff {
         let x = x.max(0.0);
         let y = 1.0 - x;
         match self {
+            Falloff::Power { k } if k >= 0 => 1.0 - x.powi(k + 1),
+            Falloff::Power { k } => y.powi(1 - k),
+            _ => self.profile(y),
+        }
+    }
+
+    /// Blender's falloff curve of `y = 1 − d / radius ∈ [0, 1]` (1 for [`Falloff::Power`],
+    /// which has its own formula in [`weight`](Falloff::weight)).
+    fn profile(self, y: f64) -> f64 {
+        match self {
             Falloff::Smooth => 3.0 * y * y - 2.0 * y * y * y,
             Falloff::Sphere => (2.0 * y - y * y).sqrt(),
             Falloff::Root => y.sqrt(),
             Falloff::InverseSquare => y * (2.0 - y),
             Falloff::Sharp => y * y,
             Falloff::Linear => y,
-            Falloff::Constant => 1.0,
-            Falloff::Power { k } => {
-                if k >= 0 {
-                    1.0 - x.powi(k + 1)
-                } else {
-                    y.powi(1 - k)
-                }
-            }
+            Falloff::Constant | Falloff::Power { .. } => 1.0,
         }
     }
 }
