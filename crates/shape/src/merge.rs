@@ -222,20 +222,7 @@ impl<'a> Side<'a> {
                 wedges[t[k] as usize].push((t[(k + 1) % 3], t[(k + 2) % 3]));
             }
         }
-        let rings = wedges
-            .iter()
-            .map(|w| {
-                let mut ring = Vec::with_capacity(w.len());
-                if let Some(&(first, _)) = w.first() {
-                    let mut cur = first;
-                    for _ in 0..w.len() {
-                        ring.push(cur);
-                        cur = w.iter().find(|x| x.0 == cur).map_or(first, |x| x.1);
-                    }
-                }
-                ring
-            })
-            .collect();
+        let rings = wedges.iter().map(|w| ring_of_wedges(w).collect()).collect();
         Side { pts, tris, nbr, edge_id, edges, rings, side }
     }
 
@@ -1150,4 +1137,17 @@ pub fn merge(
     };
     check_closed_surface(&merged.triangles, merged.positions_a.len())?;
     Ok(merged)
+}
+
+/// A vertex's ring of neighbours from its wedges `(x, y)` (one per face `(v, x, y)`), in
+/// order: from the first wedge's `x`, each next neighbour is the `y` of the wedge starting at
+/// the current one (back to the first where none does). Yields one neighbour per wedge.
+pub(crate) fn ring_of_wedges(w: &[(u32, u32)]) -> impl Iterator<Item = u32> + '_ {
+    let first = w.first().map_or(0, |x| x.0);
+    let mut cur = first;
+    (0..w.len()).map(move |_| {
+        let v = cur;
+        cur = w.iter().find(|x| x.0 == cur).map_or(first, |x| x.1);
+        v
+    })
 }

@@ -38,6 +38,7 @@ use std::collections::{BinaryHeap, HashMap, HashSet};
 
 use geom::DVec3;
 
+use crate::merge::ring_of_wedges;
 use crate::sphere::certify_embedding;
 
 /// Rounds of edge splits tried for one path before it is given up.
@@ -124,11 +125,8 @@ impl Work {
         let mut ring = vec![0u32; off[n]];
         for v in 0..n {
             let w = &wedges[off[v]..off[v + 1]];
-            let Some(&(first, _)) = w.first() else { continue };
-            let mut cur = first;
-            for slot in &mut ring[off[v]..off[v + 1]] {
-                *slot = cur;
-                cur = w.iter().find(|x| x.0 == cur).map_or(first, |x| x.1);
+            for (slot, x) in ring[off[v]..off[v + 1]].iter_mut().zip(ring_of_wedges(w)) {
+                *slot = x;
             }
         }
         (off, ring)
@@ -196,20 +194,7 @@ pub(crate) fn embed_patches(
         }
     }
     edges.sort_unstable();
-    let rot: Vec<Vec<u32>> = wedge
-        .iter()
-        .map(|ws| {
-            let mut r = Vec::with_capacity(ws.len());
-            if let Some(&(first, _)) = ws.first() {
-                let mut cur = first;
-                for _ in 0..ws.len() {
-                    r.push(cur);
-                    cur = ws.iter().find(|x| x.0 == cur).map_or(first, |x| x.1);
-                }
-            }
-            r
-        })
-        .collect();
+    let rot: Vec<Vec<u32>> = wedge.iter().map(|ws| ring_of_wedges(ws).collect()).collect();
     let edge_id = |u: u32, v: u32| edges.binary_search(&[u.min(v), u.max(v)]).ok();
     // Room at the corners: valence at least the degree in T plus two.
     let mut tv = vec![u32::MAX; pos.len()];
