@@ -36,6 +36,7 @@
 mod barr;
 mod basis;
 mod compose;
+mod connected;
 mod curvilinear;
 mod fastmath;
 mod ffd;
@@ -74,8 +75,9 @@ pub use lattice::{Lattice, LatticeError, Parallelepiped, rotation_xyz};
 pub use layered::{Integrator, KinematicLattice, LayeredError, SpringLattice};
 pub use polyline::{PolylineBinding, PolylineCoord, PolylineDeformError};
 pub use pull::{
-    Falloff, Metric, PullBinding, PullError, connected_distances, edge_hops, edge_path_distances,
-    euclidean_distances, euclidean_distances_f32, geodesic_distances, nearest_vertex,
+    BLENDER_THREADS, Falloff, Metric, PullBinding, PullError, connected_distances,
+    connected_distances_for_threads, edge_hops, edge_path_distances, euclidean_distances,
+    euclidean_distances_f32, geodesic_distances, nearest_vertex,
 };
 pub use simple_deform::{
     Axis, SimpleDeform, SimpleDeformBinding, SimpleDeformError, SimpleDeformMode,

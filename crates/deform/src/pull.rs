@@ -8,6 +8,8 @@ use std::fmt;
 use geom::{Adjacency, DVec3, Mesh};
 use rayon::prelude::*;
 
+pub use crate::connected::{BLENDER_THREADS, connected_distances, connected_distances_for_threads};
+
 /// The attenuation `S` as a function of the normalised distance `x = d / radius`
 /// (`d ≥ radius` gives 0).
 ///
@@ -448,189 +450,6 @@ fn triangle_update(a: DVec3, b: DVec3, c: DVec3, da: f64, db: f64) -> f64 {
     }
 }
 
-/// Blender 4.2's "connected" proportional-editing distance from the seeds (`∞` where no path
-/// leads), the distance of [`Metric::Geodesic`], rewritten from its description:
-///
-/// - Edges are numbered by first appearance in the faces, each with its ends `(v₁ < v₂)` and
-///   faces. Every edge with a seed end is stacked; stacks are worked last in, first out, in
-///   rounds (the edges queued during a round form the next one, each at most once).
-/// - An edge with an unknown end moves the distance along itself, from the nearer end to the
-///   other (`d₁ + |v₁v₂|`); the next round then takes that end's other edges only when the
-///   edge touches a seed.
-/// - Every edge moves the distance across each of its faces, to every other corner `v₀` whose
-///   distance exceeds both ends': the straight line from a virtual source `S` with
-///   `|S v₁| = d₁`, `|S v₂| = d₂` on the far side of the edge, when that line crosses the edge
-///   and neither end is a seed, else `min(d₁ + |v₁v₀|, d₂ + |v₂v₀|)`. A quad's two far corners
-///   are both reached from each edge. A lowered corner queues its other edges whose far end is
-///   known.
-///
-/// The order of the stack decides which fixed point the rounds reach; Blender's order comes from
-/// its edge table (hash order), so on meshes where the order matters the two agree to about 1 %
-/// of the distance, elsewhere to `f32` round-off.
-pub fn connected_distances(mesh: &Mesh, seeds: &[usize]) -> Vec<f64> {
-    let pos = &mesh.positions;
-    let n = pos.len();
-    let faces: Vec<&[u32]> = mesh.faces().collect();
-    // Edges in first-appearance order, their faces (CSR) and each vertex's edges.
-    let mut ids: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
-    let mut ends: Vec<[u32; 2]> = Vec::new();
-    let mut edge_of_corner: Vec<Vec<u32>> = Vec::with_capacity(faces.len());
-    for f in &faces {
-        let mut row = Vec::with_capacity(f.len());
-        for k in 0..f.len() {
-            let (a, b) = (f[k], f[(k + 1) % f.len()]);
-            let key = (a.min(b), a.max(b));
-            let next = ends.len() as u32;
-            let id = *ids.entry(key).or_insert(next);
-            if id == next {
-                ends.push([key.0, key.1]);
-            }
-            row.push(id);
-        }
-        edge_of_corner.push(row);
-    }
-    let ne = ends.len();
-    let csr = |pairs: &mut dyn Iterator<Item = (usize, u32)>, len: usize| {
-        let pairs: Vec<(usize, u32)> = pairs.collect();
-        let mut start = vec![0u32; len + 1];
-        for &(k, _) in &pairs {
-            start[k + 1] += 1;
-        }
-        for i in 0..len {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut items = vec![0u32; pairs.len()];
-        for (k, x) in pairs {
-            items[fill[k] as usize] = x;
-            fill[k] += 1;
-        }
-        (start, items)
-    };
-    // (face, position of the edge's first corner): the corners of a face are numbered
-    // consecutively, so the face's first corner plus k is stored.
-    let mut first = vec![0u32; faces.len() + 1];
-    for (fi, f) in faces.iter().enumerate() {
-        first[fi + 1] = first[fi] + f.len() as u32;
-    }
-    let (ef_start, ef) = csr(
-        &mut edge_of_corner.iter().enumerate().flat_map(|(fi, row)| {
-            let base = first[fi];
-            row.iter().enumerate().map(move |(k, &e)| (e as usize, base + k as u32))
-        }),
-        ne,
-    );
-    let face_of_corner = |c: u32| (first.partition_point(|&x| x <= c) - 1, c);
-    let (ve_start, ve) = csr(
-        &mut ends
-            .iter()
-            .enumerate()
-            .flat_map(|(e, &[a, b])| [(a as usize, e as u32), (b as usize, e as u32)].into_iter()),
-        n,
-    );
-    let mut d = vec![f64::INFINITY; n];
-    let mut seed = vec![false; n];
-    for &s in seeds {
-        d[s] = 0.0;
-        seed[s] = true;
-    }
-    // Lowers d[v0] from v1 (and v2: across a face); true when it did.
-    let lower = |d: &mut [f64], v0: usize, v1: usize, v2: Option<usize>| -> bool {
-        if seed[v0] || d[v0] <= d[v1] {
-            return false;
-        }
-        let d0 = match v2 {
-            Some(v2) => {
-                if d[v0] <= d[v2] {
-                    return false;
-                }
-                across_face(pos[v0], pos[v1], pos[v2], d[v1], d[v2])
-            }
-            None => d[v1] + (pos[v1] - pos[v0]).length(),
-        };
-        if d0 < d[v0] {
-            d[v0] = d0;
-            true
-        } else {
-            false
-        }
-    };
-    let mut queue: Vec<u32> = (0..ne as u32)
-        .filter(|&e| ends[e as usize].iter().any(|&v| d[v as usize].is_finite()))
-        .collect();
-    let mut next: Vec<u32> = Vec::new();
-    let mut queued = vec![false; ne];
-    while !queue.is_empty() {
-        while let Some(e) = queue.pop() {
-            let [mut v1, mut v2] = ends[e as usize].map(|v| v as usize);
-            if !d[v1].is_finite() || !d[v2].is_finite() {
-                if d[v1] > d[v2] {
-                    std::mem::swap(&mut v1, &mut v2);
-                }
-                if lower(&mut d, v2, v1, None) && (seed[v1] || seed[v2]) {
-                    for &o in &ve[ve_start[v2] as usize..ve_start[v2 + 1] as usize] {
-                        if o != e && !queued[o as usize] {
-                            queued[o as usize] = true;
-                            next.push(o);
-                        }
-                    }
-                }
-            }
-            for &fk in &ef[ef_start[e as usize] as usize..ef_start[e as usize + 1] as usize] {
-                let (fi, c) = face_of_corner(fk);
-                let (f, k) = (faces[fi], (c - first[fi]) as usize);
-                for j in 2..f.len() {
-                    let v0 = f[(k + j) % f.len()] as usize;
-                    if v0 == v1 || v0 == v2 || !lower(&mut d, v0, v1, Some(v2)) {
-                        continue;
-                    }
-                    for &o in &ve[ve_start[v0] as usize..ve_start[v0 + 1] as usize] {
-                        let [a, b] = ends[o as usize];
-                        let far = if a as usize == v0 { b } else { a } as usize;
-                        if o != e && !queued[o as usize] && d[far].is_finite() {
-                            queued[o as usize] = true;
-                            next.push(o);
-                        }
-                    }
-                }
-            }
-        }
-        for &o in &next {
-            queued[o as usize] = false;
-        }
-        std::mem::swap(&mut queue, &mut next);
-    }
-    d
-}
-
-/// The distance of `v0` across the edge `(v1, v2)` at distances `d1, d2` (see
-/// [`connected_distances`]): from the virtual source `S` in the face's plane, on the far side
-/// of the edge from `v0`, when the line `S v0` crosses the edge; else along the edges.
-fn across_face(v0: DVec3, v1: DVec3, v2: DVec3, d1: f64, d2: f64) -> f64 {
-    let v10 = v0 - v1;
-    let v12 = v2 - v1;
-    if d1 != 0.0 && d2 != 0.0 {
-        let d12 = v12.length();
-        if d12 * d12 > 0.0 {
-            let u = v12 / d12;
-            let n = v12.cross(v10).normalize_or_zero();
-            let v = n.cross(u);
-            let (x0, y0) = (v10.dot(u), v10.dot(v).abs());
-            let a = 0.5 * (1.0 + (d1 * d1 - d2 * d2) / (d12 * d12));
-            let hh = d1 * d1 - a * a * d12 * d12;
-            if hh > 0.0 {
-                let h = hh.sqrt();
-                let (sx, sy) = (a * d12, -h);
-                let cross = sx + h * (x0 - sx) / (y0 + h);
-                if (0.0..=d12).contains(&cross) {
-                    return ((sx - x0).powi(2) + (sy - y0).powi(2)).sqrt();
-                }
-            }
-        }
-    }
-    (d1 + v10.length()).min(d2 + (v2 - v0).length())
-}
-
 /// Surface distance from the nearest seed, `∞` beyond `cutoff`: Dijkstra ordering where each
 /// settled vertex relaxes its edges and, for every triangle whose other corner is settled too,
 /// the remaining corner by the unfolded straight line ([`Metric::Geodesic`]).
@@ -769,8 +588,10 @@ mod tests {
         assert!(worst < 0.03, "relative error {worst}");
         // Seeds are 0, their edge neighbours are at the edge length.
         let adj = m.vertex_adjacency();
+        // (in f32, as Blender).
+        let f32_pos = |i: usize| m.positions[i].as_vec3();
         for &w in adj.neighbors(0) {
-            assert_eq!(g[w as usize], m.positions[0].distance(m.positions[w as usize]));
+            assert_eq!(g[w as usize], (f32_pos(w as usize) - f32_pos(0)).length() as f64);
         }
     }
 

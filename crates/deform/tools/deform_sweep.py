@@ -2,7 +2,7 @@
 """Randomised sweep of `inbetween deform` against the anchors on fresh meshes and specs.
 
   /work/.venv-anchors/bin/python crates/deform/tools/deform_sweep.py \
-      --bin /tmp/target-h4/release/inbetween [--kinds lattice,simple,pygem,pull] \
+      --bin /tmp/target-h4/release/inbetween [--kinds lattice,simple,pygem,pull,connected] \
       [--cases 100] [--seed 1] [--work /tmp/deform-sweep] [--keep-failures]
 
 Every case draws a fresh mesh (grid, UV sphere or cylinder from make_mesh.py, 150 to 3,000
@@ -19,6 +19,10 @@ vertices, random size, anisotropic scale, rotation, offset and jitter) and a fre
            boxes, mesh points placed exactly on the box faces and outside. Tolerance 1e-9.
   pull     Blender's proportional-editing translate: every falloff, Euclidean ("connected" off)
            and connected (our geodesic metric), seed indices or seed_near. Tolerance 1e-6.
+  connected  the pull cases with "connected" always on (metric "geodesic"); meshes of 150-2500
+           vertices, so both sides of Blender's 1000-face switch of its edge table. Blender's
+           edge order depends on its thread count from 1000 faces on: our default assumes 2
+           (deform::BLENDER_THREADS), the CPU count of the machine the anchors run on.
 Prints one line per case and a summary (worst error / tolerance per kind); the exit status is 1
 when a case fails. Failing inputs are kept under --work/fail_<kind>_<n>/ with a README line.
 Blender runs in this process (bpy); the machine is shared, so it runs one case at a time.
@@ -261,11 +265,12 @@ def case_simple(rng, blender):
     return kind, verts, fidx, foff, {"stages": [stage]}, expected, tol, dict(p, _ref=ref)
 
 
-def case_pull(rng, blender):
+def case_pull(rng, blender, connected=None):
     kind, verts, fidx, foff = random_mesh(rng, 150, 2500)
     ext = float((verts.max(0) - verts.min(0)).max())
     falloff = str(rng.choice(FALLOFFS))
-    connected = bool(rng.random() < 0.4)
+    draw = bool(rng.random() < 0.4)
+    connected = draw if connected is None else connected
     radius = float(ext * rng.uniform(0.05, 0.8))
     move = (rng.uniform(-0.5, 0.5, 3) * ext).tolist()
     stage = {"type": "pull", "move": move, "radius": radius, "falloff": falloff.lower(),
@@ -290,7 +295,12 @@ def case_pull(rng, blender):
     return kind, verts, fidx, foff, {"stages": [stage]}, expected, 1e-6, desc
 
 
-KINDS = {"lattice": case_lattice, "simple": case_simple, "pygem": case_pygem, "pull": case_pull}
+def case_connected(rng, blender):
+    return case_pull(rng, blender, connected=True)
+
+
+KINDS = {"lattice": case_lattice, "simple": case_simple, "pygem": case_pygem, "pull": case_pull,
+         "connected": case_connected}
 
 
 def main():
@@ -304,7 +314,7 @@ def main():
     a = ap.parse_args()
     os.makedirs(a.work, exist_ok=True)
     kinds = a.kinds.split(",")
-    blender = Blender() if any(k in ("lattice", "simple", "pull") for k in kinds) else None
+    blender = Blender() if any(k in ("lattice", "simple", "pull", "connected") for k in kinds) else None
     summary = {}
     f32_limited = {}
     failed = 0
@@ -354,8 +364,9 @@ def main():
                     fh.write(json.dumps({"kind": kind, "mesh": mk, "err": e, "tol": tol,
                                          "desc": desc, "cli_error": msg}, default=str) + "\n")
             if not a.quiet or not ok:
-                print("%-8s %4d %-8s n=%5d err/tol %.3g %s %s" % (
-                    kind, n, mk, len(verts), ratio, "ok" if ok else "FAIL", msg[:200]), flush=True)
+                print("%-8s %4d %-8s n=%5d f=%5d err/tol %.3g %s %s" % (
+                    kind, n, mk, len(verts), len(foff) - 1, ratio, "ok" if ok else "FAIL", msg[:200]),
+                    flush=True)
         summary[kind] = {"cases": a.cases, "failures": nfail, "worst_err_over_tol": worst[0],
                          "worst_case": worst[1], "failures_at_the_anchors_f32_limit": f32_limited.get(kind, 0)}
         failed += nfail
