@@ -13,6 +13,11 @@
   * pull_*_connected_rand: Blender's connected proportional editing on a jittered, rotated mesh
     from tools/deform_sweep.py's random_mesh (meshes rand_sphere.obj, rand_cyl.obj), where the
     fast-marching distance we used before was 0.02-1.3 off.
+  * pull_*_connected_{sphere,cyl}_1k, pull_sharp_connected_rand_sphere,
+    pull_inverse_square_connected_rand_cyl: connected pulls that depend on Blender's element order
+    (src/connected.rs), two of the meshes with 1000-1150 faces (meshes rand_sphere_1k.obj,
+    rand_cyl_1k.obj), where Blender splits its edge table by its CPU count (2 here).
+    Only these can be regenerated alone: python gen_sweep_goldens.py connected
   * pull_root_edge_rand: a root falloff on a jittered grid (meshes/rand_grid.obj, a case of
     tools/deform_sweep.py --seed 7, copied), where vertices just inside the radius amplify the
     f32 round-off of Blender's distance: float64 factors were 1.3e-6 off, f32 ones are not.
@@ -100,6 +105,46 @@ def connected_cases():
                  "falloff": "smooth", "metric": "geodesic"})
 
 
+def connected_order_cases():
+    """Connected pulls that depend on Blender's element order (src/connected.rs): two meshes of
+    1000-1150 faces, where Blender 4.2 splits its edge table in two (2 CPUs, as on the machine that
+    made these), and the small meshes above. The previous propagation (faces of an edge in
+    ascending order, one edge table, queueing after along-edge steps next to a seed, float64)
+    misses each of them by more than 1e-6."""
+    sys.path.insert(0, os.path.join(HERE, "..", "..", "tools"))
+    from deform_sweep import random_mesh
+    from objio import write_obj
+
+    for name, kind, seed in (("rand_sphere_1k", "uvsphere", 5), ("rand_cyl_1k", "cylinder", 8)):
+        rng = np.random.default_rng(seed)
+        while True:
+            k, verts, fidx, foff = random_mesh(rng, 950, 1200)
+            if k == kind and 1000 <= len(foff) - 1 <= 1150:
+                break
+        write_obj(mesh_path(name), verts, fidx, foff, header="gen_sweep_goldens.py random_mesh seed %d" % seed)
+    cases = (
+        ("pull_smooth_connected_sphere_1k", "rand_sphere_1k", {"seeds": [17, 600], "falloff": "smooth"}, 0.7,
+         [0.2, -0.1, 0.15]),
+        ("pull_root_connected_sphere_1k", "rand_sphere_1k", {"seeds": [248, 396], "falloff": "root"}, 0.5,
+         [-0.1, 0.25, 0.05]),
+        ("pull_linear_connected_cyl_1k", "rand_cyl_1k", {"seeds": [280, 434], "falloff": "linear"}, 0.8,
+         [0.05, 0.1, -0.3]),
+        ("pull_sphere_connected_cyl_1k", "rand_cyl_1k", {"seeds": [300, 900, 1001], "falloff": "sphere"}, 0.45,
+         [0.3, 0.0, 0.1]),
+        ("pull_sharp_connected_rand_sphere", "rand_sphere", {"seeds": [10, 273], "falloff": "sharp"}, 0.75,
+         [0.1, 0.1, 0.2]),
+        ("pull_inverse_square_connected_rand_cyl", "rand_cyl", {"seeds": [10, 313], "falloff": "inverse_square"},
+         0.6, [-0.2, 0.1, 0.1]),
+    )
+    for name, mesh, p, r, mv in cases:
+        v = read_obj(mesh_path(mesh))[0]
+        lo, hi = v.min(0), v.max(0)
+        ext = float((hi - lo).max())
+        p = dict(p, move=[float("%.6g" % (m * ext)) for m in mv], radius=float("%.6g" % (r * ext)),
+                 metric="geodesic")
+        gg.run_prop(name, mesh, p)
+
+
 def root_edge_case():
     gg.run_prop("pull_root_edge_rand", "rand_grid",
                 {"seeds": [84, 110, 190], "move": [0.017274312048869, 1.221640688518767, 2.0883541906240364],
@@ -110,6 +155,7 @@ def main():
     gg.make_meshes()
     root_edge_case()
     connected_cases()
+    connected_order_cases()
     faces_rot()
     blender_as_is("lat_random_numpy_rng", "sphere_off",
                   {"resolution": [4, 3, 5], "rotation_deg": [12.0, -40.0, 75.0], "interpolation": "catmull_rom",
@@ -121,4 +167,7 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["connected"]:
+        connected_order_cases()
+    else:
+        main()
