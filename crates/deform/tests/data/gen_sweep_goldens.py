@@ -17,6 +17,8 @@
     pull_inverse_square_connected_rand_cyl: connected pulls that depend on Blender's element order
     (src/connected.rs), two of the meshes with 1000-1150 faces (meshes rand_sphere_1k.obj,
     rand_cyl_1k.obj), where Blender splits its edge table by its CPU count (2 here).
+    golden_threads/*_t4, *_t8: two of them from a Blender whose CPU count is faked to 4 and 8
+    (an LD_PRELOAD shim of sysconf, compiled with cc), checked by tests/it/connected.rs.
     Only these can be regenerated alone: python gen_sweep_goldens.py connected
   * pull_root_edge_rand: a root falloff on a jittered grid (meshes/rand_grid.obj, a case of
     tools/deform_sweep.py --seed 7, copied), where vertices just inside the radius amplify the
@@ -145,6 +147,56 @@ def connected_order_cases():
         gg.run_prop(name, mesh, p)
 
 
+FAKE_NPROC_C = r"""
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <stdlib.h>
+#include <unistd.h>
+static long fake(void) { const char *s = getenv("FAKE_NPROC"); return s ? atol(s) : 0; }
+long sysconf(int name) {
+  static long (*real)(int);
+  if (!real) real = (long (*)(int))dlsym(RTLD_NEXT, "sysconf");
+  if ((name == _SC_NPROCESSORS_ONLN || name == _SC_NPROCESSORS_CONF) && fake() > 0) return fake();
+  return real(name);
+}
+"""
+
+
+def connected_threads_cases():
+    """golden_threads/: Blender 4.2 with a faked CPU count (an LD_PRELOAD sysconf shim, built with cc),
+    where its edge table is split in 4 or 8 (tests/it/connected.rs, connected_distances_for_threads)."""
+    import shutil
+
+    out_dir = os.path.join(HERE, "golden_threads")
+    os.makedirs(out_dir, exist_ok=True)
+    cases = (("pull_sphere_connected_cyl_1k_t8", "rand_cyl_1k", 8, {"seeds": [649], "falloff": "sphere"},
+              0.6, [0.3, 0.0, 0.1]),
+             ("pull_smooth_connected_sphere_1k_t4", "rand_sphere_1k", 4, {"seeds": [88, 436], "falloff": "smooth"},
+              0.6, [-0.1, 0.25, 0.05]))
+    with tempfile.TemporaryDirectory() as td:
+        c, so = os.path.join(td, "fake_nproc.c"), os.path.join(td, "fake_nproc.so")
+        with open(c, "w") as fh:
+            fh.write(FAKE_NPROC_C)
+        subprocess.run([shutil.which("cc") or "gcc", "-shared", "-fPIC", "-O2", "-o", so, c, "-ldl"], check=True)
+        for name, mesh, threads, p, r, mv in cases:
+            v = read_obj(mesh_path(mesh))[0]
+            ext = float((v.max(0) - v.min(0)).max())
+            p = dict(p, move=[float("%.6g" % (m * ext)) for m in mv], radius=float("%.6g" % (r * ext)),
+                     metric="geodesic", type="pull")
+            op = os.path.join(td, "o.obj")
+            env = dict(os.environ, LD_PRELOAD=so, FAKE_NPROC=str(threads))
+            args = ["--move", *map(str, p["move"]), "--radius", str(p["radius"]), "--falloff", p["falloff"].upper(),
+                    "--seed-index", *map(str, p["seeds"]), "--connected"]
+            subprocess.run([PY, os.path.join(ANCH, "blender_proportional.py"), "--mesh", mesh_path(mesh), "--out", op,
+                            *args], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+            out = read_obj(op)[0]
+            rec = {"name": name, "anchor": "blender.proportional", "blender_threads": threads, "mesh": mesh,
+                   "params": p, "expected": [float(f"{x:.9g}") for x in gg.flat(out)]}
+            with open(os.path.join(out_dir, name + ".json"), "w") as fh:
+                json.dump(rec, fh, separators=(",", ":"))
+            print(name, threads, len(out))
+
+
 def root_edge_case():
     gg.run_prop("pull_root_edge_rand", "rand_grid",
                 {"seeds": [84, 110, 190], "move": [0.017274312048869, 1.221640688518767, 2.0883541906240364],
@@ -156,6 +208,7 @@ def main():
     root_edge_case()
     connected_cases()
     connected_order_cases()
+    connected_threads_cases()
     faces_rot()
     blender_as_is("lat_random_numpy_rng", "sphere_off",
                   {"resolution": [4, 3, 5], "rotation_deg": [12.0, -40.0, 75.0], "interpolation": "catmull_rom",
@@ -169,5 +222,6 @@ def main():
 if __name__ == "__main__":
     if sys.argv[1:] == ["connected"]:
         connected_order_cases()
+        connected_threads_cases()
     else:
         main()

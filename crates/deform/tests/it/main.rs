@@ -2,6 +2,7 @@
 //! (`tests/data/gen_goldens.py`: Blender 4.2 lattice, `SimpleDeform` and proportional editing;
 //! `PyGeM`'s FFD as reproduced by the anchors' `ref_formulas.py`) and end-to-end properties.
 
+mod connected;
 mod goldens;
 mod properties;
 
