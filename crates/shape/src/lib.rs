@@ -27,6 +27,7 @@
 mod align;
 mod arap;
 mod axial;
+mod expansion;
 mod input;
 mod kernel;
 mod matching;

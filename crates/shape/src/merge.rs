@@ -45,6 +45,12 @@
 //!    `1e-13 × diagonal` on both objects are merged (an A vertex and a B vertex then become
 //!    one shared vertex that keeps both original positions bitwise), and faces that repeat a
 //!    vertex are dropped.
+//! 7. **Accurate constructions.** Determinant values come from `det3_value` (double-double
+//!    with an error bound, exact expansion arithmetic when it fails): on squeezed maps the
+//!    determinants of a short arc against a long one are far below the size of their terms.
+//! 8. **Output order.** Each triangle starts at the corner where the worse of its two ends has
+//!    its largest angle, so that computations based at the first corner are well conditioned
+//!    (see `best_first_corner`).
 //!
 //! Erratum/clarification of the chapter: it says the intersections along a B edge are
 //! ordered "using the faces associated with intersection points"; tracing the B edges
@@ -1128,6 +1134,10 @@ pub fn merge(
     };
     relax(&tris, &mut out_pa, |v| constraint(v, true));
     relax(&tris, &mut out_pb, |v| constraint(v, false));
+    // Output order (module docs, item 8): each triangle starts at its best-conditioned corner.
+    for t in &mut tris {
+        *t = best_first_corner(*t, &out_pa, &out_pb);
+    }
     let merged = MergedMesh {
         triangles: tris,
         positions_a: out_pa,
@@ -1137,6 +1147,40 @@ pub fn merge(
     };
     check_closed_surface(&merged.triangles, merged.positions_a.len())?;
     Ok(merged)
+}
+
+/// `sin²` of the angle of triangle `t` at its first corner on positions `p` (`0` when an edge
+/// there has zero length).
+fn first_corner_sin2(t: [u32; 3], p: &[DVec3]) -> f64 {
+    let [a, b, c] = t.map(|i| p[i as usize]);
+    let (u, w) = (b - a, c - a);
+    let d = u.length_squared() * w.length_squared();
+    if d > 0.0 { u.cross(w).length_squared() / d } else { 0.0 }
+}
+
+/// Output order of [`merge`] (module docs, item 8): the rotation of `t` (same orientation)
+/// whose first corner has the largest `sin²` of its angle, taken as the smaller over both
+/// objects (ties: the earliest rotation). Computations based at the first corner — face normals `(b − a) × (c − a)`,
+/// barycentric coordinates and closest points from the Gram determinant `|u|²|w|² − (u·w)²`
+/// of the two edges there (libigl's point–triangle distance, used by the checker) — have a
+/// relative error of about `1e-16 / sin²θ` of that corner. A needle of the overlay (two long
+/// edges, one short) started at its sharp tip made libigl place the closest point of a sample
+/// `2.3e-10 × diagonal` away from the sample inside it (dumbbell × `icosphere_l3` with
+/// landmarks; the merged surface itself was within `1e-14 × diagonal` of A, checked with
+/// rational arithmetic); started at a short-edge corner, `2e-16`.
+fn best_first_corner(t: [u32; 3], pa: &[DVec3], pb: &[DVec3]) -> [u32; 3] {
+    let rots = [t, [t[1], t[2], t[0]], [t[2], t[0], t[1]]];
+    let score = |r: [u32; 3]| first_corner_sin2(r, pa).min(first_corner_sin2(r, pb));
+    let mut best = rots[0];
+    let mut best_s = score(best);
+    for &r in &rots[1..] {
+        let s = score(r);
+        if s > best_s {
+            best = r;
+            best_s = s;
+        }
+    }
+    best
 }
 
 /// A vertex's ring of neighbours from its wedges `(x, y)` (one per face `(v, x, y)`), in

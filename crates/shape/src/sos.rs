@@ -41,43 +41,23 @@ pub fn det3_sign(a: DVec3, b: DVec3, c: DVec3) -> i8 {
     }
 }
 
-/// `det[a, b, c]` to nearly full `f64` relative accuracy, and exactly `0.0` when the exact
-/// determinant is zero: `det[a, b − a, c − a]`, its six triple products accumulated in
-/// double-double arithmetic
-/// (error-free `two_prod` by fused multiply–add and `two_sum`), and the sign is taken from the
-/// exact predicate. Used for constructions (crossing parameters, barycentrics), never for
-/// decisions.
+/// `det[a, b, c]` to within a few ulps of its value ([`crate::expansion::det3`]: double-double
+/// with an error bound, exact expansion arithmetic when the bound fails), and exactly `0.0`
+/// when the exact determinant is zero; its sign is always the exact predicate's. Used for
+/// constructions (crossing parameters, barycentrics), never for decisions.
+///
+/// Earlier versions evaluated `det[a, b − a, c − a]` in double-double. That is accurate only
+/// when the differences are exact (clustered points); for a short arc against a long one
+/// (`det[q₀, q₁, p]` with `p` within `δ` of the long arc's great circle) the rounded
+/// `p − q₀` left an absolute error of about `1e-16`, so a relative error of `1e-16/δ`.
 pub(crate) fn det3_value(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     let s = det3_sign(a, b, c);
     if s == 0 {
         return 0.0;
     }
-    // det[a, b, c] = det[a, b − a, c − a]: for clustered points (Tutte maps squeeze long
-    // protrusions into tiny regions) the differences are small and nearly exact, so the
-    // accumulated terms are of the size of the result instead of |a||b||c|.
-    let (b, c) = (b - a, c - a);
-    let terms = [
-        (a.x, b.y, c.z),
-        (a.y, b.z, c.x),
-        (a.z, b.x, c.y),
-        (-a.x, b.z, c.y),
-        (-a.y, b.x, c.z),
-        (-a.z, b.y, c.x),
-    ];
-    let (mut hi, mut lo) = (0.0f64, 0.0f64);
-    for (x, y, z) in terms {
-        let p = x * y;
-        let pe = x.mul_add(y, -p);
-        let q = p * z;
-        let qe = p.mul_add(z, -q);
-        // hi + lo += q; lo += qe + pe·z
-        let t = hi + q;
-        let bv = t - hi;
-        let err = (hi - (t - bv)) + (q - bv);
-        hi = t;
-        lo += err + qe + pe * z;
-    }
-    let v = hi + lo;
+    let v = crate::expansion::det3(a, b, c);
+    // Equal signs by construction (both exact); the guard only covers underflowing
+    // products, which sphere points of unit size never produce.
     if (v > 0.0) == (s > 0) && v != 0.0 { v } else { f64::from(s) * f64::MIN_POSITIVE }
 }
 
