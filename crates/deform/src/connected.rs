@@ -260,6 +260,11 @@ fn across_triangle(v0: V3, v1: V3, v2: V3, d1: f32, d2: f32) -> f32 {
 ///
 /// The result depends on the visiting order, hence on Blender's edge table: on meshes of 1000
 /// faces or more, on its thread count ([`connected_distances_for_threads`]).
+///
+/// Every vertex is computed, also beyond any radius: a step across a face can give `v₀` less
+/// than both ends (by up to half the edge length: a long edge with the source in front of its
+/// middle), so vertices beyond the radius can lower vertices within it and a cutoff at the
+/// radius would change results.
 pub fn connected_distances(mesh: &Mesh, seeds: &[usize]) -> Vec<f64> {
     connected_distances_for_threads(mesh, seeds, BLENDER_THREADS)
 }
@@ -425,5 +430,10 @@ mod tests {
         // A seed end falls back to the edge paths.
         let d = across_triangle(v0, v1, v2, 0.0, 2.0);
         assert_eq!(d, len(sub(v0, v1)));
+        // Not monotone: across a long edge with the source in front of its middle, v0 gets 2
+        // from ends at √26 (why the propagation cannot stop at the radius).
+        let (v1, v2, v0) = ([-5.0, 0.0, 0.0], [5.0, 0.0, 0.0], [0.0, 1.0, 0.0]);
+        let d = across_triangle(v0, v1, v2, 26f32.sqrt(), 26f32.sqrt());
+        assert!((d - 2.0).abs() < 1e-6, "{d}");
     }
 }

@@ -12,8 +12,8 @@ const BLENDER_TOL: f64 = 1e-5;
 const PYGEM_TOL: f64 = 1e-9;
 /// Blender's falloffs (Euclidean metric): exact formulas, `f32` output.
 const FALLOFF_TOL: f64 = 1e-6;
-/// Blender's "connected" distance is a face-propagated surface distance like our geodesic
-/// metric; on the golden meshes the two agree to `f32` round-off, so the same tolerance holds.
+/// Blender's "connected" distance, reproduced in its element order and `f32` arithmetic
+/// (`deform::connected_distances`): the same tolerance.
 const GEODESIC_TOL: f64 = 1e-6;
 
 struct Case {
