@@ -1195,3 +1195,44 @@ pub(crate) fn ring_of_wedges(w: &[(u32, u32)]) -> impl Iterator<Item = u32> + '_
         v
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Closest point of `q` on the plane of triangle `t` by the Gram-determinant barycentrics
+    /// of its first corner (Ericson's formula, as in libigl's point–triangle distance).
+    fn gram_projection(t: [u32; 3], p: &[DVec3], q: DVec3) -> DVec3 {
+        let [a, b, c] = t.map(|i| p[i as usize]);
+        let (u, w, r) = (b - a, c - a, q - a);
+        let (uu, uw, ww, ur, wr) = (u.dot(u), u.dot(w), w.dot(w), u.dot(r), w.dot(r));
+        let den = uu * ww - uw * uw;
+        let s = (ww * ur - uw * wr) / den;
+        let v = (uu * wr - uw * ur) / den;
+        a + u * s + w * v
+    }
+
+    /// A needle (length 1, width 1e-6) in a tilted plane: the chosen first corner is an end of
+    /// its short edge on both objects, the orientation is kept, and a first-corner projection
+    /// of a point inside it is then exact to 1e-15 — from the sharp tip it is off by far more.
+    #[test]
+    fn best_first_corner_starts_needles_at_a_short_edge() {
+        let frame = geom::DQuat::from_axis_angle(DVec3::new(0.3, 0.9, -0.2).normalize(), 0.7);
+        let pts = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, -0.5e-6, 0.0),
+            DVec3::new(1.0, 0.5e-6, 0.0),
+        ]
+        .map(|v| frame * (v + DVec3::new(0.37, 0.21, 0.0)));
+        let pb = [DVec3::ZERO, DVec3::X, DVec3::Y];
+        let t = best_first_corner([0, 1, 2], &pts, &pb);
+        assert!(t == [1, 2, 0] || t == [2, 0, 1], "{t:?}");
+        let q = frame * (DVec3::new(0.75, 0.1e-6, 0.0) + DVec3::new(0.37, 0.21, 0.0));
+        let good = gram_projection(t, &pts, q).distance(q);
+        let tip = gram_projection([0, 1, 2], &pts, q).distance(q);
+        assert!(good < 1e-15, "{good:e}");
+        assert!(tip > 1e-12, "{tip:e}");
+        // A right triangle starts at its right angle.
+        assert_eq!(best_first_corner([0, 1, 2], &pb, &pb), [0, 1, 2]);
+    }
+}
