@@ -2,7 +2,8 @@
 //!
 //! - Picking and pulling (§4.3.1): [`PullBinding`] with Eq. 4.1's power attenuation and
 //!   Blender's falloffs ([`Falloff`]) over a [`Metric`]: Euclidean, edge hops (BFS), edge paths
-//!   (Dijkstra) or surface distance ([`geodesic_distances`]).
+//!   (Dijkstra) or surface distance (Blender 4.2's connected propagation in its element order,
+//!   [`connected_distances`]; fast marching, [`geodesic_distances`]).
 //! - 2D grid deformation ([`Grid2Binding`], Eq. 4.2 corrected) and polyline deformation
 //!   ([`PolylineBinding`], Figs. 4.13–4.15).
 //! - Global deformations: Barr's taper, twist and (corrected) bend plus Maya-style flare,
