@@ -247,7 +247,14 @@ pub fn axial_sample(
         if loops.len() != 1 {
             return Err(AxialError::Contours { slice, count: loops.len() });
         }
-        let lp = loops.pop().unwrap_or_default();
+        let mut lp = loops.pop().unwrap_or_default();
+        // A plane through a mesh vertex cuts each of its edges to the other side at that
+        // vertex: the contour repeats the point. Repeats are dropped (cyclically), so the
+        // exact star test below sees one segment per contour edge, not a zero-length one.
+        lp.dedup();
+        while lp.len() > 1 && lp.first() == lp.last() {
+            lp.pop();
+        }
         let to2 = |p: DVec3| DVec2::new(u.dot(p - c), v.dot(p - c));
         let q: Vec<DVec2> = lp.iter().map(|&p| to2(p)).collect();
         let m = q.len();
@@ -323,6 +330,28 @@ mod tests {
             let r = q.length();
             assert!(r <= 1.0 + 1e-12 && r > 0.99, "{r}");
         }
+    }
+
+    /// A slice plane through mesh vertices: the octahedron's middle slice (the plane z = 0
+    /// holds four of its vertices) is the square of those vertices, each cut twice (once per
+    /// edge to the lower side). The repeated points used to fail the star test.
+    #[test]
+    fn axial_slice_through_vertices_is_star() {
+        let pos = vec![DVec3::X, DVec3::Y, DVec3::NEG_X, DVec3::NEG_Y, DVec3::Z, DVec3::NEG_Z];
+        let tris: Vec<[u32; 3]> =
+            (0..4u32).flat_map(|i| [[i, (i + 1) % 4, 4], [(i + 1) % 4, i, 5]]).collect();
+        let m = Mesh::from_triangles(pos, &tris).unwrap();
+        assert!(m.signed_volume() > 0.0);
+        let axis = Axis { points: vec![DVec3::NEG_Z, DVec3::Z], orientation: DVec3::X };
+        let p = axial_sample(&m, &axis, 1, 8).unwrap();
+        // Ray 0 along +x meets the vertex (1, 0, 0); ray 1 (45°) the midpoint of the square's
+        // side from (1, 0, 0) to (0, 1, 0).
+        let c = std::f64::consts::FRAC_1_SQRT_2;
+        let s: f64 = p[1..9].iter().map(|q| q.z.abs()).sum();
+        assert_eq!(s, 0.0);
+        assert!((p[1] - DVec3::X).length() < 1e-15, "{:?}", p[1]);
+        let d = p[2] / p[2].length();
+        assert!((d - DVec3::new(c, c, 0.0)).length() < 1e-15 && (p[2].length() - c).abs() < 1e-15);
     }
 
     #[test]

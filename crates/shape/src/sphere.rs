@@ -32,6 +32,11 @@
 //!   protrusions are split evenly and the exponential shrinking of Tutte maps along tubes is
 //!   halved) are tried.
 //!
+//! Where the uniform Tutte plane squeezes faces (tubes, necks: areas of 10⁻¹⁵ of their fair
+//! share, on which a merge crowds the other object into degenerate specks), the edge weights
+//! are first reweighted by the faces' area stretch ([`reweighted_plane`]; any positive
+//! symmetric weights keep Tutte's theorem), and that plane is lifted first.
+//!
 //! The chapter's spring–damper relaxation with fixed key vertices is not used: it gives no
 //! guarantee, whereas the pole construction is a theorem in exact arithmetic and the
 //! certificate checks the `f64` result.
@@ -180,20 +185,28 @@ impl SphereMap {
         let poles = pole_candidates(&adj, options.max_poles.max(1));
         let mut best = usize::MAX;
         for &pole in &poles {
-            let plane = tutte_with_pole(mesh, &tris, &adj, pole);
-            // Stereographic lifts first (the pole's faces cover a small cap), the gnomonic one
-            // (valid by construction in exact arithmetic) last.
-            let lifts = STEREOGRAPHIC_SCALES
-                .iter()
-                .map(|&k| stereographic(&plane, pole, k))
-                .chain(std::iter::once(gnomonic(&plane, pole)));
+            let uniform = tutte_with_pole(mesh, &tris, &adj, pole);
+            // The stretch-reweighted plane first (if the uniform one squeezes faces), then the
+            // uniform one; for each, stereographic lifts first (the pole's faces cover a small
+            // cap), the gnomonic one (valid by construction in exact arithmetic) last.
+            let planes: Vec<Vec<DVec3>> = match reweighted_plane(mesh, &tris, &adj, pole, &uniform)
+            {
+                Some(p) => vec![p, uniform],
+                None => vec![uniform],
+            };
             let mut outcome = Err(SphereMapError::NotCertified { attempts: 0, best_flipped: 0 });
             let mut pts = Vec::new();
-            for lift in lifts {
-                outcome = certify_embedding(&lift, &tris);
-                pts = lift;
-                if outcome.is_ok() {
-                    break;
+            'planes: for plane in &planes {
+                let lifts = STEREOGRAPHIC_SCALES
+                    .iter()
+                    .map(|&k| stereographic(plane, pole, k))
+                    .chain(std::iter::once(gnomonic(plane, pole)));
+                for lift in lifts {
+                    outcome = certify_embedding(&lift, &tris);
+                    pts = lift;
+                    if outcome.is_ok() {
+                        break 'planes;
+                    }
                 }
             }
             match outcome {
@@ -352,6 +365,219 @@ fn tutte_with_pole(
     pos
 }
 
+/// Below this share of its fair area (planar area ÷ surface area, both relative to their
+/// totals) somewhere, a uniform Tutte plane is reweighted.
+const SQUEEZED: f64 = 1e-3;
+
+/// Most reweighting rounds.
+const REWEIGHT_ROUNDS: usize = 8;
+
+/// Smallest fair-area share of the plane's faces (those without the pole, whose `surface`
+/// area is NaN), written per face to `share`; `None` when a face is flipped or degenerate in
+/// the plane.
+fn min_area_share(
+    plane: &[DVec3],
+    tris: &[[u32; 3]],
+    surface: &[f64],
+    share: &mut [f64],
+) -> Option<f64> {
+    let mut total_plane = 0.0;
+    let mut total_surface = 0.0;
+    for (f, t) in tris.iter().enumerate() {
+        if surface[f].is_nan() {
+            continue;
+        }
+        let [a, b, c] = t.map(|i| plane[i as usize]);
+        let area = 0.5 * ((b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x));
+        if area.is_nan() || area <= 0.0 {
+            return None;
+        }
+        share[f] = area;
+        total_plane += area;
+        total_surface += surface[f];
+    }
+    let mut least = f64::INFINITY;
+    for (f, s) in share.iter_mut().enumerate() {
+        if surface[f].is_nan() {
+            continue;
+        }
+        *s = if surface[f] > 0.0 {
+            (*s / total_plane) / (surface[f] / total_surface)
+        } else {
+            f64::INFINITY
+        };
+        least = least.min(*s);
+    }
+    Some(least)
+}
+
+/// A pole Tutte plane with less area distortion, or `None` when `uniform` squeezes no face
+/// below [`SQUEEZED`] of its fair share (or no round improves on it).
+///
+/// Tutte maps with uniform weights shrink exponentially along tubes and behind necks (a tube
+/// of 16 vertices around and 50 rings long: faces at 10⁻¹⁵ of their fair share), so a merge
+/// crowds the other object into specks on them (degenerate triangles at that end). Any
+/// positive symmetric edge weights keep Tutte's theorem (Floater 1997: every free vertex a
+/// convex combination of its neighbours, so a valid embedding for a convex boundary), so the
+/// weights are updated as in the stretch minimisation of Yoshizawa, Belyaev and Seidel (2004),
+/// in a symmetric form: the area stretch of face `f` is `σ_f = (share_f)^(−1/2)`, a vertex's
+/// stretch `σ_i` is the surface-area-weighted root mean square of its faces' `σ_f`, and
+/// `w_ij ← w_ij · 2 / (σ_i + σ_j)`, so weak springs let squeezed regions expand. Up to
+/// [`REWEIGHT_ROUNDS`] rounds (each a conjugate-gradient solve warm-started from the last
+/// plane, polished by weighted Gauss–Seidel sweeps), stopping once every face has 5 ×
+/// [`SQUEEZED`] of its share; a round that flips a face in `f64` is retried with the update
+/// factors' exponent quartered. The plane with the largest smallest share is returned. The
+/// certificate still decides, and the uniform plane stays the fallback.
+fn reweighted_plane(
+    mesh: &Mesh,
+    tris: &[[u32; 3]],
+    adj: &geom::Adjacency,
+    pole: usize,
+    uniform: &[DVec3],
+) -> Option<Vec<DVec3>> {
+    let n = uniform.len();
+    // The pole and its ring are fixed (the ring on the unit circle).
+    let mut fixed = vec![false; n];
+    fixed[pole] = true;
+    for &r in adj.neighbors(pole) {
+        fixed[r as usize] = true;
+    }
+    let surface: Vec<f64> = tris
+        .iter()
+        .map(|t| {
+            if t.contains(&(pole as u32)) {
+                f64::NAN
+            } else {
+                let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+                0.5 * (b - a).cross(c - a).length()
+            }
+        })
+        .collect();
+    let mut share = vec![0.0; tris.len()];
+    let mut best_min = min_area_share(uniform, tris, &surface, &mut share)?;
+    if best_min >= SQUEEZED {
+        return None;
+    }
+    let mut best: Option<Vec<DVec3>> = None;
+    let mut plane = uniform.to_vec();
+    // One weight per adjacency entry (symmetric: both directions get the same factors).
+    let offsets: Vec<usize> = (0..=n)
+        .scan(0usize, |acc, v| {
+            let o = *acc;
+            if v < n {
+                *acc += adj.neighbors(v).len();
+            }
+            Some(o)
+        })
+        .collect();
+    let mut weight = vec![1.0f64; offsets[n]];
+    let mut num = vec![0.0f64; n];
+    let mut den = vec![0.0f64; n];
+    // Exponent of the update factor: quartered (and the round retried from the last accepted
+    // weights) when a round flips a face in f64.
+    let mut gamma = 1.0f64;
+    for _ in 0..REWEIGHT_ROUNDS {
+        num.iter_mut().for_each(|x| *x = 0.0);
+        den.iter_mut().for_each(|x| *x = 0.0);
+        for (f, t) in tris.iter().enumerate() {
+            if surface[f].is_nan() || surface[f] <= 0.0 {
+                continue;
+            }
+            let sigma2 = 1.0 / share[f].max(1e-300);
+            for &i in t {
+                num[i as usize] += surface[f] * sigma2;
+                den[i as usize] += surface[f];
+            }
+        }
+        let sigma: Vec<f64> =
+            (0..n).map(|i| if den[i] > 0.0 { (num[i] / den[i]).sqrt() } else { 1.0 }).collect();
+        let mut trial = weight.clone();
+        for v in 0..n {
+            for (k, &w) in adj.neighbors(v).iter().enumerate() {
+                trial[offsets[v] + k] *= (2.0 / (sigma[v] + sigma[w as usize])).powf(gamma);
+            }
+        }
+        let mut next = plane.clone();
+        weighted_tutte(&mut next, &fixed, adj, &offsets, &trial, 1e-16, 20);
+        let mut next_share = vec![0.0; tris.len()];
+        match min_area_share(&next, tris, &surface, &mut next_share) {
+            Some(m) if m.is_finite() => {
+                weight = trial;
+                plane = next;
+                share = next_share;
+                if m > best_min {
+                    best_min = m;
+                    best = Some(plane.clone());
+                }
+                if m >= 5.0 * SQUEEZED {
+                    break;
+                }
+            }
+            _ => gamma *= 0.25,
+        }
+    }
+    best
+}
+
+/// Solves `pos_i = Σ_j w_ij pos_j / Σ_j w_ij` for the free vertices (conjugate gradients from
+/// the current positions to relative residual `tol`, then `sweeps` weighted Gauss–Seidel
+/// sweeps).
+fn weighted_tutte(
+    pos: &mut [DVec3],
+    fixed: &[bool],
+    adj: &geom::Adjacency,
+    offsets: &[usize],
+    weight: &[f64],
+    tol: f64,
+    sweeps: usize,
+) {
+    let n = pos.len();
+    let mut idx = vec![u32::MAX; n];
+    let mut free = Vec::new();
+    for v in 0..n {
+        if !fixed[v] {
+            idx[v] = free.len() as u32;
+            free.push(v);
+        }
+    }
+    if free.is_empty() {
+        return;
+    }
+    let mut trip = Vec::new();
+    let mut b = vec![DVec3::ZERO; free.len()];
+    for (i, &v) in free.iter().enumerate() {
+        let mut diag = 0.0;
+        for (k, &w) in adj.neighbors(v).iter().enumerate() {
+            let wt = weight[offsets[v] + k];
+            diag += wt;
+            if fixed[w as usize] {
+                b[i] += wt * pos[w as usize];
+            } else {
+                trip.push((i as u32, idx[w as usize], -wt));
+            }
+        }
+        trip.push((i as u32, i as u32, diag));
+    }
+    let a = crate::sparse::SymCsr::from_triplets(free.len(), trip);
+    let mut x: Vec<DVec3> = free.iter().map(|&v| pos[v]).collect();
+    a.solve_cg(&b, &mut x, tol, 40 * free.len() + 1000);
+    for (i, &v) in free.iter().enumerate() {
+        pos[v] = x[i];
+    }
+    for _ in 0..sweeps {
+        for &v in &free {
+            let mut s = DVec3::ZERO;
+            let mut d = 0.0;
+            for (k, &w) in adj.neighbors(v).iter().enumerate() {
+                let wt = weight[offsets[v] + k];
+                s += wt * pos[w as usize];
+                d += wt;
+            }
+            pos[v] = s / d;
+        }
+    }
+}
+
 /// Gnomonic lift of a pole Tutte embedding: the plane `z = 1` onto the upper hemisphere, the
 /// pole at the south pole.
 fn gnomonic(plane: &[DVec3], pole: usize) -> Vec<DVec3> {
@@ -388,6 +614,84 @@ mod tests {
             let c = SphereMap::new(&mesh, SphereMapOptions::DEFAULT).unwrap();
             assert_eq!(c.method, SphereMethod::Central);
         }
+    }
+
+    /// A capped tube, `around` vertices around and `rings` rings along x (length `len`,
+    /// radius 0.3), with fan caps.
+    fn tube(around: u32, rings: u32, len: f64) -> Mesh {
+        let mut p = Vec::new();
+        for i in 0..rings {
+            let x = len * (i as f64 / (rings - 1) as f64 - 0.5);
+            for j in 0..around {
+                let a = std::f64::consts::TAU * j as f64 / around as f64;
+                p.push(DVec3::new(x, 0.3 * a.cos(), 0.3 * a.sin()));
+            }
+        }
+        let (c0, c1) = (p.len() as u32, p.len() as u32 + 1);
+        p.push(DVec3::new(-len / 2.0, 0.0, 0.0));
+        p.push(DVec3::new(len / 2.0, 0.0, 0.0));
+        let v = |i: u32, j: u32| i * around + j % around;
+        let mut t = Vec::new();
+        for i in 0..rings - 1 {
+            for j in 0..around {
+                t.push([v(i, j), v(i, j + 1), v(i + 1, j + 1)]);
+                t.push([v(i, j), v(i + 1, j + 1), v(i + 1, j)]);
+            }
+        }
+        for j in 0..around {
+            t.push([c0, v(0, j + 1), v(0, j)]);
+            t.push([c1, v(rings - 1, j), v(rings - 1, j + 1)]);
+        }
+        Mesh::from_triangles(p, &t).unwrap()
+    }
+
+    /// Smallest spherical area share of a face over its surface area share.
+    fn min_sphere_share(mesh: &Mesh, s: &SphereMap) -> f64 {
+        let total: f64 = mesh.area();
+        s.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| s.points[i as usize].normalize());
+                let sphere = 2.0 * a.dot(b.cross(c)).atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a));
+                let [p, q, r] = t.map(|i| mesh.positions[i as usize]);
+                let surface = 0.5 * (q - p).cross(r - p).length();
+                (sphere / (4.0 * std::f64::consts::PI)) / (surface / total)
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// A tube 12 around and 60 rings long (length 20, radius 0.3): the uniform Tutte plane
+    /// shrinks it exponentially on both sides of the pole (10⁻¹⁰ of the fair share on the
+    /// sphere at the
+    /// caps; the merge then put degenerate triangles on it). The stretch-reweighted plane keeps
+    /// every face above 10⁻⁵ of its share on the sphere, and the map is certified.
+    #[test]
+    fn tutte_tube_is_not_squeezed() {
+        let m = tube(12, 60, 20.0);
+        check_closed_genus0(&m).unwrap();
+        let adj = m.vertex_adjacency();
+        let tris = m.triangles();
+        let pole = pole_candidates(&adj, 1)[0];
+        let uniform = tutte_with_pole(&m, &tris, &adj, pole);
+        let surface: Vec<f64> = tris
+            .iter()
+            .map(|t| {
+                if t.contains(&(pole as u32)) {
+                    f64::NAN
+                } else {
+                    let [a, b, c] = t.map(|i| m.positions[i as usize]);
+                    0.5 * (b - a).cross(c - a).length()
+                }
+            })
+            .collect();
+        let mut share = vec![0.0; tris.len()];
+        let squeezed = min_area_share(&uniform, &tris, &surface, &mut share).unwrap();
+        assert!(squeezed < 1e-10, "uniform plane: {squeezed}");
+        // The tube is convex, so central projection would map it; the Tutte map is tested.
+        let s = SphereMap::new(&m, SphereMapOptions::DEFAULT.with_central(false)).unwrap();
+        certify_embedding(&s.points, &s.triangles).unwrap();
+        let least = min_sphere_share(&m, &s);
+        assert!(least > 1e-5, "smallest share on the sphere {least}");
     }
 
     #[test]

@@ -101,6 +101,16 @@ fn read(path: &Path) -> Result<Mesh, Failure> {
     Ok(inbetween_io::read_mesh(path)?.triangulated())
 }
 
+/// Most axial samples (`--slices × --rays`) per shape: 4 Mi points, about 100 MB per frame
+/// (the star method's largest level, 8, has 655,362 rays).
+const MAX_AXIAL_SAMPLES: usize = 1 << 22;
+
+/// Most frames written.
+const MAX_FRAMES: usize = 100_000;
+
+/// Most frame vertices (`--frames` × the vertices of the common mesh) held in memory: 3 GB.
+const MAX_FRAME_VERTICES: usize = 1 << 27;
+
 /// Most landmark pairs accepted.
 const MAX_LANDMARKS: usize = 32;
 
@@ -134,8 +144,28 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
     if cmd.frames < 2 {
         return Err(Failure::input(format!("--frames: must be at least 2, got {}", cmd.frames)));
     }
+    if cmd.frames > MAX_FRAMES {
+        return Err(Failure::input(format!(
+            "--frames {}: at most {MAX_FRAMES}; write fewer frames",
+            cmd.frames
+        )));
+    }
     if cmd.level > 8 {
         return Err(Failure::input(format!("--level: at most 8, got {}", cmd.level)));
+    }
+    if cmd.method == Method::Axial {
+        if cmd.slices < 1 {
+            return Err(Failure::input(format!("--slices: at least 1, got {}", cmd.slices)));
+        }
+        if cmd.rays < 3 {
+            return Err(Failure::input(format!("--rays: at least 3, got {}", cmd.rays)));
+        }
+        if cmd.slices.saturating_mul(cmd.rays) > MAX_AXIAL_SAMPLES {
+            return Err(Failure::input(format!(
+                "--slices {} × --rays {}: at most {MAX_AXIAL_SAMPLES} samples per shape",
+                cmd.slices, cmd.rays
+            )));
+        }
     }
     let start = Instant::now();
     let a = read(&cmd.a)?;
@@ -268,6 +298,13 @@ pub(crate) fn run(cmd: ShapeCommand, ctx: &Ctx) -> Result<(), Failure> {
         }
     };
     let nv = pa.len();
+    // Every frame is held in memory (the glTF writer needs them all): 24 bytes per vertex.
+    if cmd.frames.saturating_mul(nv) > MAX_FRAME_VERTICES {
+        return Err(Failure::input(format!(
+            "--frames {}: {} frames of {nv} vertices exceed {MAX_FRAME_VERTICES} vertices in all; write fewer frames",
+            cmd.frames, cmd.frames
+        )));
+    }
     let keys = KeyShapes::from_triangles(triangles.clone(), nv, vec![pa, pb], vec![0.0, 1.0])
         .map_err(|e| Failure::internal(e.to_string()))?;
     let arap =

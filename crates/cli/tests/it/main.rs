@@ -9,6 +9,7 @@ mod interrupt;
 mod mesh;
 mod morph;
 mod shape;
+mod shape_sweep_cases;
 mod tween2d;
 
 use std::path::{Path, PathBuf};
