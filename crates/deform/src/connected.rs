@@ -24,10 +24,44 @@
 
 use geom::Mesh;
 
-/// The thread count [`connected_distances`] assumes for Blender: 2, the machine the anchors
-/// run on. It only matters from 1000 faces on; a Blender on 4–7 threads splits the edge table
-/// in 4, on 8 or more in 8 (pass the count to [`connected_distances_for_threads`]).
-pub const BLENDER_THREADS: usize = 2;
+/// The thread count Blender 4.2 uses on this machine, `BLI_system_thread_count()`: the number of
+/// online CPUs (`sysconf(_SC_NPROCESSORS_ONLN)`, which glibc reads from
+/// `/sys/devices/system/cpu/online`; elsewhere the standard library's available parallelism).
+/// [`connected_distances`] assumes it, so that a pull agrees with the Blender running on the
+/// same machine. It is not this process's thread count: CPU affinity (`taskset`) and
+/// `RAYON_NUM_THREADS` do not change it. It only matters from 1000 faces on (2–3, 4–7 and 8 or
+/// more CPUs give different edge orders); to get the same result on every machine, pass a
+/// count to [`connected_distances_for_threads`] (the deform spec's `blender_threads`).
+pub fn blender_thread_count() -> usize {
+    static COUNT: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *COUNT.get_or_init(|| {
+        std::fs::read_to_string("/sys/devices/system/cpu/online")
+            .ok()
+            .and_then(|s| online_cpu_count(&s))
+            .or_else(|| std::thread::available_parallelism().ok().map(|n| n.get()))
+            .unwrap_or(1)
+            .clamp(1, 1024)
+    })
+}
+
+/// Number of CPUs in a Linux CPU list such as `"0-3,8,10-11\n"` (`None` if malformed).
+fn online_cpu_count(list: &str) -> Option<usize> {
+    let mut n = 0usize;
+    for part in list.trim().split(',') {
+        let (lo, hi) = match part.split_once('-') {
+            Some((a, b)) => (a.parse::<usize>().ok()?, b.parse::<usize>().ok()?),
+            None => {
+                let a = part.parse::<usize>().ok()?;
+                (a, a)
+            }
+        };
+        if hi < lo {
+            return None;
+        }
+        n += hi - lo + 1;
+    }
+    (n > 0).then_some(n)
+}
 
 /// Blender's edge table and the `BMesh` cycles built on it (see the module docs).
 struct Topology {
@@ -238,8 +272,8 @@ fn across_triangle(v0: V3, v1: V3, v2: V3, d1: f32, d2: f32) -> f32 {
 }
 
 /// Blender 4.2's "connected" proportional-editing distance from the seeds (`∞` where no path
-/// leads), the distance of [`Metric::Geodesic`](crate::Metric::Geodesic), for a Blender on
-/// [`BLENDER_THREADS`] threads.
+/// leads), the distance of [`Metric::Geodesic`](crate::Metric::Geodesic), as the Blender on
+/// this machine computes it ([`blender_thread_count`] threads).
 ///
 /// Blender's `transform_convert_mesh_connectivity_distance`, in its element order (module docs)
 /// and its `f32` arithmetic:
@@ -266,7 +300,7 @@ fn across_triangle(v0: V3, v1: V3, v2: V3, d1: f32, d2: f32) -> f32 {
 /// middle), so vertices beyond the radius can lower vertices within it and a cutoff at the
 /// radius would change results.
 pub fn connected_distances(mesh: &Mesh, seeds: &[usize]) -> Vec<f64> {
-    connected_distances_for_threads(mesh, seeds, BLENDER_THREADS)
+    connected_distances_for_threads(mesh, seeds, blender_thread_count())
 }
 
 /// [`connected_distances`] as a Blender on `threads` threads computes it (the count only
@@ -365,6 +399,17 @@ pub fn connected_distances_for_threads(mesh: &Mesh, seeds: &[usize], threads: us
 mod tests {
     use super::*;
     use geom::DVec3;
+
+    #[test]
+    fn online_cpu_lists() {
+        assert_eq!(online_cpu_count("0-1\n"), Some(2));
+        assert_eq!(online_cpu_count("0"), Some(1));
+        assert_eq!(online_cpu_count("0-3,8,10-11\n"), Some(7));
+        assert_eq!(online_cpu_count(""), None);
+        assert_eq!(online_cpu_count("3-1"), None);
+        assert_eq!(online_cpu_count("0-x"), None);
+        assert!(blender_thread_count() >= 1);
+    }
 
     /// Blender's edge order by the brute-force rule of the module docs.
     fn edge_order_reference(mesh: &Mesh, threads: usize) -> Vec<[u32; 2]> {

@@ -76,7 +76,7 @@ pub use lattice::{Lattice, LatticeError, Parallelepiped, rotation_xyz};
 pub use layered::{Integrator, KinematicLattice, LayeredError, SpringLattice};
 pub use polyline::{PolylineBinding, PolylineCoord, PolylineDeformError};
 pub use pull::{
-    BLENDER_THREADS, Falloff, Metric, PullBinding, PullError, connected_distances,
+    Falloff, Metric, PullBinding, PullError, blender_thread_count, connected_distances,
     connected_distances_for_threads, edge_hops, edge_path_distances, euclidean_distances,
     euclidean_distances_f32, geodesic_distances, nearest_vertex,
 };

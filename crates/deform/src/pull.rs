@@ -8,7 +8,9 @@ use std::fmt;
 use geom::{Adjacency, DVec3, Mesh};
 use rayon::prelude::*;
 
-pub use crate::connected::{BLENDER_THREADS, connected_distances, connected_distances_for_threads};
+pub use crate::connected::{
+    blender_thread_count, connected_distances, connected_distances_for_threads,
+};
 
 /// The attenuation `S` as a function of the normalised distance `x = d / radius`
 /// (`d ≥ radius` gives 0).
@@ -206,13 +208,27 @@ pub struct PullBinding {
 
 impl PullBinding {
     /// Weights over a mesh; `range` is the radius (world units), or the hop count `n` for
-    /// [`Metric::EdgeHops`].
+    /// [`Metric::EdgeHops`]. [`Metric::Geodesic`] follows the Blender of this machine
+    /// ([`blender_thread_count`]).
     pub fn new(
         mesh: &Mesh,
         seeds: &[usize],
         metric: Metric,
         range: f64,
         falloff: Falloff,
+    ) -> Result<Self, PullError> {
+        Self::for_blender_threads(mesh, seeds, metric, range, falloff, blender_thread_count())
+    }
+
+    /// [`PullBinding::new`] with [`Metric::Geodesic`] as a Blender on `blender_threads`
+    /// threads computes it ([`connected_distances_for_threads`]; the other metrics ignore it).
+    pub fn for_blender_threads(
+        mesh: &Mesh,
+        seeds: &[usize],
+        metric: Metric,
+        range: f64,
+        falloff: Falloff,
+        blender_threads: usize,
     ) -> Result<Self, PullError> {
         let n = mesh.vertex_count();
         check_seeds(seeds, n)?;
@@ -235,7 +251,7 @@ impl PullBinding {
             }
             Metric::Geodesic => {
                 let r = range as f32;
-                let d = connected_distances(mesh, seeds);
+                let d = connected_distances_for_threads(mesh, seeds, blender_threads);
                 let weights = d.par_iter().map(|&d| falloff.blender_factor(d as f32, r)).collect();
                 return Ok(PullBinding { weights });
             }

@@ -11,7 +11,7 @@
 //! - `"simple_deform"`: Blender's `SimpleDeform` (`mode`, `angle` degrees or `factor`, `axis`,
 //!   `limits`, `lock`, `origin: {location, rotation_deg}`).
 //! - `"pull"`: picking and pulling (`seeds` or `seed_near`, `move`, `radius`, `falloff`, `k`,
-//!   `metric`, `hops`).
+//!   `metric`, `hops`, `blender_threads`).
 //! - `"taper"`, `"twist"`, `"bend"`, `"flare"`, `"squash"`, `"sine"`, `"wave"`: the global
 //!   deformers of [`GlobalDeform`], each with an optional `frame: {location, rotation_deg}`.
 //! - `"grid2d"`: Burtnyk's grid (`origin`, `spacing`, `resolution`, `displacements:
@@ -268,6 +268,9 @@ pub struct PullStage {
     pub metric: String,
     /// Eq. 4.1's n for `edge_hops`.
     pub hops: Option<u32>,
+    /// For `geodesic`: the thread count of the Blender to agree with (default: this machine's,
+    /// [`crate::blender_thread_count`]); it changes Blender's result from 1000 faces on.
+    pub blender_threads: Option<u32>,
 }
 
 fn smooth() -> String {
@@ -978,7 +981,15 @@ fn apply_stage(i: usize, st: &Stage, mesh: &Mesh, pos: &mut [DVec3]) -> Result<(
                 mesh.raw_faces().1.to_vec(),
             )
             .map_err(|e| err("", e.to_string()))?;
-            let b = PullBinding::new(&m, &seeds, metric, range, falloff).map_err(|e| {
+            let threads = match p.blender_threads {
+                None => crate::blender_thread_count(),
+                Some(t @ 1..=1024) => t as usize,
+                Some(t) => {
+                    return Err(err("blender_threads", format!("must be 1 to 1024, not {t}")));
+                }
+            };
+            let b = PullBinding::for_blender_threads(&m, &seeds, metric, range, falloff, threads)
+                .map_err(|e| {
                 let f = if matches!(e, crate::pull::PullError::BadRadius { .. }) {
                     if metric == Metric::EdgeHops { "hops" } else { "radius" }
                 } else {
@@ -1176,6 +1187,12 @@ mod tests {
         assert_eq!(
             e(r#"{"stages":[{"type":"pull","seeds":[3,99],"move":[0,0,1],"radius":1}]}"#),
             "stages[0].seeds[1]: 99 is out of range: the mesh has 8 vertices"
+        );
+        assert_eq!(
+            e(
+                r#"{"stages":[{"type":"pull","seeds":[0],"move":[0,0,1],"radius":1,"metric":"geodesic","blender_threads":0}]}"#
+            ),
+            "stages[0].blender_threads: must be 1 to 1024, not 0"
         );
         assert!(
             e(r#"{"stages":[{"type":"pull","seeds":[0],"move":[0,0,NaN],"radius":1}]}"#)

@@ -21,8 +21,8 @@ vertices, random size, anisotropic scale, rotation, offset and jitter) and a fre
            and connected (our geodesic metric), seed indices or seed_near. Tolerance 1e-6.
   connected  the pull cases with "connected" always on (metric "geodesic"); meshes of 150-2500
            vertices, so both sides of Blender's 1000-face switch of its edge table. Blender's
-           edge order depends on its thread count from 1000 faces on: our default assumes 2
-           (deform::BLENDER_THREADS), the CPU count of the machine the anchors run on.
+           edge order depends on its thread count from 1000 faces on: our default follows the
+           CPU count of this machine, as Blender does (deform::blender_thread_count).
 Prints one line per case and a summary (worst error / tolerance per kind); the exit status is 1
 when a case fails. Failing inputs are kept under --work/fail_<kind>_<n>/ with a README line.
 Blender runs in this process (bpy); the machine is shared, so it runs one case at a time.

@@ -17,7 +17,9 @@ The spec is {\"stages\": [ ... ]}, applied in order; each stage has a \"type\":
   simple_deform  Blender's SimpleDeform: mode twist|bend|taper|stretch, angle (deg) or factor,
                  axis, limits, lock, origin {location, rotation_deg}
   pull           picking and pulling: seeds or seed_near, move, radius, falloff, k, metric
-                 (euclidean, geodesic, edge_path, edge_hops), hops
+                 (euclidean, geodesic = Blender's connected, edge_path, edge_hops), hops,
+                 blender_threads (geodesic: the CPU count of the Blender to agree with,
+                 default this machine's; it matters from 1000 faces on)
   taper twist bend flare squash sine wave   global deformers with an optional frame
 Any numeric field can be keyed: \"animate\": {\"angle\": [[1, 0], [24, 90]]}; with --frames
 one file per frame is written (#### in OUT is replaced by the frame number).

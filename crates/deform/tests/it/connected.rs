@@ -3,7 +3,7 @@
 //! (`gen_sweep_goldens.py`), on meshes of more than 1000 faces, where Blender splits its edge
 //! table by that count.
 
-use deform::{BLENDER_THREADS, Falloff, connected_distances, connected_distances_for_threads};
+use deform::{Falloff, connected_distances, connected_distances_for_threads};
 use geom::DVec3;
 use serde_json::Value;
 
@@ -60,8 +60,8 @@ fn connected_pulls_match_blender_on_4_and_8_threads() {
         let (ours, expected) = pull(&g, threads);
         let err = max_err(&ours, &expected);
         assert!(err <= TOL, "{}: {err:e} on {threads} threads", path.display());
-        // The edge order matters on these: the default (2 threads) misses them.
-        let (two, _) = pull(&g, BLENDER_THREADS);
+        // The edge order matters on these: 2 threads (the machine the other goldens come from) miss them.
+        let (two, _) = pull(&g, 2);
         let err2 = max_err(&two, &expected);
         assert!(err2 > 100.0 * TOL, "{}: 2 threads also within {err2:e}", path.display());
         eprintln!("{}: {err:.2e} on {threads} threads, {err2:.2e} on 2", path.display());

@@ -63,6 +63,11 @@ fn stage(c: &Case) -> Value {
             o.insert("type".into(), json!("lattice"));
             o.insert("basis".into(), json!("bernstein"));
         }
+        // The connected goldens come from a Blender on this 2-CPU machine; the default would
+        // follow the machine the test runs on.
+        "blender.proportional" if o.get("metric") == Some(&json!("geodesic")) => {
+            o.entry("blender_threads").or_insert(json!(2));
+        }
         _ => {}
     }
     p
