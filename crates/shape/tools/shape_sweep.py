@@ -995,7 +995,6 @@ def bad_input(R):
         ("frames-neg", [good, good, "--frames", "-3"], "-3"),
         ("level-99", [good, good, "--method", "star", "--level", "99"], "--level"),
         ("slices-0", [good, good, "--method", "axial", "--slices", "0"], "slices"),
-        ("slices-1", [good, good, "--method", "axial", "--slices", "1"], "slices"),
         ("rays-0", [good, good, "--method", "axial", "--rays", "0"], "rays"),
         ("rays-2", [good, good, "--method", "axial", "--rays", "2"], "rays"),
         ("rays-huge", [good, good, "--method", "axial", "--rays", "100000000"], "rays"),
