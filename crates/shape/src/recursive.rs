@@ -47,6 +47,19 @@
 //!    one input face of each object (checked: the cells must cover both discs by area, with
 //!    no triangle below the size floor), else with every edge.
 //!
+//!    Where a flat piece cannot take its partner, Steiner points fix it first: the partner's
+//!    edges joining two points of one straight side (a *flap* would be degenerate) and, when
+//!    it has no interior vertex, the diagonals of its triangles that come out too small are
+//!    split at their midpoints, and Tutte's embedding places the new vertices inside. A flat
+//!    piece that is not convex (a face cut by paths that turn inside it) is first cut at its
+//!    reflex corners. Two discs without interior vertices, one of them spanning several flat
+//!    regions, are cut along that one's creases (the partner gets a new path, one vertex per
+//!    crossing) when that crosses less than their overlay: the overlay would also cross the
+//!    diagonals inside flat regions. These cuts stop once the work meshes hold four times the
+//!    input vertices, and an overlay above a cap on its crossings is refused
+//!    ([`RecursiveError::TooLarge`]); then (or on an internal failure) the recursion is run
+//!    again with overlays only.
+//!
 //! Every new vertex lies on an edge or inside a face of the object (or inside a flat piece of
 //! it), and every new face inside an old one, so frame 0 is exactly A (original vertices
 //! bitwise, the surface unchanged up to the rounding of the split points) and the last frame
@@ -121,6 +134,15 @@ pub enum RecursiveError {
         /// The landmark pair at the start of the failing path.
         from: usize,
     },
+    /// The objects split so differently that the overlay of two pieces would cross more than
+    /// `limit` times (64 × (`V_A` + `V_B`)), more than the memory of a common mesh of that size
+    /// allows; the sphere method handles such pairs.
+    TooLarge {
+        /// The crossings the overlay would need.
+        crossings: usize,
+        /// The limit.
+        limit: usize,
+    },
     /// An internal invariant failed (a bug: please report the meshes).
     Internal {
         /// What failed.
@@ -136,6 +158,10 @@ impl fmt::Display for RecursiveError {
             RecursiveError::LandmarkPaths { object, from } => write!(
                 f,
                 "object {object}: no path from landmark pair {from} to the next one that avoids the other landmark paths"
+            ),
+            RecursiveError::TooLarge { crossings, limit } => write!(
+                f,
+                "recursive subdivision would overlay two pieces with {crossings} crossings (more than {limit}); use the sphere method for this pair"
             ),
             RecursiveError::Internal { what } => {
                 write!(
@@ -407,7 +433,8 @@ fn normalized(w: &Work, path: &[u32]) -> Vec<f64> {
 /// vertex of the shorter path is matched to one of the longer path, in order, minimising the
 /// total difference of normalized distances (dynamic programming); each unmatched vertex of
 /// the longer path gets a new partner on the shorter path, on the edge between the two
-/// matched neighbours, at the same fraction of normalized distance between them. The new
+/// matched neighbours, at the same fraction of normalized distance between them (averaged
+/// with even spacing on that edge, so that crowded vertices do not make slivers). The new
 /// vertices are thus spread along the whole path in proportion to arc length, and every
 /// common vertex of the path keeps at least one vertex of an object.
 fn equalize(
@@ -424,35 +451,55 @@ fn equalize(
     let s_short = normalized(w, short);
     let (x, y) = (&long[1..long.len() - 1], &s_short[1..s_short.len() - 1]);
     let (p, q) = (x.len(), y.len());
-    // cost[i][j]: best matching of the first j of y into the first i of x (q ≤ p).
-    let width = q + 1;
-    let mut cost = vec![f64::INFINITY; (p + 1) * width];
-    let mut take = vec![false; (p + 1) * width];
-    for i in 0..=p {
-        cost[i * width] = 0.0;
-    }
-    for i in 1..=p {
-        for j in 1..=q.min(i) {
-            let skip = cost[(i - 1) * width + j];
-            let matched = cost[(i - 1) * width + j - 1] + (x[i - 1] - y[j - 1]).abs();
-            if matched <= skip {
-                cost[i * width + j] = matched;
-                take[i * width + j] = true;
-            } else {
-                cost[i * width + j] = skip;
-            }
-        }
-    }
     // match_of[j] = index in `long` of the partner of short[j].
     let mut match_of = vec![0usize; s_short.len()];
     match_of[s_short.len() - 1] = long.len() - 1;
-    let (mut i, mut j) = (p, q);
-    while j > 0 {
-        if take[i * width + j] {
-            match_of[j] = i;
-            j -= 1;
+    if (p + 1) * (q + 1) <= 1 << 22 {
+        // cost[i][j]: best matching of the first j of y into the first i of x (q ≤ p).
+        let width = q + 1;
+        let mut cost = vec![f64::INFINITY; (p + 1) * width];
+        let mut take = vec![false; (p + 1) * width];
+        for i in 0..=p {
+            cost[i * width] = 0.0;
         }
-        i -= 1;
+        for i in 1..=p {
+            for j in 1..=q.min(i) {
+                let skip = cost[(i - 1) * width + j];
+                let matched = cost[(i - 1) * width + j - 1] + (x[i - 1] - y[j - 1]).abs();
+                if matched <= skip {
+                    cost[i * width + j] = matched;
+                    take[i * width + j] = true;
+                } else {
+                    cost[i * width + j] = skip;
+                }
+            }
+        }
+        let (mut i, mut j) = (p, q);
+        while j > 0 {
+            if take[i * width + j] {
+                match_of[j] = i;
+                j -= 1;
+            }
+            i -= 1;
+        }
+    } else {
+        // Long paths (the table would not fit in memory): each vertex of the shorter path
+        // takes the nearest vertex of the longer one by normalized distance, pushed on where
+        // the order or the room for the vertices still to come requires it.
+        let mut last = 0usize;
+        for j in 1..=q {
+            let near = x.partition_point(|&v| v < y[j - 1]);
+            let mut i = if near == 0 {
+                1
+            } else if near == p || y[j - 1] - x[near - 1] <= x[near] - y[j - 1] {
+                near
+            } else {
+                near + 1
+            };
+            i = i.max(last + 1).min(p - (q - j));
+            match_of[j] = i;
+            last = i;
+        }
     }
     let old = std::mem::take(short);
     let mut out = Vec::with_capacity(long.len());
@@ -462,8 +509,15 @@ fn equalize(
         let (xa, xb) = (long[match_of[k]], long[match_of[k + 1]]);
         let (pu, pv) = (w.pos[u as usize], w.pos[v as usize]);
         let mut prev = u;
-        for &xm in &long[match_of[k] + 1..match_of[k + 1]] {
+        let between = &long[match_of[k] + 1..match_of[k + 1]];
+        let m = between.len() as f64;
+        for (s, &xm) in between.iter().enumerate() {
+            // Half the normalized fraction, half even spacing: the order is kept and no two
+            // new vertices come closer than half the even spacing (the long path's vertices
+            // may be crowded, and the fan of slivers from the opposite corner would be
+            // degenerate).
             let t = if xb > xa { ((xm - xa) / (xb - xa)).clamp(0.0, 1.0) } else { 0.5 };
+            let t = 0.5 * t + 0.5 * (s as f64 + 1.0) / (m + 1.0);
             let at = pu.lerp(pv, t);
             prev = w.split_edge_at(prev, v, at)?;
             out.push(prev);
@@ -778,6 +832,9 @@ fn make_path(w: &mut Work, piece: &Piece, u: u32, v: u32) -> Result<Vec<u32>, Re
     Ok(vec![u, c, v])
 }
 
+/// A cut of a pair of discs: the two boundary indices and the path on A and on B.
+type Cut = (usize, usize, Vec<u32>, Vec<u32>);
+
 /// A split of a pair of discs: the two boundary indices and the route on A and on B.
 type Split = (usize, usize, Route, Route);
 
@@ -952,6 +1009,26 @@ pub fn recursive_subdivision(
 ) -> Result<MergedMesh, RecursiveError> {
     check_closed_genus0(a).map_err(|error| RecursiveError::Input { object: "A", error })?;
     check_closed_genus0(b).map_err(|error| RecursiveError::Input { object: "B", error })?;
+    // The cuts across polygons ([`reflex_cut`], [`cut_polygons`]) save most crossings where
+    // one object has flat regions of many faces; where they do not end within their budget
+    // (or leave a flat piece too small to take its partner), the recursion is run again with
+    // overlays only (and a larger cap on the crossings of one overlay).
+    match subdivide(a, b, landmarks, true) {
+        Err(RecursiveError::TooLarge { .. } | RecursiveError::Internal { .. }) => {
+            subdivide(a, b, landmarks, false)
+        }
+        r => r,
+    }
+}
+
+/// [`recursive_subdivision`] of checked inputs, with the cuts across polygons (`cuts`) or
+/// with overlays only.
+fn subdivide(
+    a: &Mesh,
+    b: &Mesh,
+    landmarks: &[(u32, u32)],
+    cuts: bool,
+) -> Result<MergedMesh, RecursiveError> {
     let (mut wa, mut wb) = (Work::new(a), Work::new(b));
     let (ca, cb): (Vec<u32>, Vec<u32>) = if landmarks.is_empty() {
         (extremes(a).to_vec(), extremes(b).to_vec())
@@ -1019,6 +1096,12 @@ pub fn recursive_subdivision(
     let (floor_a, floor_b) =
         (2e-13 * a.aabb().diagonal().powi(2), 2e-13 * b.aabb().diagonal().powi(2));
     let limit = 64 * (a.face_count() + b.face_count()) + 1024;
+    // The cuts that make new paths across polygons ([`reflex_cut`], [`cut_polygons`]) stop
+    // once the work meshes hold 4 times the input vertices, so that they cannot run away
+    // (each of their paths lengthens the boundaries it runs along); the overlays, which end
+    // the recursion, take over.
+    let budget = if cuts { 4 * (a.vertex_count() + b.vertex_count()) } else { 0 };
+    let max_crossings = (if cuts { 16 } else { 64 }) * (a.vertex_count() + b.vertex_count());
     let mut steps = 0usize;
     while let Some((ca, cb)) = stack.pop() {
         steps += 1;
@@ -1032,6 +1115,10 @@ pub fn recursive_subdivision(
                 return Err(internal("a single face with a boundary of more than 3 vertices"));
             }
             out_tris.push([0, 1, 2].map(|k| assoc.of_a[ca[k] as usize]));
+            continue;
+        }
+        if split_side_chords(&ca, &cb, &pa, &pb, &mut wa, &mut wb, (floor_a, floor_b))? {
+            stack.push((ca, cb));
             continue;
         }
         if flat_with_inner(
@@ -1049,24 +1136,68 @@ pub fn recursive_subdivision(
         }
         if let Some(task) = flat_task(&ca, &cb, &pa, &pb, &wa, &wb, (floor_a, floor_b)) {
             let floor = if task.fine == Side::A { floor_b } else { floor_a };
-            run_flat(task, &wa, &wb, &mut assoc, &mut out_tris, floor)?;
+            let w = if task.fine == Side::A { &mut wa } else { &mut wb };
+            run_flat(task, w, &mut assoc, &mut out_tris, floor)?;
             continue;
         }
-        if pa.comp.is_empty() && pb.comp.is_empty() {
-            overlay_polygons(
-                &ca,
-                &cb,
-                &pa,
-                &pb,
-                &wa,
-                &wb,
-                &mut assoc,
-                &mut out_tris,
-                (floor_a, floor_b),
-            )?;
-            continue;
-        }
-        let (i, j, path_a, path_b) = split(n, &ca, &cb, &pa, &pb, &mut wa, &mut wb)?;
+        let grown = wa.pos.len() + wb.pos.len();
+        let cut = if let Some(cut) = (grown < budget)
+            .then(|| reflex_cut(n, &ca, &cb, &pa, &pb, &mut wa, &mut wb))
+            .transpose()?
+            .flatten()
+        {
+            cut
+        } else if pa.comp.is_empty() && pb.comp.is_empty() {
+            // Two polygons: cut along creases, or overlay along input edges, whichever
+            // crosses less; when that overlay fails, cut or overlay along every edge.
+            let overlay = |wa: &Work, wb: &Work, assoc: &mut Assoc, out: &mut Vec<[u32; 3]>| {
+                overlay_polygons(
+                    &ca,
+                    &cb,
+                    &pa,
+                    &pb,
+                    wa,
+                    wb,
+                    assoc,
+                    out,
+                    (floor_a, floor_b),
+                    max_crossings,
+                )
+            };
+            let cut_polygons = |wa: &mut Work, wb: &mut Work, cost| {
+                if grown < budget {
+                    cut_polygons(n, &ca, &cb, &pa, &pb, wa, wb, cost)
+                } else {
+                    Ok(None)
+                }
+            };
+            if let Some(cut) = cut_polygons(&mut wa, &mut wb, None)? {
+                cut
+            } else {
+                // The overlay falls back to every edge where the input edges do not make
+                // cells inside both discs: then the cuts may be cheaper after all.
+                let (pairs, tris) = (assoc.pairs.len(), out_tris.len());
+                let (added, too_large) = match overlay(&wa, &wb, &mut assoc, &mut out_tris) {
+                    Ok(()) => (assoc.pairs.len() - pairs, None),
+                    Err(e @ RecursiveError::TooLarge { crossings, .. }) => (crossings, Some(e)),
+                    Err(e) => return Err(e),
+                };
+                match cut_polygons(&mut wa, &mut wb, Some(added))? {
+                    Some(cut) if added > 0 => {
+                        assoc.truncate(pairs);
+                        out_tris.truncate(tris);
+                        cut
+                    }
+                    _ => match too_large {
+                        Some(e) => return Err(e),
+                        None => continue,
+                    },
+                }
+            }
+        } else {
+            split(n, &ca, &cb, &pa, &pb, &mut wa, &mut wb)?
+        };
+        let (i, j, path_a, path_b) = cut;
         let (mut path_a, mut path_b) = (path_a, path_b);
         equalize(&mut wa, &mut path_a, &mut wb, &mut path_b)?;
         assoc.link_paths(&path_a, &path_b)?;
@@ -1076,6 +1207,198 @@ pub fn recursive_subdivision(
         stack.push((a1, b1));
     }
     finish(a, b, &wa, &wb, &assoc, out_tris)
+}
+
+/// A cut of a disc that is one flat region ([`flat_regions`]) without interior vertices but
+/// not convex (a flat face cut by paths that turn inside it), so that it cannot take the
+/// other disc's triangles ([`run_flat`]): along the diagonal at its first reflex corner that
+/// divides the corner's angle most evenly (both parts then turn by less than π there), with
+/// the other disc's path through interior vertices, its diagonal, or a new path
+/// ([`make_path`]) as partner. `None` when neither disc is such a polygon.
+fn reflex_cut(
+    n: usize,
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &mut Work,
+    wb: &mut Work,
+) -> Result<Option<Cut>, RecursiveError> {
+    for flat_a in [false, true] {
+        let (cp, pp, wp, co, po) =
+            if flat_a { (ca, pa, &*wa, cb, pb) } else { (cb, pb, &*wb, ca, pa) };
+        if !pp.comp.is_empty() || flat_regions(wp, &pp.faces) != 1 {
+            continue;
+        }
+        let pos: Vec<DVec3> = cp.iter().map(|&v| wp.pos[v as usize]).collect();
+        if FlatPolygon::new(&pos).is_some() {
+            continue;
+        }
+        let mut normal = DVec3::ZERO;
+        for &f in &pp.faces {
+            let [x, y, z] = wp.tris[f as usize].map(|k| wp.pos[k as usize]);
+            normal += (y - x).cross(z - x);
+        }
+        let Some(normal) = normal.try_normalize() else { continue };
+        let index: HashMap<u32, usize> = cp.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+        // The signed turning angle from direction `d1` to `d2` about the normal.
+        let angle = |d1: DVec3, d2: DVec3| d1.cross(d2).dot(normal).atan2(d1.dot(d2));
+        let mut best: Option<(f64, usize, usize)> = None;
+        for k in 0..n {
+            let (prev, here, next) = (pos[(k + n - 1) % n], pos[k], pos[(k + 1) % n]);
+            // Interior angle at k: from the outgoing edge round to the incoming one.
+            let inner = {
+                let a = angle(next - here, prev - here);
+                if a < 0.0 { a + std::f64::consts::TAU } else { a }
+            };
+            if inner <= std::f64::consts::PI * (1.0 + 1e-9) {
+                continue;
+            }
+            for &y in &pp.adj[&cp[k]] {
+                let Some(&j) = index.get(&y) else { continue };
+                let gap = (j + n - k) % n;
+                if gap == 1 || gap == n - 1 {
+                    continue;
+                }
+                let mut first = angle(next - here, wp.pos[y as usize] - here);
+                if first < 0.0 {
+                    first += std::f64::consts::TAU;
+                }
+                let worst = first.max(inner - first);
+                if best.is_none_or(|b| worst < b.0) {
+                    best = Some((worst, k, j));
+                }
+            }
+            if best.is_some() {
+                break;
+            }
+        }
+        let Some((_, k, j)) = best else { continue };
+        let (i, j) = (k.min(j), k.max(j));
+        let (u, v) = (co[i], co[j]);
+        let wo: &mut Work = if flat_a { wb } else { wa };
+        let path_o = if po.adj[&u].binary_search(&v).is_ok() {
+            vec![u, v]
+        } else if !po.comp.is_empty()
+            && po.joined(u, v, false).0
+            && let Some(p) = po.path(wo, u, v, true)
+        {
+            p
+        } else {
+            make_path(wo, po, u, v)?
+        };
+        let path_p = vec![cp[i], cp[j]];
+        return Ok(Some(if flat_a { (i, j, path_p, path_o) } else { (i, j, path_o, path_p) }));
+    }
+    Ok(None)
+}
+
+/// A cut of two discs without interior vertices where one of them (the one with fewer flat
+/// regions, [`flat_regions`]) still spans several flat regions: along one of its creases that
+/// is a diagonal (an input edge joining two boundary vertices), the one that best halves its
+/// regions, with the other disc's diagonal or a new path ([`make_path`]) as partner. Each new
+/// vertex of that path is a crossing of the crease with a diagonal of the other disc: the
+/// crossings of the overlay restricted to creases, so every piece ends as one flat region
+/// (which takes the other disc's triangles, [`run_flat`]); the full overlay would also cross
+/// the diagonals inside flat regions (split fans, quad diagonals). `None` when both discs
+/// are single flat regions or no crease is a diagonal.
+#[allow(
+    clippy::too_many_arguments,
+    reason = "the two objects' pieces and work meshes, and the overlay's cost"
+)]
+fn cut_polygons(
+    n: usize,
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &mut Work,
+    wb: &mut Work,
+    overlay_cost: Option<usize>,
+) -> Result<Option<Cut>, RecursiveError> {
+    let (ra, rb) = (flat_regions(wa, &pa.faces), flat_regions(wb, &pb.faces));
+    if ra.min(rb) < 2 && ra.max(rb) < 2 {
+        return Ok(None);
+    }
+    // The side cut along its creases: fewer regions, but at least two.
+    let lead_a = if ra < 2 {
+        false
+    } else if rb < 2 {
+        true
+    } else {
+        ra <= rb
+    };
+    let (cl, pl, wl, cf, pf) = if lead_a { (ca, pa, &*wa, cb, pb) } else { (cb, pb, &*wb, ca, pa) };
+    let wf: &Work = if lead_a { wb } else { wa };
+    let index_l: HashMap<u32, usize> = cl.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+    let index_f: HashMap<u32, usize> = cf.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+    let chords = |piece: &Piece, w: &Work, index: &HashMap<u32, usize>, creases: bool| {
+        let mut d = Vec::new();
+        for &f in &piece.faces {
+            let t = w.tris[f as usize];
+            for e in 0..3 {
+                let (x, y) = (t[e], t[(e + 1) % 3]);
+                let (Some(&i), Some(&j)) = (index.get(&x), index.get(&y)) else { continue };
+                let gap = (j + n - i) % n;
+                if i < j
+                    && gap != 1
+                    && gap != n - 1
+                    && (!creases || (w.original_edge(x, y) && crease(w, x, y)))
+                {
+                    d.push((i, j));
+                }
+            }
+        }
+        d.sort_unstable();
+        d.dedup();
+        d
+    };
+    let cands = chords(pl, wl, &index_l, true);
+    if cands.is_empty() {
+        return Ok(None);
+    }
+    let other = chords(pf, wf, &index_f, false);
+    let inside = |p: usize, q: usize, r: usize| p < r && r < q;
+    let crossing = |(i, j): (usize, usize), (p, q): (usize, usize)| {
+        ![p, q].contains(&i) && ![p, q].contains(&j) && inside(i, j, p) != inside(i, j, q)
+    };
+    let count = |x: &[(usize, usize)], y: &[(usize, usize)]| {
+        x.iter().map(|&d| y.iter().filter(|&&e| crossing(d, e)).count()).sum::<usize>()
+    };
+    // The crossings of the cuts (every crease against every diagonal of the other disc)
+    // against those of the overlay along input edges: cut only when that is cheaper.
+    let overlay_l: Vec<_> = chords(pl, wl, &index_l, false)
+        .into_iter()
+        .filter(|&(i, j)| wl.original_edge(cl[i], cl[j]))
+        .collect();
+    let overlay_f: Vec<_> =
+        other.iter().copied().filter(|&(i, j)| wf.original_edge(cf[i], cf[j])).collect();
+    let overlay_cost = overlay_cost.unwrap_or_else(|| count(&overlay_l, &overlay_f));
+    if count(&cands, &other) >= overlay_cost {
+        return Ok(None);
+    }
+    let stride = cands.len().div_ceil(16);
+    let mut best: Option<(f64, usize, usize)> = None;
+    for &(i, j) in cands.iter().step_by(stride) {
+        let (one, _) = halves(cl, i, j, &[cl[i], cl[j]]);
+        let faces = wl.disc(&one)?;
+        let first: HashSet<u32> = faces.iter().copied().collect();
+        let rest: Vec<u32> = pl.faces.iter().copied().filter(|f| !first.contains(f)).collect();
+        let (r1, r2) = (flat_regions(wl, &faces) as f64, flat_regions(wl, &rest) as f64);
+        let crossings = other.iter().filter(|&&e| crossing((i, j), e)).count() as f64;
+        let score = crossings + (r1 - r2).abs();
+        if best.is_none_or(|b| score < b.0) {
+            best = Some((score, i, j));
+        }
+    }
+    let Some((_, i, j)) = best else { return Ok(None) };
+    let (u, v) = (cf[i], cf[j]);
+    let direct = pf.adj[&u].binary_search(&v).is_ok();
+    let (wl, wf) = if lead_a { (wa, wb) } else { (wb, wa) };
+    let _ = wl;
+    let path_f = if direct { vec![u, v] } else { make_path(wf, pf, u, v)? };
+    let path_l = vec![cl[i], cl[j]];
+    Ok(Some(if lead_a { (i, j, path_l, path_f) } else { (i, j, path_f, path_l) }))
 }
 
 /// The split of a pair of discs, in order of preference: a balanced split along existing
@@ -1357,6 +1680,9 @@ fn straight_crossings(w: &Work, u: u32, v: u32, crossed: &[(u32, u32)]) -> Vec<D
         }
     }
     let plane = (pv - pu).cross(normal);
+    // Across faces in different planes a straight line means nothing: midpoints keep the new
+    // vertices as far from the corners as possible (a line grazing a corner of high valence
+    // would make a fan of slivers there).
     crossed
         .iter()
         .map(|&(a, b)| {
@@ -1478,6 +1804,40 @@ fn share(
     Ok((i1 + 1.0) / (i1 + i2 + 2.0))
 }
 
+/// The number of flat regions of a set of faces: classes of faces joined across edges that
+/// are not creases ([`crease`]). Each ends as (at least) one piece of the recursion, so it
+/// counts the cuts a disc still needs: a face of a curved mesh is one region, a flat CAD
+/// face or a fan cap of many coplanar triangles is one too.
+fn flat_regions(w: &Work, faces: &[u32]) -> usize {
+    let index: HashMap<u32, u32> = faces.iter().enumerate().map(|(k, &f)| (f, k as u32)).collect();
+    let mut parent: Vec<u32> = (0..faces.len() as u32).collect();
+    fn root(parent: &mut [u32], mut x: u32) -> u32 {
+        while parent[x as usize] != x {
+            parent[x as usize] = parent[parent[x as usize] as usize];
+            x = parent[x as usize];
+        }
+        x
+    }
+    let mut regions = faces.len();
+    for (k, &f) in faces.iter().enumerate() {
+        let t = w.tris[f as usize];
+        for e in 0..3 {
+            let (a, b) = (t[e], t[(e + 1) % 3]);
+            let Some(&g) = w.he.get(&(b, a)) else { continue };
+            let Some(&l) = index.get(&g) else { continue };
+            if (l as usize) < k || crease(w, a, b) {
+                continue;
+            }
+            let (x, y) = (root(&mut parent, k as u32), root(&mut parent, l));
+            if x != y {
+                parent[x as usize] = y;
+                regions -= 1;
+            }
+        }
+    }
+    regions
+}
+
 /// Any split (the chapter's rule, with new paths where an object has none): see
 /// [`choose_split`] and [`make_path`].
 fn any_split(
@@ -1593,6 +1953,7 @@ fn overlay_polygons(
     assoc: &mut Assoc,
     out: &mut Vec<[u32; 3]>,
     floors: (f64, f64),
+    max_crossings: usize,
 ) -> Result<(), RecursiveError> {
     // With the input edges only, each cell lies in one input face of each object. Where the
     // piece's boundary bends inside an input face (a made path) that face's part need not be
@@ -1625,7 +1986,7 @@ fn overlay_polygons(
     };
     let mut only = (true, true);
     loop {
-        overlay_with(ca, cb, pa, pb, wa, wb, assoc, out, only, floors)?;
+        overlay_with(ca, cb, pa, pb, wa, wb, assoc, out, only, floors, max_crossings)?;
         let ok_a = covers(wa, pa, Side::A, assoc, &out[start..]);
         let ok_b = covers(wb, pb, Side::B, assoc, &out[start..]);
         if (ok_a && ok_b) || only == (false, false) {
@@ -1655,6 +2016,7 @@ fn overlay_with(
     out: &mut Vec<[u32; 3]>,
     input_only: (bool, bool),
     floors: (f64, f64),
+    max_crossings: usize,
 ) -> Result<(), RecursiveError> {
     let n = ca.len();
     let diagonals = |c: &[u32],
@@ -1732,6 +2094,9 @@ fn overlay_with(
             if strictly_inside(p, q, r) != strictly_inside(p, q, s) {
                 xs.push((ia, ib));
             }
+        }
+        if xs.len() > max_crossings {
+            return Err(RecursiveError::TooLarge { crossings: xs.len(), limit: max_crossings });
         }
     }
     // Order along a diagonal p→q of the chords (r, s) crossing it: by the end inside (p, q),
@@ -2124,19 +2489,114 @@ impl FlatPolygon {
 /// Whether a disc can be mapped into `poly` with straight edges: no edge between two
 /// non-consecutive boundary vertices on one straight side.
 fn no_side_chords(piece: &Piece, cycle: &[u32], poly: &FlatPolygon) -> bool {
+    side_chords(piece, cycle, poly).is_empty()
+}
+
+/// The edges of a disc between two non-consecutive boundary vertices on one straight side of
+/// `poly` (sorted, each once). Mapped into the polygon such an edge would lie on the side, and
+/// a triangle with all its corners on one side (a *flap*, for instance between a path along
+/// the side and a chord of it) would be degenerate.
+fn side_chords(piece: &Piece, cycle: &[u32], poly: &FlatPolygon) -> Vec<(u32, u32)> {
     let n = cycle.len();
     let index: HashMap<u32, usize> = cycle.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+    let mut out = Vec::new();
     for (&x, list) in &piece.adj {
         let Some(&i) = index.get(&x) else { continue };
-        for y in list {
-            let Some(&j) = index.get(y) else { continue };
+        for &y in list {
+            let Some(&j) = index.get(&y) else { continue };
             let consecutive = (i + 1) % n == j || (j + 1) % n == i;
-            if !consecutive && poly.share_side(i, j) {
-                return false;
+            if x < y && !consecutive && poly.share_side(i, j) {
+                out.push((x, y));
             }
         }
     }
-    true
+    out.sort_unstable();
+    out
+}
+
+/// The edges of a disc to split before it can be mapped into the flat polygon `poly`: its side
+/// chords ([`side_chords`]), and, when it has no interior vertex (so nothing can move), the
+/// diagonals of its triangles that come out too small in the polygon. Split at their
+/// midpoints (Steiner points inside the fine object's surface), they become interior vertices,
+/// which Tutte's embedding places inside the polygon.
+fn steiner_edges(
+    pf: &Piece,
+    cf: &[u32],
+    poly: &FlatPolygon,
+    wf: &Work,
+    floor: f64,
+) -> Vec<(u32, u32)> {
+    let mut chords = side_chords(pf, cf, poly);
+    if chords.is_empty() && pf.comp.is_empty() && tutte(pf, cf, poly, wf, false, floor).is_none() {
+        let index: HashMap<u32, usize> = cf.iter().enumerate().map(|(k, &v)| (v, k)).collect();
+        let m = cf.len();
+        let size = poly.q.iter().map(|p| p.distance(poly.q[0])).fold(0.0f64, f64::max);
+        let tiny = (1e-12 * size * size).max(floor);
+        for &f in &pf.faces {
+            let t = wf.tris[f as usize];
+            let [x, y, z] = t.map(|v| poly.q[index.get(&v).copied().unwrap_or(0)]);
+            if geom::predicates::orient2d(x, y, z) > tiny {
+                continue;
+            }
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                let (Some(&i), Some(&j)) = (index.get(&a), index.get(&b)) else { continue };
+                if (i + 1) % m != j && (j + 1) % m != i {
+                    chords.push((a.min(b), a.max(b)));
+                }
+            }
+        }
+        chords.sort_unstable();
+        chords.dedup();
+    }
+    chords
+}
+
+/// Splits the side chords ([`side_chords`]) of the fine disc of a pair whose other disc is a
+/// flat convex polygon without interior vertices, at their midpoints (a Steiner point on the
+/// fine object, inside its surface): each becomes an interior vertex, which Tutte's embedding
+/// then places inside the polygon, so no flap is left. Returns whether an edge was split (the
+/// pair must then be looked at again).
+fn split_side_chords(
+    ca: &[u32],
+    cb: &[u32],
+    pa: &Piece,
+    pb: &Piece,
+    wa: &mut Work,
+    wb: &mut Work,
+    floors: (f64, f64),
+) -> Result<bool, RecursiveError> {
+    for coarse in [Side::B, Side::A] {
+        let (cf, pf, cc, pc, wc, wf) = match coarse {
+            Side::B => (ca, pa, cb, pb, &*wb, &*wa),
+            Side::A => (cb, pb, ca, pa, &*wa, &*wb),
+        };
+        let floor = if coarse == Side::A { floors.0 } else { floors.1 };
+        if !pc.comp.is_empty() {
+            continue;
+        }
+        let pos: Vec<DVec3> = cc.iter().map(|&v| wc.pos[v as usize]).collect();
+        let Some(poly) = FlatPolygon::new(&pos) else { continue };
+        let normal = poly.u.cross(poly.v);
+        let facing = pc.faces.iter().all(|&f| {
+            let [x, y, z] = wc.tris[f as usize].map(|k| wc.pos[k as usize]);
+            (y - x).cross(z - x).dot(normal) > 0.0
+        });
+        if !facing {
+            continue;
+        }
+        let chords = steiner_edges(pf, cf, &poly, wf, floor);
+        if chords.is_empty() {
+            continue;
+        }
+        let wf = if coarse == Side::B { wa } else { wb };
+        for (x, y) in chords {
+            let mid = wf.pos[x as usize].lerp(wf.pos[y as usize], 0.5);
+            wf.split_edge_at(x, y, mid)?;
+        }
+        return Ok(true);
+    }
+    Ok(false)
 }
 
 /// The flat task for a pair of discs, when one of them is a flat convex polygon without
@@ -2188,16 +2648,27 @@ fn flat_task(
 /// object's faces.
 fn run_flat(
     task: FlatTask,
-    wa: &Work,
-    wb: &Work,
+    w: &mut Work,
     assoc: &mut Assoc,
     out: &mut Vec<[u32; 3]>,
     floor: f64,
 ) -> Result<(), RecursiveError> {
     let mut stack = vec![task];
     while let Some(FlatTask { fine, cycle, poly }) = stack.pop() {
-        let w = if fine == Side::A { wa } else { wb };
         let piece = Piece::new(w, &cycle)?;
+        // Where the embedding cannot work (a flap, or triangles without interior vertices that
+        // come out too small), Steiner points on the offending diagonals first.
+        if tutte(&piece, &cycle, &poly, w, false, floor).is_none() {
+            let steiner = steiner_edges(&piece, &cycle, &poly, w, floor);
+            if !steiner.is_empty() {
+                for (x, y) in steiner {
+                    let mid = w.pos[x as usize].lerp(w.pos[y as usize], 0.5);
+                    w.split_edge_at(x, y, mid)?;
+                }
+                stack.push(FlatTask { fine, cycle, poly });
+                continue;
+            }
+        }
         if let Some(placed) = tutte(&piece, &cycle, &poly, w, false, floor) {
             for (v, at) in placed {
                 assoc.add_placed(fine, v, at)?;
@@ -2208,7 +2679,10 @@ fn run_flat(
         if piece.comp.is_empty() {
             // Without interior vertices nothing can move: the triangles stay if they are
             // positive at all.
-            if tutte(&piece, &cycle, &poly, w, true, floor).is_some() {
+            if tutte(&piece, &cycle, &poly, w, true, floor)
+                .or_else(|| tutte(&piece, &cycle, &poly, w, true, 0.0))
+                .is_some()
+            {
                 out.extend(
                     piece.faces.iter().map(|&f| w.tris[f as usize].map(|v| assoc.of(fine, v))),
                 );
@@ -2260,8 +2734,22 @@ fn run_flat(
                 break;
             }
         }
+        // No chord has a path along edges: the most even one gets a new path across the
+        // disc ([`make_path`]), its vertices placed on the chord.
+        let cut = match (cut, candidates.first()) {
+            (None, Some(&(_, i, j, _))) if !piece.comp.is_empty() => {
+                let path = make_path(w, &piece, cycle[i], cycle[j])?;
+                let halves = cut_flat(&poly, &cycle, i, j, &path, w);
+                Some((0.0, path, halves))
+            }
+            (cut, _) => cut,
+        };
         let Some((_, path, halves)) = cut else {
-            if let Some(placed) = tutte(&piece, &cycle, &poly, w, true, floor) {
+            // Last resort: every triangle strictly positive (Tutte's theorem holds; only the
+            // size floor is given up) rather than no result.
+            if let Some(placed) = tutte(&piece, &cycle, &poly, w, true, floor)
+                .or_else(|| tutte(&piece, &cycle, &poly, w, true, 0.0))
+            {
                 for (v, at) in placed {
                     assoc.add_placed(fine, v, at)?;
                 }
