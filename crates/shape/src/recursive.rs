@@ -3051,6 +3051,46 @@ mod tests {
         assert!((area_b - 7.0 * det).abs() < 1e-12, "{area_b}");
     }
 
+    /// A flap: a fine disc whose triangle (0, 1, 2) has all three corners on one straight side
+    /// of its flat partner (the triangle 0, 3, 4 with 1 and 2 on side 0 → 3). Mapped into the
+    /// polygon it is degenerate, so no embedding exists (the error "a polygon does not fit its
+    /// flat partner"); the Steiner points on the side chords (0, 2) and (0, 3) become interior
+    /// vertices, and Tutte's embedding is then positive on every face, inside the polygon.
+    #[test]
+    fn steiner_points_on_side_chords_let_a_flap_fit_its_flat_partner() {
+        let fine = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(1.0, -0.3, 0.0),
+            DVec3::new(2.0, -0.4, 0.0),
+            DVec3::new(3.0, 0.0, 0.0),
+            DVec3::new(1.5, 2.0, 0.0),
+        ];
+        let mesh = Mesh::from_triangles(fine.to_vec(), &[[0, 1, 2], [0, 2, 3], [0, 3, 4]]).unwrap();
+        let mut w = Work::new(&mesh);
+        let cycle = [0u32, 1, 2, 3, 4];
+        let coarse: Vec<DVec3> = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (3.0, 0.0), (1.5, 2.0)]
+            .iter()
+            .map(|&(x, y)| DVec3::new(x, y, 0.0))
+            .collect();
+        let poly = FlatPolygon::new(&coarse).unwrap();
+        let piece = Piece::new(&w, &cycle).unwrap();
+        assert!(tutte(&piece, &cycle, &poly, &w, true, 0.0).is_none(), "the flap fits");
+        let steiner = steiner_edges(&piece, &cycle, &poly, &w, 1e-12);
+        assert_eq!(steiner, vec![(0, 2), (0, 3)]);
+        for (x, y) in steiner {
+            let mid = w.pos[x as usize].lerp(w.pos[y as usize], 0.5);
+            w.split_edge_at(x, y, mid).unwrap();
+        }
+        let piece = Piece::new(&w, &cycle).unwrap();
+        assert_eq!(piece.comp.len(), 2, "two interior vertices");
+        assert!(steiner_edges(&piece, &cycle, &poly, &w, 1e-12).is_empty());
+        let placed = tutte(&piece, &cycle, &poly, &w, false, 1e-12).expect("embedding");
+        for (_, at) in placed {
+            let q = poly.project(at);
+            assert!(q.y > 0.0 && q.y < 2.0 * (1.0 - (q.x - 1.5).abs() / 1.5), "{q} outside");
+        }
+    }
+
     /// A made path across a flat strip of triangles, tilted out of the coordinate planes: its
     /// crossings lie where the straight segment between its ends meets each edge (the 2D
     /// line intersection, closed form), so the pieces it bounds stay convex; midpoints (the
