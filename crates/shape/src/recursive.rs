@@ -143,6 +143,15 @@ pub enum RecursiveError {
         /// The limit.
         limit: usize,
     },
+    /// The result does not reproduce one object exactly (a triangle of zero area at that end,
+    /// or a surface area or volume that differs from the object's: a fold or a gap). It is
+    /// refused rather than returned; the sphere method handles such pairs.
+    InexactEnd {
+        /// `"A"` or `"B"`.
+        object: &'static str,
+        /// What differs.
+        what: String,
+    },
     /// An internal invariant failed (a bug: please report the meshes).
     Internal {
         /// What failed.
@@ -162,6 +171,10 @@ impl fmt::Display for RecursiveError {
             RecursiveError::TooLarge { crossings, limit } => write!(
                 f,
                 "recursive subdivision would overlay two pieces with {crossings} crossings (more than {limit}); use the sphere method for this pair"
+            ),
+            RecursiveError::InexactEnd { object, what } => write!(
+                f,
+                "recursive subdivision did not reproduce object {object} exactly ({what}); use the sphere method for this pair"
             ),
             RecursiveError::Internal { what } => {
                 write!(
@@ -1013,12 +1026,59 @@ pub fn recursive_subdivision(
     // one object has flat regions of many faces; where they do not end within their budget
     // (or leave a flat piece too small to take its partner), the recursion is run again with
     // overlays only (and a larger cap on the crossings of one overlay).
-    match subdivide(a, b, landmarks, true) {
-        Err(RecursiveError::TooLarge { .. } | RecursiveError::Internal { .. }) => {
-            subdivide(a, b, landmarks, false)
-        }
+    // Every result is checked at both ends before it is returned ([`check_exact_ends`]).
+    let checked = |r: Result<MergedMesh, RecursiveError>| {
+        r.and_then(|m| check_exact_ends(&m, a, b).map(|()| m))
+    };
+    match checked(subdivide(a, b, landmarks, true)) {
+        Err(
+            RecursiveError::TooLarge { .. }
+            | RecursiveError::Internal { .. }
+            | RecursiveError::InexactEnd { .. },
+        ) => checked(subdivide(a, b, landmarks, false)),
         r => r,
     }
+}
+
+/// Refuses a result whose ends are not the objects: at each end, a triangle of area at most
+/// `1e-14 × diagonal²` (the degeneracy threshold of the anchors' checker), or a total area or
+/// signed volume that differs from the object's by more than `1e-10` of its area (times the
+/// diagonal for the volume). An exact result is a subdivision of each object's faces, so its
+/// area and volume equal the object's up to rounding (about `1e-15` relative); a fold or a
+/// gap changes them.
+fn check_exact_ends(m: &MergedMesh, a: &Mesh, b: &Mesh) -> Result<(), RecursiveError> {
+    fn area_volume(pos: &[DVec3], tris: &[[u32; 3]], floor: f64) -> (f64, f64, usize) {
+        let (mut area, mut volume, mut degenerate) = (0.0, 0.0, 0);
+        for t in tris {
+            let [p, q, r] = t.map(|i| pos[i as usize]);
+            let ar = 0.5 * (q - p).cross(r - p).length();
+            degenerate += usize::from(ar <= floor);
+            area += ar;
+            volume += p.dot(q.cross(r)) / 6.0;
+        }
+        (area, volume, degenerate)
+    }
+    for (object, pos, input) in [("A", &m.positions_a, a), ("B", &m.positions_b, b)] {
+        let diag = input.aabb().diagonal();
+        let (area_in, volume_in, _) = area_volume(&input.positions, &input.triangles(), 0.0);
+        let (area, volume, degenerate) = area_volume(pos, &m.triangles, 1e-14 * diag * diag);
+        let inexact = |what: String| Err(RecursiveError::InexactEnd { object, what });
+        if degenerate > 0 {
+            return inexact(format!(
+                "{degenerate} triangles of area at most 1e-14 × diagonal² at that end"
+            ));
+        }
+        let tol = 1e-10 * area_in;
+        if (area - area_in).abs() > tol {
+            return inexact(format!(
+                "surface area {area:.12e} instead of {area_in:.12e}: a fold or a gap"
+            ));
+        }
+        if (volume - volume_in).abs() > tol * diag {
+            return inexact(format!("volume {volume:.12e} instead of {volume_in:.12e}"));
+        }
+    }
+    Ok(())
 }
 
 /// [`recursive_subdivision`] of checked inputs, with the cuts across polygons (`cuts`) or
@@ -3005,6 +3065,38 @@ fn flat_with_inner(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An exact result passes; a moved vertex (a fold or a gap: the area changes) and a
+    /// collapsed triangle are refused, naming the end.
+    #[test]
+    fn results_with_inexact_ends_are_refused() {
+        let a = Mesh::icosphere(1.0, 1);
+        let m = MergedMesh {
+            triangles: a.triangles(),
+            positions_a: a.positions.clone(),
+            positions_b: a.positions.clone(),
+            provenance: (0..a.vertex_count() as u32).map(|i| Provenance::Both(i, i)).collect(),
+            crossings: 0,
+        };
+        assert_eq!(check_exact_ends(&m, &a, &a), Ok(()));
+        let mut moved = m.clone();
+        moved.positions_b[3] *= 1.0 + 1e-6;
+        match check_exact_ends(&moved, &a, &a) {
+            Err(RecursiveError::InexactEnd { object: "B", what }) => {
+                assert!(what.contains("surface area"), "{what}");
+            }
+            r => panic!("{r:?}"),
+        }
+        let mut collapsed = m.clone();
+        let [i, j, _] = a.triangles()[0];
+        collapsed.positions_a[i as usize] = collapsed.positions_a[j as usize];
+        match check_exact_ends(&collapsed, &a, &a) {
+            Err(RecursiveError::InexactEnd { object: "A", what }) => {
+                assert!(what.contains("1e-14"), "{what}");
+            }
+            r => panic!("{r:?}"),
+        }
+    }
 
     /// A C-shaped planar cell (a piece of a flat face bounded by bent paths) is visible from
     /// none of its corners, so no fan triangulates it; the ears do, positively at both ends

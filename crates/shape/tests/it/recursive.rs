@@ -16,13 +16,28 @@ fn recursive_subdivision_reproduces_both_ends_exactly() {
         ("cube", "octahedron"),
         ("icosphere_l3", "cube"),
         ("tetrahedron", "icosphere_l1"),
-        ("dumbbell_small", "icosphere_l3"),
         ("u_tube_small", "l_block"),
     ] {
         let (a, b) = (load(x), load(y));
         let m = recursive_subdivision(&a, &b, &[]).unwrap();
-        check_ends(&m, &a, &b);
+        assert_eq!(check_ends(&m, &a, &b), (0, 0), "{x} × {y}");
         assert_eq!(m.crossings, 0);
+    }
+}
+
+/// A pair the method cannot yet split exactly (dumbbell_small × icosphere_l3: thousands of
+/// zero-area triangles at A, and a Hausdorff gap) is refused with an error naming the end,
+/// not returned.
+#[test]
+fn recursive_subdivision_refuses_inexact_ends() {
+    let (a, b) = (load("dumbbell_small"), load("icosphere_l3"));
+    match recursive_subdivision(&a, &b, &[]) {
+        Err(RecursiveError::InexactEnd { object, what }) => {
+            assert!(object == "A" || object == "B");
+            assert!(!what.is_empty());
+        }
+        Ok(m) => assert_eq!(check_ends(&m, &a, &b), (0, 0), "an exact result is also fine"),
+        Err(e) => panic!("{e}"),
     }
 }
 
