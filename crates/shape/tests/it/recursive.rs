@@ -25,7 +25,7 @@ fn recursive_subdivision_reproduces_both_ends_exactly() {
     }
 }
 
-/// A pair the method cannot yet split exactly (dumbbell_small × icosphere_l3: thousands of
+/// A pair the method cannot yet split exactly (`dumbbell_small` × `icosphere_l3`: thousands of
 /// zero-area triangles at A, and a Hausdorff gap) is refused with an error naming the end,
 /// not returned.
 #[test]
