@@ -2632,19 +2632,7 @@ fn split_side_chords(
             Side::A => (cb, pb, ca, pa, &*wa, &*wb),
         };
         let floor = if coarse == Side::A { floors.0 } else { floors.1 };
-        if !pc.comp.is_empty() {
-            continue;
-        }
-        let pos: Vec<DVec3> = cc.iter().map(|&v| wc.pos[v as usize]).collect();
-        let Some(poly) = FlatPolygon::new(&pos) else { continue };
-        let normal = poly.u.cross(poly.v);
-        let facing = pc.faces.iter().all(|&f| {
-            let [x, y, z] = wc.tris[f as usize].map(|k| wc.pos[k as usize]);
-            (y - x).cross(z - x).dot(normal) > 0.0
-        });
-        if !facing {
-            continue;
-        }
+        let Some(poly) = facing_flat_polygon(cc, pc, wc) else { continue };
         let chords = steiner_edges(pf, cf, &poly, wf, floor);
         if chords.is_empty() {
             continue;
@@ -2657,6 +2645,22 @@ fn split_side_chords(
         return Ok(true);
     }
     Ok(false)
+}
+
+/// The flat convex polygon of a disc without interior vertices (`cycle`, `piece` of `w`), when
+/// it is one and all its faces face the polygon's normal.
+fn facing_flat_polygon(cycle: &[u32], piece: &Piece, w: &Work) -> Option<FlatPolygon> {
+    if !piece.comp.is_empty() {
+        return None;
+    }
+    let pos: Vec<DVec3> = cycle.iter().map(|&v| w.pos[v as usize]).collect();
+    let poly = FlatPolygon::new(&pos)?;
+    let normal = poly.u.cross(poly.v);
+    let facing = piece.faces.iter().all(|&f| {
+        let [x, y, z] = w.tris[f as usize].map(|k| w.pos[k as usize]);
+        (y - x).cross(z - x).dot(normal) > 0.0
+    });
+    facing.then_some(poly)
 }
 
 /// The flat task for a pair of discs, when one of them is a flat convex polygon without
@@ -2676,21 +2680,11 @@ fn flat_task(
             Side::B => (Side::A, ca, pa, wa, cb, pb, wb),
             Side::A => (Side::B, cb, pb, wb, ca, pa, wa),
         };
-        if !pc.comp.is_empty() {
-            continue;
-        }
-        let pos: Vec<DVec3> = cc.iter().map(|&v| wc.pos[v as usize]).collect();
-        let Some(poly) = FlatPolygon::new(&pos) else { continue };
-        let normal = poly.u.cross(poly.v);
-        let facing = pc.faces.iter().all(|&f| {
-            let [x, y, z] = wc.tris[f as usize].map(|k| wc.pos[k as usize]);
-            (y - x).cross(z - x).dot(normal) > 0.0
-        });
+        let Some(poly) = facing_flat_polygon(cc, pc, wc) else { continue };
         // A disc without interior vertices keeps its triangles: only when none is too thin
         // in the polygon (the overlay does better then).
         let floor = if coarse == Side::A { floors.0 } else { floors.1 };
-        if facing
-            && no_side_chords(pf, cf, &poly)
+        if no_side_chords(pf, cf, &poly)
             && (!pf.comp.is_empty() || tutte(pf, cf, &poly, wf, false, floor).is_some())
         {
             return Some(FlatTask { fine, cycle: cf.to_vec(), poly });
