@@ -11,6 +11,23 @@ pub(crate) fn tutte_average<'a>(
     fixed: &[bool],
     neighbors: impl Fn(usize) -> &'a [u32],
 ) {
+    // Unit weights: every product and sum below is then exactly the unweighted one.
+    tutte_weighted(pos, fixed, neighbors, |_, _| 1.0, false, 1e-16, 20);
+}
+
+/// Solves `pos_v = Σ_k w(v, k) pos_{n_k} / Σ_k w(v, k)` (`n_k = neighbors(v)[k]`, symmetric
+/// positive weights) for the vertices not `fixed`: conjugate gradients to relative residual
+/// `tol`, from the current positions (`from_pos`) or from zero, then `sweeps` weighted
+/// Gauss–Seidel sweeps in a fixed order (deterministic).
+pub(crate) fn tutte_weighted<'a>(
+    pos: &mut [DVec3],
+    fixed: &[bool],
+    neighbors: impl Fn(usize) -> &'a [u32],
+    weight: impl Fn(usize, usize) -> f64,
+    from_pos: bool,
+    tol: f64,
+    sweeps: usize,
+) {
     let n = pos.len();
     let mut idx = vec![u32::MAX; n];
     let mut free = Vec::new();
@@ -26,27 +43,38 @@ pub(crate) fn tutte_average<'a>(
     let mut trip = Vec::new();
     let mut b = vec![DVec3::ZERO; free.len()];
     for (i, &v) in free.iter().enumerate() {
-        let nb = neighbors(v);
-        trip.push((i as u32, i as u32, nb.len() as f64));
-        for &w in nb {
+        let mut diag = 0.0;
+        for (k, &w) in neighbors(v).iter().enumerate() {
+            let wt = weight(v, k);
+            diag += wt;
             if fixed[w as usize] {
-                b[i] += pos[w as usize];
+                b[i] += wt * pos[w as usize];
             } else {
-                trip.push((i as u32, idx[w as usize], -1.0));
+                trip.push((i as u32, idx[w as usize], -wt));
             }
         }
+        trip.push((i as u32, i as u32, diag));
     }
     let a = SymCsr::from_triplets(free.len(), trip);
-    let mut x = vec![DVec3::ZERO; free.len()];
-    a.solve_cg(&b, &mut x, 1e-16, 40 * free.len() + 1000);
+    let mut x: Vec<DVec3> = if from_pos {
+        free.iter().map(|&v| pos[v]).collect()
+    } else {
+        vec![DVec3::ZERO; free.len()]
+    };
+    a.solve_cg(&b, &mut x, tol, 40 * free.len() + 1000);
     for (i, &v) in free.iter().enumerate() {
         pos[v] = x[i];
     }
-    for _ in 0..20 {
+    for _ in 0..sweeps {
         for &v in &free {
-            let nb = neighbors(v);
-            let s = nb.iter().fold(DVec3::ZERO, |s, &w| s + pos[w as usize]);
-            pos[v] = s / nb.len() as f64;
+            let mut s = DVec3::ZERO;
+            let mut d = 0.0;
+            for (k, &w) in neighbors(v).iter().enumerate() {
+                let wt = weight(v, k);
+                s += wt * pos[w as usize];
+                d += wt;
+            }
+            pos[v] = s / d;
         }
     }
 }

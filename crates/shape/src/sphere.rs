@@ -521,7 +521,7 @@ fn reweighted_plane(
 
 /// Solves `pos_i = Σ_j w_ij pos_j / Σ_j w_ij` for the free vertices (conjugate gradients from
 /// the current positions to relative residual `tol`, then `sweeps` weighted Gauss–Seidel
-/// sweeps).
+/// sweeps; [`tutte_weighted`](crate::sparse::tutte_weighted)).
 fn weighted_tutte(
     pos: &mut [DVec3],
     fixed: &[bool],
@@ -531,51 +531,8 @@ fn weighted_tutte(
     tol: f64,
     sweeps: usize,
 ) {
-    let n = pos.len();
-    let mut idx = vec![u32::MAX; n];
-    let mut free = Vec::new();
-    for v in 0..n {
-        if !fixed[v] {
-            idx[v] = free.len() as u32;
-            free.push(v);
-        }
-    }
-    if free.is_empty() {
-        return;
-    }
-    let mut trip = Vec::new();
-    let mut b = vec![DVec3::ZERO; free.len()];
-    for (i, &v) in free.iter().enumerate() {
-        let mut diag = 0.0;
-        for (k, &w) in adj.neighbors(v).iter().enumerate() {
-            let wt = weight[offsets[v] + k];
-            diag += wt;
-            if fixed[w as usize] {
-                b[i] += wt * pos[w as usize];
-            } else {
-                trip.push((i as u32, idx[w as usize], -wt));
-            }
-        }
-        trip.push((i as u32, i as u32, diag));
-    }
-    let a = crate::sparse::SymCsr::from_triplets(free.len(), trip);
-    let mut x: Vec<DVec3> = free.iter().map(|&v| pos[v]).collect();
-    a.solve_cg(&b, &mut x, tol, 40 * free.len() + 1000);
-    for (i, &v) in free.iter().enumerate() {
-        pos[v] = x[i];
-    }
-    for _ in 0..sweeps {
-        for &v in &free {
-            let mut s = DVec3::ZERO;
-            let mut d = 0.0;
-            for (k, &w) in adj.neighbors(v).iter().enumerate() {
-                let wt = weight[offsets[v] + k];
-                s += wt * pos[w as usize];
-                d += wt;
-            }
-            pos[v] = s / d;
-        }
-    }
+    let w = |v: usize, k: usize| weight[offsets[v] + k];
+    crate::sparse::tutte_weighted(pos, fixed, |v| adj.neighbors(v), w, true, tol, sweeps);
 }
 
 /// Gnomonic lift of a pole Tutte embedding: the plane `z = 1` onto the upper hemisphere, the
