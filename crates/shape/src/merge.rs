@@ -44,7 +44,10 @@
 //!    vertex coinciding with an A vertex). Vertices joined by an overlay edge shorter than
 //!    `1e-13 × diagonal` on both objects are merged (an A vertex and a B vertex then become
 //!    one shared vertex that keeps both original positions bitwise), and faces that repeat a
-//!    vertex are dropped.
+//!    vertex are dropped. A crossing of an A edge with a B edge whose ends became the same two
+//!    vertices (identical arcs: A × A, edges two CAD blocks share) exists only symbolically; it
+//!    lies on the straight side between those ends in both its cells and is dropped, so A × A
+//!    gives A's connectivity.
 //! 7. **Accurate constructions.** Determinant values come from `det3_value` (double-double
 //!    with an error bound, exact expansion arithmetic when it fails): on squeezed maps the
 //!    determinants of a short arc against a long one are far below the size of their terms.
@@ -1049,6 +1052,7 @@ pub fn merge(
         }
     }
     // Representative positions: A's original A position and B's original B position.
+    let mut nx_dropped = 0usize;
     let mut new_id = vec![u32::MAX; nv];
     let mut out_pa = Vec::new();
     let mut out_pb = Vec::new();
@@ -1075,14 +1079,80 @@ pub fn merge(
         let r = find(&mut parent, v as u32) as usize;
         new_id[v] = new_id[r];
     }
+    // 6b. Crossings of identical arcs (an A edge whose two ends became the two ends of a B
+    // edge: A × A, shared edges of CAD blocks) exist only symbolically: such a crossing lies on
+    // the straight side between its two merged ends in both of its cells, so it is dropped
+    // from the cells (they stay convex) and from the output, when every cell holding it has
+    // those two ends as its neighbours.
+    let mut cells: Vec<Vec<u32>> = cells
+        .iter()
+        .map(|cell| {
+            let mut c: Vec<u32> = cell.iter().map(|&v| new_id[v as usize]).collect();
+            c.dedup();
+            while c.len() > 1 && c.first() == c.last() {
+                c.pop();
+            }
+            c
+        })
+        .collect();
+    let n_out = out_pa.len();
+    // For each output vertex that is such a crossing: its two merged ends; `None` otherwise.
+    let mut fake_ends: Vec<Option<[u32; 2]>> = vec![None; n_out];
+    for x in 0..nx {
+        let [a0, a1] = sa.edges[xs[x].0 as usize];
+        let [b0, b1] = sb.edges[eb_of[x] as usize];
+        let (s0, s1) = (new_id[a0 as usize], new_id[a1 as usize]);
+        let (t0, t1) = (new_id[na + b0 as usize], new_id[na + b1 as usize]);
+        let me = new_id[na + nb + x];
+        if s0 != s1 && me != s0 && me != s1 && ((s0, s1) == (t0, t1) || (s0, s1) == (t1, t0)) {
+            fake_ends[me as usize] = Some([s0, s1]);
+        }
+    }
+    if fake_ends.iter().any(Option::is_some) {
+        let mut removable: Vec<bool> = fake_ends.iter().map(Option::is_some).collect();
+        for c in &cells {
+            let m = c.len();
+            if m < 3 {
+                continue; // a digon between the two copies of the arc: dropped below
+            }
+            for (i, &v) in c.iter().enumerate() {
+                if let Some([s0, s1]) = fake_ends[v as usize] {
+                    let (p, q) = (c[(i + m - 1) % m], c[(i + 1) % m]);
+                    if m < 4 || !((p, q) == (s0, s1) || (p, q) == (s1, s0)) {
+                        removable[v as usize] = false;
+                    }
+                }
+            }
+        }
+        if removable.iter().any(|&r| r) {
+            for c in &mut cells {
+                c.retain(|&v| !removable[v as usize]);
+            }
+            let mut renum = vec![u32::MAX; n_out];
+            let mut k = 0u32;
+            for v in 0..n_out {
+                if !removable[v] {
+                    renum[v] = k;
+                    out_pa[k as usize] = out_pa[v];
+                    out_pb[k as usize] = out_pb[v];
+                    out_prov[k as usize] = out_prov[v];
+                    k += 1;
+                }
+            }
+            out_pa.truncate(k as usize);
+            out_pb.truncate(k as usize);
+            out_prov.truncate(k as usize);
+            for c in &mut cells {
+                for v in c.iter_mut() {
+                    *v = renum[*v as usize];
+                }
+            }
+            nx_dropped = removable.iter().filter(|&&r| r).count();
+        }
+    }
     // 7. Triangulate the cells (after merging), the worst triangle as good as possible.
     let mut tris = Vec::with_capacity(2 * nv);
-    for cell in &cells {
-        let mut c: Vec<u32> = cell.iter().map(|&v| new_id[v as usize]).collect();
-        c.dedup();
-        while c.len() > 1 && c.first() == c.last() {
-            c.pop();
-        }
+    for c in &mut cells {
         if c.len() < 3 {
             continue;
         }
@@ -1106,7 +1176,7 @@ pub fn merge(
         if c.len() < 3 {
             continue;
         }
-        triangulate_cell(&c, &out_pa, &out_pb, &mut tris);
+        triangulate_cell(c, &out_pa, &out_pb, &mut tris);
     }
     // 8. Relax the free positions: an A vertex's position on B may move within the plane of
     // the B face holding it, a B vertex's position on A likewise, and a crossing may slide
@@ -1143,7 +1213,7 @@ pub fn merge(
         positions_a: out_pa,
         positions_b: out_pb,
         provenance: out_prov,
-        crossings: nx,
+        crossings: nx - nx_dropped,
     };
     check_closed_surface(&merged.triangles, merged.positions_a.len())?;
     Ok(merged)

@@ -68,10 +68,22 @@ fn cube_octahedron_exact_degeneracies_merge_cleanly() {
 
 #[test]
 fn same_mesh_twice_merges_to_shared_vertices() {
-    for name in ["tetrahedron", "cube", "icosphere_l1", "icosphere_l3"] {
+    for (name, central) in [
+        ("tetrahedron", true),
+        ("cube", true),
+        ("icosphere_l1", true),
+        ("icosphere_l3", true),
+        ("l_block", true),
+        ("u_tube_small", false),
+        ("dumbbell_small", false),
+    ] {
         let a = load(name);
-        let m = merged(&a, &a, true);
+        let m = merged(&a, &a, central);
         assert_eq!(check_ends(&m, &a, &a), (0, 0), "{name}");
+        // Total coincidence: the output is A's connectivity (the symbolic crossings of each
+        // arc with its copy are dropped).
+        assert_eq!(m.positions_a.len(), a.vertex_count(), "{name}");
+        assert_eq!(m.triangles.len(), a.face_count(), "{name}");
         // Every vertex of A coincides with its copy in B: all become shared vertices.
         let both =
             m.provenance.iter().filter(|p| matches!(p, Provenance::Both(i, j) if i == j)).count();
