@@ -372,6 +372,21 @@ const SQUEEZED: f64 = 1e-3;
 /// Most reweighting rounds.
 const REWEIGHT_ROUNDS: usize = 8;
 
+/// Surface area of each triangle, `NaN` for the pole's faces (they have no plane image): the
+/// surface side of [`min_area_share`].
+fn surface_areas_off_pole(mesh: &Mesh, tris: &[[u32; 3]], pole: usize) -> Vec<f64> {
+    tris.iter()
+        .map(|t| {
+            if t.contains(&(pole as u32)) {
+                f64::NAN
+            } else {
+                let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+                0.5 * (b - a).cross(c - a).length()
+            }
+        })
+        .collect()
+}
+
 /// Smallest fair-area share of the plane's faces (those without the pole, whose `surface`
 /// area is NaN), written per face to `share`; `None` when a face is flipped or degenerate in
 /// the plane.
@@ -442,17 +457,7 @@ fn reweighted_plane(
     for &r in adj.neighbors(pole) {
         fixed[r as usize] = true;
     }
-    let surface: Vec<f64> = tris
-        .iter()
-        .map(|t| {
-            if t.contains(&(pole as u32)) {
-                f64::NAN
-            } else {
-                let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
-                0.5 * (b - a).cross(c - a).length()
-            }
-        })
-        .collect();
+    let surface = surface_areas_off_pole(mesh, tris, pole);
     let mut share = vec![0.0; tris.len()];
     let mut best_min = min_area_share(uniform, tris, &surface, &mut share)?;
     if best_min >= SQUEEZED {
@@ -630,17 +635,7 @@ mod tests {
         let tris = m.triangles();
         let pole = pole_candidates(&adj, 1)[0];
         let uniform = tutte_with_pole(&m, &tris, &adj, pole);
-        let surface: Vec<f64> = tris
-            .iter()
-            .map(|t| {
-                if t.contains(&(pole as u32)) {
-                    f64::NAN
-                } else {
-                    let [a, b, c] = t.map(|i| m.positions[i as usize]);
-                    0.5 * (b - a).cross(c - a).length()
-                }
-            })
-            .collect();
+        let surface = surface_areas_off_pole(&m, &tris, pole);
         let mut share = vec![0.0; tris.len()];
         let squeezed = min_area_share(&uniform, &tris, &surface, &mut share).unwrap();
         assert!(squeezed < 1e-10, "uniform plane: {squeezed}");
