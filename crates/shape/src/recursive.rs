@@ -1047,10 +1047,13 @@ pub fn recursive_subdivision(
 /// area and volume equal the object's up to rounding (about `1e-15` relative); a fold or a
 /// gap changes them.
 fn check_exact_ends(m: &MergedMesh, a: &Mesh, b: &Mesh) -> Result<(), RecursiveError> {
-    fn area_volume(pos: &[DVec3], tris: &[[u32; 3]], floor: f64) -> (f64, f64, usize) {
+    // Not `Mesh::area` / `Mesh::signed_volume`: their cross products are taken about the
+    // origin, which loses the digits this check needs on small triangles of a mesh far from
+    // it. Here edges are differences and the volume is taken about the object's box centre.
+    fn area_volume(pos: &[DVec3], tris: &[[u32; 3]], o: DVec3, floor: f64) -> (f64, f64, usize) {
         let (mut area, mut volume, mut degenerate) = (0.0, 0.0, 0);
         for t in tris {
-            let [p, q, r] = t.map(|i| pos[i as usize]);
+            let [p, q, r] = t.map(|i| pos[i as usize] - o);
             let ar = 0.5 * (q - p).cross(r - p).length();
             degenerate += usize::from(ar <= floor);
             area += ar;
@@ -1059,9 +1062,10 @@ fn check_exact_ends(m: &MergedMesh, a: &Mesh, b: &Mesh) -> Result<(), RecursiveE
         (area, volume, degenerate)
     }
     for (object, pos, input) in [("A", &m.positions_a, a), ("B", &m.positions_b, b)] {
-        let diag = input.aabb().diagonal();
-        let (area_in, volume_in, _) = area_volume(&input.positions, &input.triangles(), 0.0);
-        let (area, volume, degenerate) = area_volume(pos, &m.triangles, 1e-14 * diag * diag);
+        let bx = input.aabb();
+        let (o, diag) = (bx.center(), bx.diagonal());
+        let (area_in, volume_in, _) = area_volume(&input.positions, &input.triangles(), o, 0.0);
+        let (area, volume, degenerate) = area_volume(pos, &m.triangles, o, 1e-14 * diag * diag);
         let inexact = |what: String| Err(RecursiveError::InexactEnd { object, what });
         if degenerate > 0 {
             return inexact(format!(
@@ -3073,6 +3077,18 @@ mod tests {
             crossings: 0,
         };
         assert_eq!(check_exact_ends(&m, &a, &a), Ok(()));
+        // Also far from the origin (a small object at 1e4).
+        let far = Mesh::from_triangles(
+            a.positions.iter().map(|p| *p * 1e-2 + DVec3::new(1e4, -2e4, 3e4)).collect(),
+            &a.triangles(),
+        )
+        .unwrap();
+        let mf = MergedMesh {
+            positions_a: far.positions.clone(),
+            positions_b: far.positions.clone(),
+            ..m.clone()
+        };
+        assert_eq!(check_exact_ends(&mf, &far, &far), Ok(()));
         let mut moved = m.clone();
         moved.positions_b[3] *= 1.0 + 1e-6;
         match check_exact_ends(&moved, &a, &a) {
